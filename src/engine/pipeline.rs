@@ -1,0 +1,714 @@
+//! One DEM step as a short list of named stages: kick and drift, neighbours, contacts,
+//! bonds, bodies, gather and kick, ledger. Each stage is timed.
+//!
+//! Determinism: every parallel loop runs over fixed-size chunks whose partial results are
+//! reduced in chunk order, and forces are computed per pair and then gathered per particle
+//! in a fixed order, so the bits do not depend on the number of threads.
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
+use super::bond::{bond_forces, BondOutput, BondSet};
+use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
+use super::ledger::EnergyLedger;
+use super::material::MaterialTable;
+use super::neighbor::{spatial_order, NeighborList};
+use super::particles::{ParticleSet, FIXED};
+use super::vec3::*;
+
+/// Particles per parallel work unit. Fixed, so results do not depend on the thread count.
+const CHUNK: usize = 512;
+/// Bonds per parallel work unit.
+const BOND_CHUNK: usize = 2048;
+
+/// Step settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepSettings {
+    /// Time step, s.
+    pub dt: f64,
+    /// Gravity, m/s2.
+    pub gravity: V3,
+    /// Background viscous damping rate, 1/s (0: none). For quasi-static tests only.
+    pub global_damping: f64,
+    /// Keep the energy ledger (costs one extra pass over the contacts).
+    pub ledger: bool,
+}
+
+/// A contact between a particle and a body, kept from step to step for its history.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyContact {
+    /// Particle index.
+    pub p: u32,
+    /// Body index.
+    pub body: u16,
+    /// Surface feature (mesh triangle).
+    pub feature: u32,
+    /// History; side a is the particle, side b the body.
+    pub hist: ContactHistory,
+}
+
+/// The contact state of a world: the particle pair list and the particle-body contacts.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct ContactSet {
+    /// Verlet half list with pair histories.
+    pub list: NeighborList,
+    /// Particle-body contacts, sorted by (particle, body, feature).
+    pub body: Vec<BodyContact>,
+    /// Forces a rebuild at the next step (a bond broke, particles were added).
+    pub stale: bool,
+}
+
+/// Time spent per stage, and event counts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Counters {
+    /// Steps taken.
+    pub steps: u64,
+    /// Neighbour-list rebuilds.
+    pub rebuilds: u64,
+    /// Kick and drift.
+    pub integrate: Duration,
+    /// Spatial sort and list rebuild.
+    pub neighbours: Duration,
+    /// Particle-particle contacts.
+    pub contacts: Duration,
+    /// Bonds.
+    pub bonds: Duration,
+    /// Particle-body contacts.
+    pub bodies: Duration,
+    /// Force gather and second kick.
+    pub gather: Duration,
+    /// Energy ledger.
+    pub ledger: Duration,
+}
+
+impl Counters {
+    /// Total time in all stages.
+    pub fn total(&self) -> Duration {
+        self.integrate + self.neighbours + self.contacts + self.bonds + self.bodies + self.gather + self.ledger
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct PairOut {
+    f: V3,
+    ti: V3,
+    tj: V3,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct PairLedger {
+    damp: V3,
+    ts: V3,
+    roll: V3,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct BodyOut {
+    point: V3,
+    n: V3,
+    f_b: V3,
+    t_p: V3,
+    roll_a: V3,
+    damp: V3,
+    ts: V3,
+}
+
+/// Sums a stage reports, reduced in chunk order.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    u_n: f64,
+    u_t: f64,
+    u_r: f64,
+    u_b: f64,
+    released: f64,
+    broke: u64,
+}
+
+impl Sums {
+    fn add(mut self, o: Sums) -> Sums {
+        self.u_n += o.u_n;
+        self.u_t += o.u_t;
+        self.u_r += o.u_r;
+        self.u_b += o.u_b;
+        self.released += o.released;
+        self.broke += o.broke;
+        self
+    }
+}
+
+/// Scratch memory of the step and its counters; holds no state that outlives a step.
+#[derive(Default)]
+pub struct Pipeline {
+    pair: Vec<PairOut>,
+    pair_ledger: Vec<PairLedger>,
+    bond_out: Vec<BondOutput>,
+    body_out: Vec<BodyOut>,
+    pb_force: Vec<V3>,
+    pb_torque: Vec<V3>,
+    /// Stage timings.
+    pub counters: Counters,
+}
+
+/// Splits `v` into consecutive pieces ending at each of `ends`.
+fn split_at_ends<'a, T>(mut v: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(ends.len());
+    let mut at = 0;
+    for &e in ends {
+        let (a, b) = v.split_at_mut(e - at);
+        out.push(a);
+        v = b;
+        at = e;
+    }
+    out
+}
+
+/// The sets a step works on, borrowed together.
+pub struct Sets<'a> {
+    /// Particles.
+    pub particles: &'a mut ParticleSet,
+    /// Bonds.
+    pub bonds: &'a mut BondSet,
+    /// Bodies.
+    pub bodies: &'a mut BodySet,
+    /// Contacts.
+    pub contacts: &'a mut ContactSet,
+    /// Materials.
+    pub materials: &'a MaterialTable,
+    /// Ledger.
+    pub ledger: &'a mut EnergyLedger,
+}
+
+impl Pipeline {
+    /// Evaluates forces at the current state without advancing any history, and starts the
+    /// ledger. Called once before the first step so the first kick has the right forces.
+    pub fn prime(&mut self, s: &mut Sets, st: &StepSettings) {
+        if s.contacts.stale || s.contacts.list.needs_rebuild(s.particles) {
+            self.rebuild(s);
+        }
+        let sums = self.forces(s, st, 0.0);
+        self.gather(s, st, 0.0);
+        let l = &mut *s.ledger;
+        l.elastic_normal = sums.u_n;
+        l.elastic_tangential = sums.u_t;
+        l.elastic_rolling = sums.u_r;
+        l.elastic_bond = sums.u_b;
+        l.u_tangential0 = sums.u_t;
+        l.u_rolling0 = sums.u_r;
+        let (ke, pe) = kinetic_potential(s.particles, s.bodies, st.gravity);
+        l.kinetic = ke;
+        l.potential = pe;
+        l.initial = l.mechanical();
+    }
+
+    /// Advances the sets by one step of `st.dt`.
+    pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
+        let dt = st.dt;
+        let t0 = Instant::now();
+        kick_drift(s.particles, dt);
+        for b in &mut s.bodies.bodies {
+            b.kick(st.gravity, 0.5 * dt);
+            b.drift(dt);
+        }
+        let t1 = Instant::now();
+        self.counters.integrate += t1 - t0;
+        if s.contacts.stale || s.contacts.list.needs_rebuild(s.particles) {
+            self.rebuild(s);
+        }
+        self.counters.neighbours += t1.elapsed();
+        let sums = self.forces(s, st, dt);
+        self.gather(s, st, dt);
+        let t2 = Instant::now();
+        let l = &mut *s.ledger;
+        l.elastic_normal = sums.u_n;
+        l.elastic_tangential = sums.u_t;
+        l.elastic_rolling = sums.u_r;
+        l.elastic_bond = sums.u_b;
+        l.bond_breakage += sums.released;
+        if sums.broke > 0 {
+            s.bonds.broken += sums.broke;
+            s.bonds.rebuild_rows(s.particles.len());
+            s.contacts.stale = true;
+        }
+        if st.ledger {
+            self.ledger(s, st);
+        }
+        self.counters.ledger += t2.elapsed();
+        self.counters.steps += 1;
+    }
+
+    fn rebuild(&mut self, s: &mut Sets) {
+        let ps = &mut *s.particles;
+        let old = s.contacts.list.histories_by_id(&ps.id);
+        let skin = s.contacts.list.skin;
+        let perm = spatial_order(ps, 2.0 * ps.max_radius() + skin);
+        ps.permute(&perm);
+        let mut new_of_old = vec![0u32; perm.len()];
+        for (new, &old) in perm.iter().enumerate() {
+            new_of_old[old as usize] = new as u32;
+        }
+        s.bonds.remap(&new_of_old);
+        for c in &mut s.contacts.body {
+            c.p = new_of_old[c.p as usize];
+        }
+        s.contacts.body.sort_unstable_by_key(|c| (c.p, c.body, c.feature));
+        let bonded = s.bonds.bonded_ids(ps);
+        s.contacts.list.rebuild(ps, &old, &bonded);
+        s.contacts.stale = false;
+        self.counters.rebuilds += 1;
+    }
+
+    /// Computes pair, bond and body forces into scratch; advances histories by `dt`.
+    fn forces(&mut self, s: &mut Sets, _st: &StepSettings, dt: f64) -> Sums {
+        let t0 = Instant::now();
+        let n = s.particles.len();
+        let nchunks = n.div_ceil(CHUNK);
+        let list = &mut s.contacts.list;
+        let ne = list.j.len();
+        self.pair.resize(ne, PairOut::default());
+        self.pair_ledger.resize(ne, PairLedger::default());
+        let ends: Vec<usize> = (0..nchunks)
+            .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
+            .collect();
+        let ps = &*s.particles;
+        let mats = s.materials;
+        let start = &list.start;
+        let jlist = &list.j;
+        let hist_chunks = split_at_ends(&mut list.hist, &ends);
+        let pair_chunks = split_at_ends(&mut self.pair, &ends);
+        let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
+        let contact_sums: Sums = hist_chunks
+            .into_par_iter()
+            .zip(pair_chunks)
+            .zip(led_chunks)
+            .enumerate()
+            .map(|(c, ((hist, out), led))| {
+                let mut sums = Sums::default();
+                let lo = c * CHUNK;
+                let hi = ((c + 1) * CHUNK).min(n);
+                let base = start[lo] as usize;
+                for i in lo..hi {
+                    let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                    let (mi, ii, mat_i) = (ps.mass[i], ps.inertia[i], ps.material[i]);
+                    for e in start[i] as usize..start[i + 1] as usize {
+                        let k = e - base;
+                        let j = jlist[e] as usize;
+                        let d = sub(ps.pos[j], xi);
+                        let rj = ps.radius[j];
+                        let dist2 = norm2(d);
+                        let reach = ri + rj;
+                        if dist2 >= reach * reach {
+                            hist[k] = ContactHistory::default();
+                            out[k] = PairOut::default();
+                            led[k] = PairLedger::default();
+                            continue;
+                        }
+                        let dist = dist2.sqrt();
+                        let nrm = scale(d, 1.0 / dist);
+                        let li = dist * ri / reach;
+                        let lj = dist - li;
+                        let (vj, wj, mj, ij) = (ps.vel[j], ps.omega[j], ps.mass[j], ps.inertia[j]);
+                        let vci = add(vi, cross(wi, scale(nrm, li)));
+                        let vcj = add(vj, cross(wj, scale(nrm, -lj)));
+                        let kin = ContactKinematics {
+                            n: nrm,
+                            delta: reach - dist,
+                            r_eff: ri * rj / reach,
+                            m_eff: mi * mj / (mi + mj),
+                            i_eff: 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj)),
+                            v_rel: sub(vcj, vci),
+                            w_rel: sub(wi, wj),
+                        };
+                        let p = mats.pair(mat_i, ps.material[j]);
+                        let o = hertz_mindlin(p, &kin, &mut hist[k], dt);
+                        let ti = add(cross(scale(nrm, -li), o.force_b), o.roll_a);
+                        let tj = sub(cross(scale(nrm, -lj), o.force_b), o.roll_a);
+                        out[k] = PairOut { f: o.force_b, ti, tj };
+                        led[k] = PairLedger {
+                            damp: o.f_damp,
+                            ts: o.f_spring_t,
+                            roll: o.roll_a,
+                        };
+                        sums.u_n += o.u_normal;
+                        sums.u_t += o.u_tangential;
+                        sums.u_r += o.u_rolling;
+                    }
+                }
+                sums
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold(Sums::default(), Sums::add);
+        let t1 = Instant::now();
+        self.counters.contacts += t1 - t0;
+
+        // Bonds.
+        let nb = s.bonds.bonds.len();
+        self.bond_out.resize(nb, BondOutput::default());
+        let bond_sums: Sums = s
+            .bonds
+            .bonds
+            .par_chunks_mut(BOND_CHUNK)
+            .zip(self.bond_out.par_chunks_mut(BOND_CHUNK))
+            .map(|(bonds, outs)| {
+                let mut sums = Sums::default();
+                for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
+                    if !b.intact {
+                        *o = BondOutput::default();
+                        continue;
+                    }
+                    let (i, j) = (b.i as usize, b.j as usize);
+                    *o = bond_forces(
+                        b,
+                        ps.pos[i],
+                        ps.pos[j],
+                        ps.vel[i],
+                        ps.vel[j],
+                        ps.omega[i],
+                        ps.omega[j],
+                        ps.radius[i],
+                        ps.radius[j],
+                        dt,
+                    );
+                    sums.u_b += o.energy;
+                    sums.released += o.released;
+                    sums.broke += o.broke as u64;
+                }
+                sums
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold(Sums::default(), Sums::add);
+        let t2 = Instant::now();
+        self.counters.bonds += t2 - t1;
+
+        // Particle-body contacts.
+        self.pb_force.resize(n, [0.0; 3]);
+        self.pb_torque.resize(n, [0.0; 3]);
+        let mut body_sums = Sums::default();
+        if !s.bodies.is_empty() {
+            let bodies = &*s.bodies;
+            let old = &s.contacts.body;
+            let results: Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)> = self
+                .pb_force
+                .par_chunks_mut(CHUNK)
+                .zip(self.pb_torque.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(c, (pf, pt))| {
+                    let mut contacts = Vec::new();
+                    let mut outs = Vec::new();
+                    let mut sums = Sums::default();
+                    let mut hits: Vec<MeshHit> = Vec::new();
+                    let mut pts: Vec<SurfacePoint> = Vec::new();
+                    let lo = c * CHUNK;
+                    // Old contacts of this chunk start here (the list is sorted by particle).
+                    let mut oi = old.partition_point(|o| (o.p as usize) < lo);
+                    for (k, (f, t)) in pf.iter_mut().zip(pt.iter_mut()).enumerate() {
+                        let i = lo + k;
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
+                        let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                        let (m, inertia) = (ps.mass[i], ps.inertia[i]);
+                        let old_end = oi + old[oi..].partition_point(|o| o.p as usize == i);
+                        let mine = &old[oi..old_end];
+                        oi = old_end;
+                        for (bi, b) in bodies.bodies.iter().enumerate() {
+                            pts.clear();
+                            b.shape.sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                            for sp in &pts {
+                                let arm = sub(sp.point, x);
+                                let vb = b.point_velocity(sp.point);
+                                let vp = add(v, cross(w, arm));
+                                let mb = b.mass();
+                                let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
+                                let kin = ContactKinematics {
+                                    n: sp.n,
+                                    delta: sp.delta,
+                                    r_eff: r,
+                                    m_eff,
+                                    i_eff: inertia + m * r * r,
+                                    v_rel: sub(vb, vp),
+                                    w_rel: sub(w, b.omega),
+                                };
+                                let key = (bi as u16, sp.feature);
+                                let mut h = mine
+                                    .iter()
+                                    .find(|o| (o.body, o.feature) == key)
+                                    .map(|o| o.hist)
+                                    .unwrap_or_default();
+                                let p = mats.pair(ps.material[i], b.material);
+                                let o = hertz_mindlin(p, &kin, &mut h, dt);
+                                let fp = scale(o.force_b, -1.0);
+                                let tp = add(cross(arm, fp), o.roll_a);
+                                add_assign(f, fp);
+                                add_assign(t, tp);
+                                let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
+                                contacts.push(BodyContact {
+                                    p: i as u32,
+                                    body: bi as u16,
+                                    feature: sp.feature,
+                                    hist: h,
+                                });
+                                outs.push(BodyOut {
+                                    point: sp.point,
+                                    n: sp.n,
+                                    f_b: o.force_b,
+                                    t_p: tb,
+                                    roll_a: o.roll_a,
+                                    damp: o.f_damp,
+                                    ts: o.f_spring_t,
+                                });
+                                sums.u_n += o.u_normal;
+                                sums.u_t += o.u_tangential;
+                                sums.u_r += o.u_rolling;
+                            }
+                        }
+                    }
+                    (contacts, outs, sums)
+                })
+                .collect();
+            let mut list = Vec::new();
+            self.body_out.clear();
+            for (c, o, su) in results {
+                list.extend(c);
+                self.body_out.extend(o);
+                body_sums = body_sums.add(su);
+            }
+            s.contacts.body = list;
+            // Body loads, summed in contact order.
+            for b in &mut s.bodies.bodies {
+                b.force = [0.0; 3];
+                b.torque = [0.0; 3];
+            }
+            for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
+                let b = &mut s.bodies.bodies[c.body as usize];
+                add_assign(&mut b.force, o.f_b);
+                add_assign(&mut b.torque, o.t_p);
+            }
+            for b in &mut s.bodies.bodies {
+                b.impulse = add(b.impulse, scale(b.force, dt));
+                b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
+            }
+        } else {
+            self.pb_force.iter_mut().for_each(|f| *f = [0.0; 3]);
+            self.pb_torque.iter_mut().for_each(|f| *f = [0.0; 3]);
+        }
+        self.counters.bodies += t2.elapsed();
+        contact_sums.add(bond_sums).add(body_sums)
+    }
+
+    /// Sums every particle's force in a fixed order and applies the second half-kick.
+    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64) {
+        let t0 = Instant::now();
+        let list = &s.contacts.list;
+        let bonds = &*s.bonds;
+        let pair = &self.pair;
+        let bout = &self.bond_out;
+        let pbf = &self.pb_force;
+        let pbt = &self.pb_torque;
+        let g = st.gravity;
+        let c = st.global_damping;
+        let ps = &mut *s.particles;
+        let has_bonds = !bonds.bonds.is_empty() && bonds.rows_valid(ps.len());
+        let half = 0.5 * dt;
+        ps.force
+            .par_chunks_mut(CHUNK)
+            .zip(ps.torque.par_chunks_mut(CHUNK))
+            .zip(ps.vel.par_chunks_mut(CHUNK))
+            .zip(ps.omega.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, (((fs, ts), vs), ws))| {
+                let lo = ci * CHUNK;
+                for k in 0..fs.len() {
+                    let i = lo + k;
+                    let mut f = pbf[i];
+                    let mut t = pbt[i];
+                    for e in list.start[i] as usize..list.start[i + 1] as usize {
+                        sub_assign(&mut f, pair[e].f);
+                        add_assign(&mut t, pair[e].ti);
+                    }
+                    for &e in &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize] {
+                        add_assign(&mut f, pair[e as usize].f);
+                        add_assign(&mut t, pair[e as usize].tj);
+                    }
+                    if has_bonds {
+                        for &(b, is_j) in &bonds.row[bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize] {
+                            let o = &bout[b as usize];
+                            if is_j {
+                                add_assign(&mut f, o.f_j);
+                                add_assign(&mut t, o.t_j);
+                            } else {
+                                sub_assign(&mut f, o.f_j);
+                                add_assign(&mut t, o.t_i);
+                            }
+                        }
+                    }
+                    let m = ps.mass[i];
+                    f = add(f, add(scale(g, m), ps.ext_force[i]));
+                    if ps.flags[i] & FIXED != 0 {
+                        fs[k] = f;
+                        ts[k] = t;
+                        continue;
+                    }
+                    if c > 0.0 {
+                        f = sub(f, scale(vs[k], c * m));
+                        t = sub(t, scale(ws[k], c * ps.inertia[i]));
+                    }
+                    fs[k] = f;
+                    ts[k] = t;
+                    vs[k] = add(vs[k], scale(f, half / m));
+                    ws[k] = add(ws[k], scale(t, half / ps.inertia[i]));
+                }
+            });
+        for b in &mut s.bodies.bodies {
+            b.kick(st.gravity, half);
+        }
+        self.counters.gather += t0.elapsed();
+    }
+
+    /// Books the step's work and dissipation with the end-of-step velocities.
+    fn ledger(&mut self, s: &mut Sets, st: &StepSettings) {
+        let dt = st.dt;
+        let ps = &*s.particles;
+        let list = &s.contacts.list;
+        let n = ps.len();
+        let led = &self.pair_ledger;
+        let c = st.global_damping;
+        let g = st.gravity;
+        // (damping work, tangential work, rolling work, global damping, boundary work, external work)
+        let parts: Vec<[f64; 6]> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|ci| {
+                let mut acc = [0.0; 6];
+                for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                    let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                    for e in list.start[i] as usize..list.start[i + 1] as usize {
+                        let l = &led[e];
+                        if l.ts == [0.0; 3] && l.damp == [0.0; 3] && l.roll == [0.0; 3] {
+                            continue;
+                        }
+                        let j = list.j[e] as usize;
+                        let d = sub(ps.pos[j], xi);
+                        let dist = norm(d);
+                        let nrm = scale(d, 1.0 / dist);
+                        let rj = ps.radius[j];
+                        let li = dist * ri / (ri + rj);
+                        let lj = dist - li;
+                        let vci = add(vi, cross(wi, scale(nrm, li)));
+                        let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+                        let v = sub(vcj, vci);
+                        acc[0] += dot(l.damp, v) * dt;
+                        acc[1] += dot(l.ts, v) * dt;
+                        acc[2] += dot(l.roll, sub(wi, ps.omega[j])) * dt;
+                    }
+                    let m = ps.mass[i];
+                    let f = ps.force[i];
+                    if ps.flags[i] & FIXED != 0 {
+                        // A fixed particle is a boundary: the work of the interaction
+                        // forces it feels is done on the rest of the system.
+                        let fi = sub(sub(f, scale(g, m)), ps.ext_force[i]);
+                        acc[4] -= (dot(fi, vi) + dot(ps.torque[i], wi)) * dt;
+                        continue;
+                    }
+                    if c > 0.0 {
+                        let vh = sub(vi, scale(f, 0.5 * dt / m));
+                        let wh = sub(wi, scale(ps.torque[i], 0.5 * dt / ps.inertia[i]));
+                        acc[3] += c * (m * dot(vh, vi) + ps.inertia[i] * dot(wh, wi)) * dt;
+                    }
+                    acc[5] += dot(ps.ext_force[i], vi) * dt;
+                }
+                acc
+            })
+            .collect();
+        let mut acc = [0.0; 6];
+        for p in parts {
+            for k in 0..6 {
+                acc[k] += p[k];
+            }
+        }
+        // Body contacts: the same books, and the work kinematic bodies do.
+        for (bc, o) in s.contacts.body.iter().zip(&self.body_out) {
+            let i = bc.p as usize;
+            let b = &s.bodies.bodies[bc.body as usize];
+            let arm = sub(o.point, ps.pos[i]);
+            let vb = b.point_velocity(o.point);
+            let vp = add(ps.vel[i], cross(ps.omega[i], arm));
+            let v = sub(vb, vp);
+            acc[0] += dot(o.damp, v) * dt;
+            acc[1] += dot(o.ts, v) * dt;
+            acc[2] += dot(o.roll_a, sub(ps.omega[i], b.omega)) * dt;
+            if matches!(b.motion, Motion::Kinematic) {
+                let _ = o.n;
+                acc[4] -= (dot(o.f_b, vb) - dot(o.roll_a, b.omega)) * dt;
+            }
+        }
+        for b in &s.bodies.bodies {
+            if matches!(b.motion, Motion::Dynamic { .. }) {
+                acc[5] += dot(b.ext_force, b.vel) * dt;
+            }
+        }
+        let l = &mut *s.ledger;
+        l.damping -= acc[0];
+        l.work_tangential += acc[1];
+        l.work_rolling += acc[2];
+        l.global_damping += acc[3];
+        l.work_bodies += acc[4];
+        l.work_external += acc[5];
+        let (ke, pe) = kinetic_potential(ps, s.bodies, g);
+        l.kinetic = ke;
+        l.potential = pe;
+        l.settle_derived();
+    }
+}
+
+/// First half-kick and drift of every particle (fixed ones drift with their set velocity).
+fn kick_drift(ps: &mut ParticleSet, dt: f64) {
+    let half = 0.5 * dt;
+    let (force, torque, mass, inertia, flags) = (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.flags);
+    ps.pos
+        .par_chunks_mut(CHUNK)
+        .zip(ps.vel.par_chunks_mut(CHUNK))
+        .zip(ps.omega.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ci, ((xs, vs), ws))| {
+            let lo = ci * CHUNK;
+            for k in 0..xs.len() {
+                let i = lo + k;
+                if flags[i] & FIXED == 0 {
+                    vs[k] = add(vs[k], scale(force[i], half / mass[i]));
+                    ws[k] = add(ws[k], scale(torque[i], half / inertia[i]));
+                }
+                xs[k] = add(xs[k], scale(vs[k], dt));
+            }
+        });
+}
+
+/// Kinetic and gravitational potential energy of free particles and dynamic bodies.
+fn kinetic_potential(ps: &ParticleSet, bodies: &BodySet, g: V3) -> (f64, f64) {
+    let n = ps.len();
+    let parts: Vec<(f64, f64)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|ci| {
+            let (mut ke, mut pe) = (0.0, 0.0);
+            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                if ps.flags[i] & FIXED != 0 {
+                    continue;
+                }
+                let m = ps.mass[i];
+                ke += 0.5 * (m * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i]));
+                pe -= m * dot(g, ps.pos[i]);
+            }
+            (ke, pe)
+        })
+        .collect();
+    let (mut ke, mut pe) = parts.into_iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    for b in &bodies.bodies {
+        if let Motion::Dynamic { mass, .. } = b.motion {
+            ke += b.kinetic_energy();
+            pe -= mass * dot(g, b.pos);
+        }
+    }
+    (ke, pe)
+}

@@ -1,0 +1,94 @@
+//! Small `[f64; 3]` helpers for the hot loops, where nalgebra's generality costs more than it gives.
+
+/// A 3-vector as plain data, the layout the particle arrays use.
+pub type V3 = [f64; 3];
+
+/// a + b
+#[inline(always)]
+pub fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+/// a - b
+#[inline(always)]
+pub fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+/// a s
+#[inline(always)]
+pub fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+/// a . b
+#[inline(always)]
+pub fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+/// a x b
+#[inline(always)]
+pub fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+/// |a|^2
+#[inline(always)]
+pub fn norm2(a: V3) -> f64 {
+    dot(a, a)
+}
+/// |a|
+#[inline(always)]
+pub fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+/// a += b
+#[inline(always)]
+pub fn add_assign(a: &mut V3, b: V3) {
+    a[0] += b[0];
+    a[1] += b[1];
+    a[2] += b[2];
+}
+/// a -= b
+#[inline(always)]
+pub fn sub_assign(a: &mut V3, b: V3) {
+    a[0] -= b[0];
+    a[1] -= b[1];
+    a[2] -= b[2];
+}
+/// Removes the component along the unit vector `n` and restores the original length,
+/// the usual way to carry a tangential history into a rotated contact plane.
+#[inline(always)]
+pub fn project_keep_length(a: V3, n: V3) -> V3 {
+    let old = norm2(a);
+    if old == 0.0 {
+        return a;
+    }
+    let p = sub(a, scale(n, dot(a, n)));
+    let new = norm2(p);
+    if new > 0.0 {
+        scale(p, (old / new).sqrt())
+    } else {
+        [0.0; 3]
+    }
+}
+/// Rotates `a` about the unit axis `n` by `angle` radians (Rodrigues).
+#[inline(always)]
+pub fn rotate_about(a: V3, n: V3, angle: f64) -> V3 {
+    if angle == 0.0 {
+        return a;
+    }
+    let (s, c) = angle.sin_cos();
+    let k = cross(n, a);
+    let d = dot(n, a) * (1.0 - c);
+    [
+        a[0] * c + k[0] * s + n[0] * d,
+        a[1] * c + k[1] * s + n[1] * d,
+        a[2] * c + k[2] * s + n[2] * d,
+    ]
+}
+/// True when every component is finite.
+#[inline(always)]
+pub fn finite(a: V3) -> bool {
+    a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
+}

@@ -1,0 +1,338 @@
+//! One simulation: the engine's sets, the clock and a thread pool; `step`, save and restore.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::body::BodySet;
+use crate::engine::bond::BondSet;
+use crate::engine::ledger::EnergyLedger;
+use crate::engine::material::MaterialTable;
+use crate::engine::neighbor::NeighborList;
+use crate::engine::particles::ParticleSet;
+use crate::engine::pipeline::{ContactSet, Counters, Pipeline, Sets, StepSettings};
+use crate::engine::timestep::{StepLimits, DEFAULT_SAFETY};
+use crate::engine::vec3::V3;
+use crate::engine::EngineError;
+
+/// Magic and version that open every saved world.
+const SNAPSHOT_MAGIC: &[u8; 8] = b"TDWORLD\0";
+const SNAPSHOT_VERSION: u32 = 1;
+
+/// Settings a world is built with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldSettings {
+    /// Gravity, m/s2 (lunar by default).
+    pub gravity: V3,
+    /// Time step override, s; `None` picks `safety` times the stability limit.
+    pub dt: Option<f64>,
+    /// Safety factor on the stability limit.
+    pub safety: f64,
+    /// Largest impact speed the Hertz limit must resolve, m/s.
+    pub max_impact_speed: f64,
+    /// Verlet skin, m; `None` uses 0.4 of the smallest radius... see [`World::new`].
+    pub skin: Option<f64>,
+    /// Background viscous damping rate, 1/s (quasi-static tests).
+    pub global_damping: f64,
+    /// Keep the energy ledger.
+    pub ledger: bool,
+}
+
+impl Default for WorldSettings {
+    fn default() -> Self {
+        Self {
+            gravity: [0.0, 0.0, -1.62],
+            dt: None,
+            safety: DEFAULT_SAFETY,
+            max_impact_speed: 10.0,
+            skin: None,
+            global_damping: 0.0,
+            ledger: true,
+        }
+    }
+}
+
+/// The saved part of a world: everything that determines its future.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct State {
+    settings: WorldSettings,
+    materials: MaterialTable,
+    particles: ParticleSet,
+    bonds: BondSet,
+    bodies: BodySet,
+    contacts: ContactSet,
+    ledger: EnergyLedger,
+    dt: f64,
+    time: f64,
+    steps: u64,
+    primed: bool,
+}
+
+/// A simulation. Build it from sets, then call [`World::step`].
+pub struct World {
+    st: State,
+    pipeline: Pipeline,
+    pool: Option<Arc<rayon::ThreadPool>>,
+    warning: Option<String>,
+    limits: StepLimits,
+}
+
+impl World {
+    /// Builds a world and chooses its time step. The skin defaults to 0.5 of the smallest
+    /// particle radius.
+    pub fn new(
+        materials: MaterialTable,
+        particles: ParticleSet,
+        bonds: BondSet,
+        bodies: BodySet,
+        settings: WorldSettings,
+    ) -> Result<Self, EngineError> {
+        particles.validate()?;
+        if particles.material.iter().any(|&m| m as usize >= materials.len())
+            || bodies.bodies.iter().any(|b| b.material as usize >= materials.len())
+        {
+            return Err(EngineError::InvalidParameter(
+                "a particle or body names an unknown material".into(),
+            ));
+        }
+        if !crate::engine::vec3::finite(settings.gravity) {
+            return Err(EngineError::NonFinite("gravity".into()));
+        }
+        if !(settings.global_damping.is_finite() && settings.global_damping >= 0.0) {
+            return Err(EngineError::InvalidParameter("global_damping must be >= 0".into()));
+        }
+        let limits = StepLimits::compute(&particles, &materials, &bonds, settings.max_impact_speed);
+        let (dt, warning) = limits.choose(settings.safety, settings.dt)?;
+        if let Some(w) = &warning {
+            log::warn!("{w}");
+        }
+        let rmin = particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let skin = settings.skin.unwrap_or(if rmin.is_finite() { 0.5 * rmin } else { 1e-3 });
+        if !(skin.is_finite() && skin > 0.0) {
+            return Err(EngineError::InvalidParameter(format!("skin must be positive, got {skin}")));
+        }
+        let mut bonds = bonds;
+        bonds.rebuild_rows(particles.len());
+        let mut bodies = bodies;
+        for b in &mut bodies.bodies {
+            b.refresh_frame();
+        }
+        let contacts = ContactSet {
+            list: NeighborList::new(skin),
+            body: Vec::new(),
+            stale: true,
+        };
+        Ok(Self {
+            st: State {
+                settings,
+                materials,
+                particles,
+                bonds,
+                bodies,
+                contacts,
+                ledger: EnergyLedger::default(),
+                dt,
+                time: 0.0,
+                steps: 0,
+                primed: false,
+            },
+            pipeline: Pipeline::default(),
+            pool: None,
+            warning,
+            limits,
+        })
+    }
+
+    /// Runs the world's parallel loops on `pool` (the caller owns it; one per FMU instance).
+    pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
+    }
+
+    /// A pool of `threads` workers (0: all cores).
+    pub fn make_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, EngineError> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("touchdown-{i}"))
+            .build()
+            .map(Arc::new)
+            .map_err(|e| EngineError::InvalidParameter(format!("thread pool: {e}")))
+    }
+
+    fn settings(&self) -> StepSettings {
+        StepSettings {
+            dt: self.st.dt,
+            gravity: self.st.settings.gravity,
+            global_damping: self.st.settings.global_damping,
+            ledger: self.st.settings.ledger,
+        }
+    }
+
+    fn with_pool<R: Send>(pool: &Option<Arc<rayon::ThreadPool>>, f: impl FnOnce() -> R + Send) -> R {
+        match pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Advances `n` steps.
+    pub fn step_n(&mut self, n: u64) {
+        let settings = self.settings();
+        let pool = self.pool.clone();
+        let st = &mut self.st;
+        let pipeline = &mut self.pipeline;
+        Self::with_pool(&pool, move || {
+            let mut sets = Sets {
+                particles: &mut st.particles,
+                bonds: &mut st.bonds,
+                bodies: &mut st.bodies,
+                contacts: &mut st.contacts,
+                materials: &st.materials,
+                ledger: &mut st.ledger,
+            };
+            if !st.primed {
+                pipeline.prime(&mut sets, &settings);
+                st.primed = true;
+            }
+            for _ in 0..n {
+                pipeline.step(&mut sets, &settings);
+                st.steps += 1;
+                st.time = st.steps as f64 * settings.dt;
+            }
+        });
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) {
+        self.step_n(1);
+    }
+
+    /// Evaluates the forces and starts the ledger without stepping (done by the first step
+    /// otherwise). Call after changing the state from outside to refresh the forces.
+    pub fn prime(&mut self) {
+        self.step_n(0);
+    }
+
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.st.dt
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.st.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.st.steps
+    }
+    /// The stability limits this world's step was chosen from.
+    pub fn limits(&self) -> StepLimits {
+        self.limits
+    }
+    /// The warning raised when the step was chosen, if any.
+    pub fn warning(&self) -> Option<&str> {
+        self.warning.as_deref()
+    }
+    /// Particles.
+    pub fn particles(&self) -> &ParticleSet {
+        &self.st.particles
+    }
+    /// Particles, for changes from outside (loads, prescribed motion).
+    pub fn particles_mut(&mut self) -> &mut ParticleSet {
+        &mut self.st.particles
+    }
+    /// Bonds.
+    pub fn bonds(&self) -> &BondSet {
+        &self.st.bonds
+    }
+    /// Bodies.
+    pub fn bodies(&self) -> &BodySet {
+        &self.st.bodies
+    }
+    /// Bodies, for setting kinematic poses and twists.
+    pub fn bodies_mut(&mut self) -> &mut BodySet {
+        &mut self.st.bodies
+    }
+    /// Materials.
+    pub fn materials(&self) -> &MaterialTable {
+        &self.st.materials
+    }
+    /// Energy ledger.
+    pub fn ledger(&self) -> &EnergyLedger {
+        &self.st.ledger
+    }
+    /// Contacts (pair list and body contacts).
+    pub fn contacts(&self) -> &ContactSet {
+        &self.st.contacts
+    }
+    /// Stage timings since the world was made.
+    pub fn counters(&self) -> Counters {
+        self.pipeline.counters
+    }
+    /// Settings.
+    pub fn world_settings(&self) -> &WorldSettings {
+        &self.st.settings
+    }
+
+    /// Number of touching particle pairs now.
+    pub fn touching_pairs(&self) -> usize {
+        let ps = &self.st.particles;
+        let l = &self.st.contacts.list;
+        let mut n = 0;
+        for i in 0..ps.len().min(l.start.len().saturating_sub(1)) {
+            for e in l.start[i] as usize..l.start[i + 1] as usize {
+                let j = l.j[e] as usize;
+                let d = crate::engine::vec3::sub(ps.pos[j], ps.pos[i]);
+                let r = ps.radius[i] + ps.radius[j];
+                if crate::engine::vec3::norm2(d) < r * r {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    /// Saves the complete state: a restored world continues bit-identically.
+    /// Layout: magic, version (u32 LE), CRC-32 of the payload (u32 LE), postcard payload.
+    pub fn save(&self) -> Vec<u8> {
+        let payload = postcard::to_allocvec(&self.st).expect("world state serializes");
+        let mut out = Vec::with_capacity(payload.len() + 16);
+        out.extend_from_slice(SNAPSHOT_MAGIC);
+        out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+        out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out
+    }
+
+    /// Restores a world saved by [`World::save`], refusing a damaged or foreign one.
+    pub fn restore(bytes: &[u8]) -> Result<Self, EngineError> {
+        if bytes.len() < 16 || &bytes[..8] != SNAPSHOT_MAGIC {
+            return Err(EngineError::Corrupt("not a Touchdown world snapshot".into()));
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+        if version != SNAPSHOT_VERSION {
+            return Err(EngineError::Corrupt(format!(
+                "snapshot version {version}, this build reads {SNAPSHOT_VERSION}"
+            )));
+        }
+        let crc = u32::from_le_bytes(bytes[12..16].try_into().unwrap());
+        let payload = &bytes[16..];
+        if crc32fast::hash(payload) != crc {
+            return Err(EngineError::Corrupt("snapshot checksum mismatch".into()));
+        }
+        let mut st: State = postcard::from_bytes(payload)
+            .map_err(|e| EngineError::Corrupt(format!("snapshot payload: {e}")))?;
+        st.particles.validate()?;
+        st.bonds.rebuild_rows(st.particles.len());
+        for b in &mut st.bodies.bodies {
+            b.refresh_frame();
+        }
+        let limits = StepLimits::compute(&st.particles, &st.materials, &st.bonds, st.settings.max_impact_speed);
+        Ok(Self {
+            st,
+            pipeline: Pipeline::default(),
+            pool: None,
+            warning: None,
+            limits,
+        })
+    }
+}
