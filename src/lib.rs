@@ -1,6 +1,8 @@
 //! Touchdown: a DEM contact model of a lunar lander's crushable honeycomb buffer landing on
 //! regolith, packaged as an FMI 2.0 co-simulation FMU.
 #![warn(missing_docs)]
+// Index loops over parallel arrays are the clearest form for the numeric kernels.
+#![allow(clippy::needless_range_loop)]
 
 pub mod engine;
 pub mod world;

@@ -88,8 +88,14 @@ impl World {
         settings: WorldSettings,
     ) -> Result<Self, EngineError> {
         particles.validate()?;
-        if particles.material.iter().any(|&m| m as usize >= materials.len())
-            || bodies.bodies.iter().any(|b| b.material as usize >= materials.len())
+        if particles
+            .material
+            .iter()
+            .any(|&m| m as usize >= materials.len())
+            || bodies
+                .bodies
+                .iter()
+                .any(|b| b.material as usize >= materials.len())
         {
             return Err(EngineError::InvalidParameter(
                 "a particle or body names an unknown material".into(),
@@ -99,17 +105,27 @@ impl World {
             return Err(EngineError::NonFinite("gravity".into()));
         }
         if !(settings.global_damping.is_finite() && settings.global_damping >= 0.0) {
-            return Err(EngineError::InvalidParameter("global_damping must be >= 0".into()));
+            return Err(EngineError::InvalidParameter(
+                "global_damping must be >= 0".into(),
+            ));
         }
         let limits = StepLimits::compute(&particles, &materials, &bonds, settings.max_impact_speed);
         let (dt, warning) = limits.choose(settings.safety, settings.dt)?;
         if let Some(w) = &warning {
             log::warn!("{w}");
         }
-        let rmin = particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-        let skin = settings.skin.unwrap_or(if rmin.is_finite() { 0.5 * rmin } else { 1e-3 });
+        let rmin = particles
+            .radius
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let skin = settings
+            .skin
+            .unwrap_or(if rmin.is_finite() { 0.5 * rmin } else { 1e-3 });
         if !(skin.is_finite() && skin > 0.0) {
-            return Err(EngineError::InvalidParameter(format!("skin must be positive, got {skin}")));
+            return Err(EngineError::InvalidParameter(format!(
+                "skin must be positive, got {skin}"
+            )));
         }
         let mut bonds = bonds;
         bonds.rebuild_rows(particles.len());
@@ -167,7 +183,10 @@ impl World {
         }
     }
 
-    fn with_pool<R: Send>(pool: &Option<Arc<rayon::ThreadPool>>, f: impl FnOnce() -> R + Send) -> R {
+    fn with_pool<R: Send>(
+        pool: &Option<Arc<rayon::ThreadPool>>,
+        f: impl FnOnce() -> R + Send,
+    ) -> R {
         match pool {
             Some(p) => p.install(f),
             None => f(),
@@ -306,7 +325,9 @@ impl World {
     /// Restores a world saved by [`World::save`], refusing a damaged or foreign one.
     pub fn restore(bytes: &[u8]) -> Result<Self, EngineError> {
         if bytes.len() < 16 || &bytes[..8] != SNAPSHOT_MAGIC {
-            return Err(EngineError::Corrupt("not a Touchdown world snapshot".into()));
+            return Err(EngineError::Corrupt(
+                "not a Touchdown world snapshot".into(),
+            ));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
         if version != SNAPSHOT_VERSION {
@@ -326,7 +347,12 @@ impl World {
         for b in &mut st.bodies.bodies {
             b.refresh_frame();
         }
-        let limits = StepLimits::compute(&st.particles, &st.materials, &st.bonds, st.settings.max_impact_speed);
+        let limits = StepLimits::compute(
+            &st.particles,
+            &st.materials,
+            &st.bonds,
+            st.settings.max_impact_speed,
+        );
         Ok(Self {
             st,
             pipeline: Pipeline::default(),

@@ -1,1 +1,3 @@
-fn main() { println!("packager: not yet"); }
+fn main() {
+    println!("packager: not yet");
+}

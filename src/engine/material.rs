@@ -170,7 +170,10 @@ impl MaterialTable {
                 ));
             }
         }
-        for (name, v) in [("friction", o.friction), ("rolling_friction", o.rolling_friction)] {
+        for (name, v) in [
+            ("friction", o.friction),
+            ("rolling_friction", o.rolling_friction),
+        ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(EngineError::InvalidParameter(format!(

@@ -64,7 +64,11 @@ pub fn spatial_order(ps: &ParticleSet, cell: f64) -> Vec<u32> {
 
 /// Finds every pair (i, j), i < j, whose surfaces are closer than `gap`; `i` lists come
 /// back sorted by j. Used by the list builder and by the bond builder.
-pub fn pairs_within(ps: &ParticleSet, gap: f64, exclude: &(dyn Fn(u32, u32) -> bool + Sync)) -> Vec<Vec<u32>> {
+pub fn pairs_within(
+    ps: &ParticleSet,
+    gap: f64,
+    exclude: &(dyn Fn(u32, u32) -> bool + Sync),
+) -> Vec<Vec<u32>> {
     let n = ps.len();
     if n == 0 {
         return Vec::new();

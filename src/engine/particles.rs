@@ -138,7 +138,9 @@ impl ParticleSet {
             self.flags.len(),
         ];
         if lens.iter().any(|&l| l != n) {
-            return Err(EngineError::Corrupt("particle arrays differ in length".into()));
+            return Err(EngineError::Corrupt(
+                "particle arrays differ in length".into(),
+            ));
         }
         for i in 0..n {
             if !super::vec3::finite(self.pos[i]) || !super::vec3::finite(self.vel[i]) {

@@ -87,7 +87,13 @@ pub struct Counters {
 impl Counters {
     /// Total time in all stages.
     pub fn total(&self) -> Duration {
-        self.integrate + self.neighbours + self.contacts + self.bonds + self.bodies + self.gather + self.ledger
+        self.integrate
+            + self.neighbours
+            + self.contacts
+            + self.bonds
+            + self.bodies
+            + self.gather
+            + self.ledger
     }
 }
 
@@ -253,7 +259,9 @@ impl Pipeline {
         for c in &mut s.contacts.body {
             c.p = new_of_old[c.p as usize];
         }
-        s.contacts.body.sort_unstable_by_key(|c| (c.p, c.body, c.feature));
+        s.contacts
+            .body
+            .sort_unstable_by_key(|c| (c.p, c.body, c.feature));
         let bonded = s.bonds.bonded_ids(ps);
         s.contacts.list.rebuild(ps, &old, &bonded);
         s.contacts.stale = false;
@@ -325,7 +333,11 @@ impl Pipeline {
                         let o = hertz_mindlin(p, &kin, &mut hist[k], dt);
                         let ti = add(cross(scale(nrm, -li), o.force_b), o.roll_a);
                         let tj = sub(cross(scale(nrm, -lj), o.force_b), o.roll_a);
-                        out[k] = PairOut { f: o.force_b, ti, tj };
+                        out[k] = PairOut {
+                            f: o.force_b,
+                            ti,
+                            tj,
+                        };
                         led[k] = PairLedger {
                             damp: o.f_damp,
                             ts: o.f_spring_t,
@@ -416,7 +428,8 @@ impl Pipeline {
                         oi = old_end;
                         for (bi, b) in bodies.bodies.iter().enumerate() {
                             pts.clear();
-                            b.shape.sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                            b.shape
+                                .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
                             for sp in &pts {
                                 let arm = sub(sp.point, x);
                                 let vb = b.point_velocity(sp.point);
@@ -529,12 +542,15 @@ impl Pipeline {
                         sub_assign(&mut f, pair[e].f);
                         add_assign(&mut t, pair[e].ti);
                     }
-                    for &e in &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize] {
+                    for &e in &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize]
+                    {
                         add_assign(&mut f, pair[e as usize].f);
                         add_assign(&mut t, pair[e as usize].tj);
                     }
                     if has_bonds {
-                        for &(b, is_j) in &bonds.row[bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize] {
+                        for &(b, is_j) in
+                            &bonds.row[bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
+                        {
                             let o = &bout[b as usize];
                             if is_j {
                                 add_assign(&mut f, o.f_j);
@@ -666,7 +682,8 @@ impl Pipeline {
 /// First half-kick and drift of every particle (fixed ones drift with their set velocity).
 fn kick_drift(ps: &mut ParticleSet, dt: f64) {
     let half = 0.5 * dt;
-    let (force, torque, mass, inertia, flags) = (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.flags);
+    let (force, torque, mass, inertia, flags) =
+        (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.flags);
     ps.pos
         .par_chunks_mut(CHUNK)
         .zip(ps.vel.par_chunks_mut(CHUNK))
@@ -703,7 +720,9 @@ fn kinetic_potential(ps: &ParticleSet, bodies: &BodySet, g: V3) -> (f64, f64) {
             (ke, pe)
         })
         .collect();
-    let (mut ke, mut pe) = parts.into_iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let (mut ke, mut pe) = parts
+        .into_iter()
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
     for b in &bodies.bodies {
         if let Motion::Dynamic { mass, .. } = b.motion {
             ke += b.kinetic_energy();

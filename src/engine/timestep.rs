@@ -44,7 +44,8 @@ impl StepLimits {
             let m = mats.get(ps.material[i]);
             let r = ps.radius[i];
             let g = m.shear_modulus();
-            let dt_r = std::f64::consts::PI * r * (m.density / g).sqrt() / (0.1631 * m.poisson + 0.8766);
+            let dt_r =
+                std::f64::consts::PI * r * (m.density / g).sqrt() / (0.1631 * m.poisson + 0.8766);
             rayleigh = rayleigh.min(dt_r);
             // Head-on impact of two equal spheres at v_max (the stiffest case of this size).
             let p = mats.pair(ps.material[i], ps.material[i]);
@@ -86,7 +87,11 @@ impl StepLimits {
     /// The step to use: `safety` times the binding limit, or the override. An override above
     /// the limit itself is refused; one above the recommended step is allowed with a warning,
     /// returned as the second value.
-    pub fn choose(&self, safety: f64, dt_override: Option<f64>) -> Result<(f64, Option<String>), EngineError> {
+    pub fn choose(
+        &self,
+        safety: f64,
+        dt_override: Option<f64>,
+    ) -> Result<(f64, Option<String>), EngineError> {
         let (limit, which) = self.min();
         if !(safety > 0.0 && safety <= 1.0) {
             return Err(EngineError::InvalidParameter(format!(
@@ -149,7 +154,10 @@ mod tests {
         let want = std::f64::consts::PI * 1.5e-3 * (2500.0f64 / g).sqrt() / (0.1631 * 0.3 + 0.8766);
         assert!((l.rayleigh - want).abs() < 1e-12 * want);
         let (limit, _) = l.min();
-        assert!(matches!(l.choose(0.2, Some(limit * 1.01)), Err(EngineError::Unstable { .. })));
+        assert!(matches!(
+            l.choose(0.2, Some(limit * 1.01)),
+            Err(EngineError::Unstable { .. })
+        ));
         assert!(l.choose(0.2, Some(limit * 0.5)).unwrap().1.is_some());
         assert!(l.choose(0.2, Some(limit * 0.1)).unwrap().1.is_none());
         assert!(l.choose(0.2, Some(f64::NAN)).is_err());

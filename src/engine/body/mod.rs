@@ -80,7 +80,7 @@ impl Frame {
     }
     /// World vector to body frame (R^T v).
     #[inline(always)]
-    pub(crate) fn to_local(&self, v: V3) -> V3 {
+    pub(crate) fn inv_rotate(&self, v: V3) -> V3 {
         let r = &self.r;
         [
             r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
@@ -90,7 +90,7 @@ impl Frame {
     }
     /// Body-frame vector to world (R v).
     #[inline(always)]
-    pub(crate) fn to_world(&self, v: V3) -> V3 {
+    pub(crate) fn rotate(&self, v: V3) -> V3 {
         let r = &self.r;
         [
             r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
@@ -131,7 +131,8 @@ impl Body {
         mass: f64,
         inertia: V3,
     ) -> Result<Self, EngineError> {
-        if !(mass.is_finite() && mass > 0.0) || inertia.iter().any(|&i| !(i.is_finite() && i > 0.0)) {
+        if !(mass.is_finite() && mass > 0.0) || inertia.iter().any(|&i| !(i.is_finite() && i > 0.0))
+        {
             return Err(EngineError::InvalidParameter(format!(
                 "body '{name}': mass and inertia must be positive and finite"
             )));
@@ -193,13 +194,13 @@ impl Body {
         let f = add(add(self.force, self.ext_force), scale(gravity, mass));
         self.vel = add(self.vel, scale(f, half_dt / mass));
         // Angular momentum in the body frame: L = I w_b; dL/dt = T_b - w_b x L.
-        let wb = self.frame.to_local(self.omega);
-        let tb = self.frame.to_local(self.torque);
+        let wb = self.frame.inv_rotate(self.omega);
+        let tb = self.frame.inv_rotate(self.torque);
         let l = [inertia[0] * wb[0], inertia[1] * wb[1], inertia[2] * wb[2]];
         let dl = sub(tb, cross(wb, l));
         let l = add(l, scale(dl, half_dt));
         let wb = [l[0] / inertia[0], l[1] / inertia[1], l[2] / inertia[2]];
-        self.omega = self.frame.to_world(wb);
+        self.omega = self.frame.rotate(wb);
     }
 
     /// Kinetic energy of a dynamic body, J (0 for kinematic ones).
@@ -207,9 +208,12 @@ impl Body {
         let Motion::Dynamic { mass, inertia } = self.motion else {
             return 0.0;
         };
-        let wb = self.frame.to_local(self.omega);
+        let wb = self.frame.inv_rotate(self.omega);
         0.5 * mass * norm2(self.vel)
-            + 0.5 * (inertia[0] * wb[0] * wb[0] + inertia[1] * wb[1] * wb[1] + inertia[2] * wb[2] * wb[2])
+            + 0.5
+                * (inertia[0] * wb[0] * wb[0]
+                    + inertia[1] * wb[1] * wb[1]
+                    + inertia[2] * wb[2] * wb[2])
     }
 
     pub(crate) fn refresh_frame(&mut self) {

@@ -110,14 +110,14 @@ impl Shape {
                 return;
             }
         }
-        let q = frame.to_local(rel);
+        let q = frame.inv_rotate(rel);
         // Each arm gives the closest surface point `c` in the body frame and the overlap;
         // the normal is from the particle centre to `c` (or the face normal if inside).
         let mut push = |c: V3, n_local: V3, delta: f64, feature: u32| {
             if delta > 0.0 {
                 out.push(SurfacePoint {
-                    point: add(origin, frame.to_world(c)),
-                    n: frame.to_world(n_local),
+                    point: add(origin, frame.rotate(c)),
+                    n: frame.rotate(n_local),
                     delta,
                     feature,
                 });
@@ -181,7 +181,12 @@ impl Shape {
                         let cap = half_height - q[2].abs();
                         if side < cap && rho > 0.0 {
                             let u = [q[0] / rho, q[1] / rho, 0.0];
-                            push([u[0] * radius, u[1] * radius, q[2]], scale(u, -1.0), r + side, 0);
+                            push(
+                                [u[0] * radius, u[1] * radius, q[2]],
+                                scale(u, -1.0),
+                                r + side,
+                                0,
+                            );
                         } else {
                             let s = if q[2] >= 0.0 { 1.0 } else { -1.0 };
                             push([q[0], q[1], s * half_height], [0.0, 0.0, -s], r + cap, 0);

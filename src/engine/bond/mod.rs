@@ -125,7 +125,13 @@ impl BondSet {
     }
 
     /// Bonds particles `i` and `j` (indices) with `p`.
-    pub fn add(&mut self, ps: &ParticleSet, i: usize, j: usize, p: &BondParams) -> Result<(), EngineError> {
+    pub fn add(
+        &mut self,
+        ps: &ParticleSet,
+        i: usize,
+        j: usize,
+        p: &BondParams,
+    ) -> Result<(), EngineError> {
         p.validate()?;
         if i == j || i >= ps.len() || j >= ps.len() {
             return Err(EngineError::InvalidParameter(format!(

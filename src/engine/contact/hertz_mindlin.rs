@@ -106,7 +106,11 @@ pub fn hertz_mindlin(
         let s = if ft2 > 0.0 { cap / ft2.sqrt() } else { 0.0 };
         f_ts = scale(f_t, s);
         f_td = [0.0; 3];
-        xi = if s_t > 0.0 { scale(f_ts, -1.0 / s_t) } else { [0.0; 3] };
+        xi = if s_t > 0.0 {
+            scale(f_ts, -1.0 / s_t)
+        } else {
+            [0.0; 3]
+        };
     }
     h.xi = xi;
 
@@ -120,7 +124,11 @@ pub fn hertz_mindlin(
         f_damp,
         f_spring_t: f_ts,
         u_normal: normal_energy(p.e_star, k.r_eff, k.delta),
-        u_tangential: if s_t > 0.0 { 0.5 * norm2(f_ts) / s_t } else { 0.0 },
+        u_tangential: if s_t > 0.0 {
+            0.5 * norm2(f_ts) / s_t
+        } else {
+            0.0
+        },
         u_rolling,
     }
 }

@@ -3,4 +3,6 @@
 mod hertz_mindlin;
 mod rolling;
 
-pub use hertz_mindlin::{hertz_mindlin, normal_energy, ContactHistory, ContactKinematics, ContactOutput};
+pub use hertz_mindlin::{
+    hertz_mindlin, normal_energy, ContactHistory, ContactKinematics, ContactOutput,
+};

@@ -1,0 +1,131 @@
+//! Determinism: a 5,000-particle pour with bonded clusters and a moving body gives the same
+//! bits on 1 and 2 threads, and continues bit-identically after a save and restore.
+
+mod common;
+
+use common::*;
+use touchdown::engine::body::{Body, Shape};
+use touchdown::engine::bond::{BondParams, BondSet};
+use touchdown::engine::material::{MaterialTable, RollingModel};
+use touchdown::engine::particles::ParticleSet;
+use touchdown::{World, WorldSettings};
+
+fn pour() -> World {
+    let mut mats = MaterialTable::new();
+    let mut m = steel(0.6, 0.4, 0.1, RollingModel::SpringDashpot);
+    m.young = 5e6;
+    m.density = 2500.0;
+    let id = mats.add(m).unwrap();
+    let r = 0.0015;
+    let half = 0.04;
+    let mut ps = ParticleSet::new();
+    for x in lattice(5000, r, half, 0.002, 11) {
+        ps.add(x, [0.0, 0.0, -0.2], r, 2500.0, id).unwrap();
+    }
+    // Bond the lowest layers into clusters that will break on landing.
+    let mut bonds = BondSet::new();
+    let bp = BondParams {
+        radius_multiplier: 0.8,
+        normal_stiffness: 1e9,
+        shear_stiffness: 4e8,
+        tensile_strength: 2e3,
+        shear_strength: 2e3,
+    };
+    let zs: Vec<f64> = ps.pos.iter().map(|p| p[2]).collect();
+    let made = bonds
+        .bond_within(&ps, 0.4 * r, &bp, &|i, j| zs[i] < 0.012 && zs[j] < 0.012)
+        .unwrap();
+    assert!(made > 1000, "bonded {made}");
+    let mut bodies = box_walls(id, half);
+    let mut paddle = Body::kinematic(
+        "paddle",
+        Shape::Box {
+            half: [0.005, 0.03, 0.01],
+        },
+        id,
+        [-0.03, 0.0, 0.01],
+    );
+    paddle.vel = [0.1, 0.0, 0.0];
+    paddle.omega = [0.0, 0.0, 1.0];
+    bodies.add(paddle).unwrap();
+    let settings = WorldSettings {
+        gravity: [0.0, 0.0, -9.81],
+        ..Default::default()
+    };
+    World::new(mats, ps, bonds, bodies, settings).unwrap()
+}
+
+fn fingerprint(w: &World) -> Vec<u64> {
+    let p = w.particles();
+    let mut out = Vec::new();
+    for k in 0..p.len() {
+        for v in [p.pos[k], p.vel[k], p.omega[k]] {
+            out.extend(v.iter().map(|x| x.to_bits()));
+        }
+        out.push(p.id[k] as u64);
+    }
+    for b in &w.bodies().bodies {
+        out.extend(b.force.iter().map(|x| x.to_bits()));
+    }
+    out.push(w.ledger().residual().to_bits());
+    out.push(w.bonds().broken);
+    out
+}
+
+fn run(threads: usize, steps: u64) -> World {
+    let mut w = pour();
+    w.set_pool(Some(World::make_pool(threads).unwrap()));
+    w.step_n(steps);
+    w
+}
+
+#[test]
+fn same_bits_on_one_and_two_threads_and_after_restore() {
+    let steps = 1500;
+    let one = run(1, steps);
+    let two = run(2, steps);
+    assert!(one.bonds().broken > 0, "the test should break bonds");
+    assert!(
+        one.contacts().list.rebuilds > 1,
+        "the test should rebuild the neighbour list"
+    );
+    assert!(one.touching_pairs() > 1000);
+    assert_eq!(
+        fingerprint(&one),
+        fingerprint(&two),
+        "1 and 2 threads differ"
+    );
+
+    // Save half-way, restore, finish: same bits as the straight run.
+    let mut a = run(2, steps / 2);
+    let saved = a.save();
+    let mut b = World::restore(&saved).unwrap();
+    b.set_pool(Some(World::make_pool(1).unwrap()));
+    a.step_n(steps - steps / 2);
+    b.step_n(steps - steps / 2);
+    assert_eq!(fingerprint(&a), fingerprint(&one));
+    assert_eq!(fingerprint(&b), fingerprint(&one), "restored run diverged");
+}
+
+#[test]
+fn corrupt_snapshot_is_refused_with_a_reason() {
+    let mut w = pour();
+    w.step_n(10);
+    let mut saved = w.save();
+    let k = saved.len() / 2;
+    saved[k] ^= 0x40;
+    let err = World::restore(&saved)
+        .err()
+        .expect("corrupt snapshot accepted")
+        .to_string();
+    assert!(err.contains("checksum"), "{err}");
+    let err = World::restore(b"garbage").err().unwrap().to_string();
+    assert!(err.contains("not a Touchdown"), "{err}");
+    let mut v = w.save();
+    v[8] = 99;
+    assert!(World::restore(&v)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("version"));
+}
