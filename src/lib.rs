@@ -4,7 +4,9 @@
 // Index loops over parallel arrays are the clearest form for the numeric kernels.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cli;
 pub mod engine;
+pub mod scene;
 pub mod world;
 
 pub use world::{World, WorldSettings};

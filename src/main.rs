@@ -1,1 +1,5 @@
-fn main() {}
+//! The `touchdown` command line.
+
+fn main() {
+    std::process::exit(touchdown::cli::main());
+}

@@ -25,6 +25,9 @@ pub struct TriMesh {
     vertices: Vec<V3>,
     triangles: Vec<[u32; 3]>,
     tris: Vec<TriData>,
+    /// What the grid walk reads for every listed triangle, kept apart from `tris` so the
+    /// many rejections stream through a compact array.
+    reach: Vec<Reach>,
     /// Triangles incident to each vertex.
     vertex_degree: Vec<u32>,
     lo: V3,
@@ -79,10 +82,17 @@ struct TriData {
     n: V3,
     /// Triangles sharing edge AB, BC, CA (this one included).
     edge_degree: [u32; 3],
-    /// Bounding sphere (centroid, radius): most triangles in a visited cell are out of
-    /// reach, and this rejects them at a fraction of the closest-point cost.
+}
+
+/// Bounding sphere and first grid cell of a triangle.
+#[derive(Clone, Debug)]
+struct Reach {
     centre: V3,
+    /// Padded so that round-off never rejects a triangle within reach.
     radius: f64,
+    /// Lowest cell of the triangle's box: a query tests the triangle only from the first
+    /// cell it visits of that box, so each triangle is tested once however many cells it spans.
+    cell_lo: [u32; 3],
 }
 
 /// Uniform grid over the mesh bounds, triangles listed per cell (compressed rows).
@@ -249,6 +259,14 @@ fn merge_vertices(vertices: &[V3], triangles: &[[u32; 3]]) -> (Vec<V3>, Vec<[u32
     (merged, tris)
 }
 
+fn tri_lo(t: &TriData) -> V3 {
+    [0, 1, 2].map(|k| t.a[k].min(t.b[k]).min(t.c[k]))
+}
+
+fn tri_hi(t: &TriData) -> V3 {
+    [0, 1, 2].map(|k| t.a[k].max(t.b[k]).max(t.c[k]))
+}
+
 impl TriMesh {
     /// Builds a mesh from vertices and triangles (vertex indices; winding is irrelevant).
     ///
@@ -342,11 +360,6 @@ impl TriMesh {
                 let [a, b, c] = tri.map(|k| vertices[k as usize]);
                 let (ab, ac) = (sub(b, a), sub(c, a));
                 let n = cross(ab, ac);
-                let centre = scale(add(a, add(b, c)), 1.0 / 3.0);
-                let radius = [a, b, c]
-                    .iter()
-                    .map(|&p| norm(sub(p, centre)))
-                    .fold(0.0, f64::max);
                 TriData {
                     a,
                     b,
@@ -355,18 +368,31 @@ impl TriMesh {
                     ac,
                     n: scale(n, 1.0 / norm(n)),
                     edge_degree: [0, 1, 2].map(|e| edges[&edge_key(tri, e)]),
-                    centre,
-                    // Padded so round-off can never reject a triangle that is in reach.
-                    radius: radius * (1.0 + 1e-9) + eps,
                 }
             })
             .collect();
 
-        let grid = Self::build_grid(&tris, lo, hi, eps);
+        let grid = Self::build_grid(&tris, lo, hi);
+        let reach = tris
+            .iter()
+            .map(|t| {
+                let centre = scale(add(t.a, add(t.b, t.c)), 1.0 / 3.0);
+                let radius = [t.a, t.b, t.c]
+                    .iter()
+                    .map(|&p| norm(sub(p, centre)))
+                    .fold(0.0, f64::max);
+                Reach {
+                    centre,
+                    radius: radius * (1.0 + 1e-9) + eps,
+                    cell_lo: [0, 1, 2].map(|k| grid.index(tri_lo(t)[k], k) as u32),
+                }
+            })
+            .collect();
         TriMesh {
             vertices,
             triangles,
             tris,
+            reach,
             vertex_degree,
             lo,
             hi,
@@ -375,9 +401,7 @@ impl TriMesh {
         }
     }
 
-    fn build_grid(tris: &[TriData], lo: V3, hi: V3, eps: f64) -> Grid {
-        let tri_lo = |t: &TriData| [0, 1, 2].map(|k| t.a[k].min(t.b[k]).min(t.c[k]));
-        let tri_hi = |t: &TriData| [0, 1, 2].map(|k| t.a[k].max(t.b[k]).max(t.c[k]));
+    fn build_grid(tris: &[TriData], lo: V3, hi: V3) -> Grid {
         let ext = sub(hi, lo);
         let mean = tris
             .iter()
@@ -405,45 +429,42 @@ impl TriMesh {
             start: Vec::new(),
             items: Vec::new(),
         };
-
-        // A large slanted triangle's box spans many cells its plane never meets; skipping
-        // those keeps the lists short. The margin absorbs the rounding of cell borders.
-        let margin = 1e-9 * cell + eps;
-        let half = 0.5 * cell + margin;
-        let mut pairs: Vec<(usize, u32)> = Vec::new();
-        for (t, td) in tris.iter().enumerate() {
-            let (tl, th) = (tri_lo(td), tri_hi(td));
-            let i0 = [0, 1, 2].map(|k| grid.index(tl[k], k));
-            let i1 = [0, 1, 2].map(|k| grid.index(th[k], k));
-            let single = i0 == i1;
-            let reach = half * (td.n[0].abs() + td.n[1].abs() + td.n[2].abs());
-            for k in i0[2]..=i1[2] {
-                for j in i0[1]..=i1[1] {
-                    for i in i0[0]..=i1[0] {
-                        if !single {
-                            let centre = [i, j, k].map(|q| (q as f64 + 0.5) * cell);
-                            let centre = add(lo, centre);
-                            if dot(td.n, sub(centre, td.a)).abs() > reach {
-                                continue;
-                            }
+        let boxes: Vec<([usize; 3], [usize; 3])> = tris
+            .iter()
+            .map(|t| {
+                let (tl, th) = (tri_lo(t), tri_hi(t));
+                (
+                    [0, 1, 2].map(|k| grid.index(tl[k], k)),
+                    [0, 1, 2].map(|k| grid.index(th[k], k)),
+                )
+            })
+            .collect();
+        // Two passes (count, then fill) list each cell's triangles in index order.
+        let each_cell = |f: &mut dyn FnMut(usize, u32)| {
+            for (t, (i0, i1)) in boxes.iter().enumerate() {
+                for k in i0[2]..=i1[2] {
+                    for j in i0[1]..=i1[1] {
+                        for i in i0[0]..=i1[0] {
+                            f((k * dims[1] + j) * dims[0] + i, t as u32);
                         }
-                        pairs.push((grid.flat(i, j, k), t as u32));
                     }
                 }
             }
-        }
-        // Stable sort keeps triangle order inside a cell, so the layout is reproducible.
-        pairs.sort_by_key(|p| p.0);
+        };
         let n = grid.cell_count();
-        let mut start = vec![0usize; n + 1];
-        for &(c, _) in &pairs {
-            start[c + 1] += 1;
-        }
+        let mut count = vec![0usize; n + 1];
+        each_cell(&mut |c, _| count[c + 1] += 1);
         for c in 0..n {
-            start[c + 1] += start[c];
+            count[c + 1] += count[c];
         }
-        grid.start = start;
-        grid.items = pairs.into_iter().map(|p| p.1).collect();
+        let mut fill = count.clone();
+        let mut items = vec![0u32; count[n]];
+        each_cell(&mut |c, t| {
+            items[fill[c]] = t;
+            fill[c] += 1;
+        });
+        grid.start = count;
+        grid.items = items;
         grid
     }
 
@@ -569,6 +590,7 @@ impl TriMesh {
         let g = &self.grid;
         let i0 = [0, 1, 2].map(|k| g.index(x[k] - pad, k));
         let i1 = [0, 1, 2].map(|k| g.index(x[k] + pad, k));
+        let first = i0.map(|q| q as u32);
         SCRATCH.with(|s| {
             let mut cands = s.borrow_mut();
             cands.clear();
@@ -576,8 +598,13 @@ impl TriMesh {
                 for j in i0[1]..=i1[1] {
                     for i in i0[0]..=i1[0] {
                         let c = g.flat(i, j, k);
+                        let here = [i, j, k].map(|q| q as u32);
                         for &t in &g.items[g.start[c]..g.start[c + 1]] {
-                            self.push_candidate(t, x, r, &mut cands);
+                            let q = &self.reach[t as usize];
+                            if (0..3).any(|a| here[a] != q.cell_lo[a].max(first[a])) {
+                                continue;
+                            }
+                            self.push_candidate(t, q, x, r, &mut cands);
                         }
                     }
                 }
@@ -587,12 +614,12 @@ impl TriMesh {
     }
 
     #[inline]
-    fn push_candidate(&self, t: u32, x: V3, r: f64, cands: &mut Vec<Cand>) {
-        let td = &self.tris[t as usize];
-        let reach = r + td.radius;
-        if norm2(sub(x, td.centre)) >= reach * reach {
+    fn push_candidate(&self, t: u32, q: &Reach, x: V3, r: f64, cands: &mut Vec<Cand>) {
+        let reach = r + q.radius;
+        if norm2(sub(x, q.centre)) >= reach * reach {
             return;
         }
+        let td = &self.tris[t as usize];
         let (point, region) = closest_on_triangle(x, td);
         let d2 = norm2(sub(x, point));
         if d2 >= r * r {
@@ -618,10 +645,7 @@ impl TriMesh {
 
     /// Turns the per-triangle candidates into one hit per distinct contact (see
     /// [`TriMesh::sphere_contacts`]).
-    fn resolve(&self, x: V3, cands: &mut Vec<Cand>, out: &mut Vec<MeshHit>) {
-        // A triangle registered in several visited cells shows up once per cell.
-        cands.sort_unstable_by_key(|c| c.tri);
-        cands.dedup_by_key(|c| c.tri);
+    fn resolve(&self, x: V3, cands: &mut [Cand], out: &mut Vec<MeshHit>) {
         // Faces first, then edge and vertex groups, each group in triangle order.
         cands.sort_unstable_by_key(|c| (c.key, c.tri));
         let nf = cands.partition_point(|c| c.key.0 == 0);
@@ -1235,7 +1259,7 @@ mod tests {
     fn brute_hits(m: &TriMesh, x: V3, r: f64) -> Vec<MeshHit> {
         let mut cands = Vec::new();
         for t in 0..m.triangle_count() as u32 {
-            m.push_candidate(t, x, r, &mut cands);
+            m.push_candidate(t, &m.reach[t as usize], x, r, &mut cands);
         }
         let mut out = Vec::new();
         m.resolve(x, &mut cands, &mut out);

@@ -1,0 +1,385 @@
+//! `touchdown bench`: particle-steps per second on the anchor bed, bond-steps per second on
+//! a bonded lattice, and LIGGGHTS beside us where it is installed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::engine::pipeline::Counters;
+use crate::scene::bench::{anchor, anchor_bed, bonded_lattice};
+use crate::world::World;
+
+/// Arguments of `touchdown bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(Subcommand, Debug)]
+enum What {
+    /// The settled bed of shared/anchors/liggghts: 10,000 spheres, 3,000 timed steps.
+    Bed {
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 3000)]
+        steps: u64,
+        /// Spheres in the bed.
+        #[arg(long, default_value_t = 10_000)]
+        particles: usize,
+        /// Also run LIGGGHTS's deck in the same run (needs `liggghts` on the PATH).
+        #[arg(long)]
+        vs_liggghts: bool,
+        /// Folder holding the anchor decks (in.bench, in.bed, in.bed2).
+        #[arg(long, default_value = "../shared/anchors/liggghts")]
+        anchors: PathBuf,
+        /// Pour and settle again instead of loading the saved bed.
+        #[arg(long)]
+        fresh: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A bonded honeycomb-like lattice (about 20,000 particles) crushed by a platen.
+    Bonds {
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 1000)]
+        steps: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub(super) fn run(a: BenchArgs) -> Result<(), String> {
+    match a.what {
+        What::Bed {
+            threads,
+            steps,
+            particles,
+            vs_liggghts,
+            anchors,
+            fresh,
+            json,
+        } => bed(
+            threads,
+            steps,
+            particles,
+            vs_liggghts,
+            &anchors,
+            fresh,
+            json,
+        ),
+        What::Bonds {
+            threads,
+            steps,
+            json,
+        } => bonds(threads, steps, json),
+    }
+}
+
+fn progress(len: u64, what: &str, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{msg:>12} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn shares(c: &Counters) -> serde_json::Value {
+    let t = c.total().as_secs_f64().max(1e-12);
+    json!({
+        "contacts": c.contacts.as_secs_f64() / t,
+        "neighbours": c.neighbours.as_secs_f64() / t,
+        "integration": (c.integrate + c.gather).as_secs_f64() / t,
+        "bodies": c.bodies.as_secs_f64() / t,
+        "bonds": c.bonds.as_secs_f64() / t,
+        "ledger": c.ledger.as_secs_f64() / t,
+    })
+}
+
+fn settled_bed(particles: usize, fresh: bool, quiet: bool) -> Result<World, String> {
+    let cache = PathBuf::from(format!("target/bench/anchor-bed-{particles}.snap"));
+    if !fresh {
+        if let Ok(bytes) = std::fs::read(&cache) {
+            if let Ok(w) = World::restore(&bytes) {
+                return Ok(w);
+            }
+        }
+    }
+    let mut w = anchor_bed(particles, 32452867).map_err(|e| e.to_string())?;
+    w.set_pool(Some(World::make_pool(0).map_err(|e| e.to_string())?));
+    let pb = progress(anchor::SETTLE, "settling", quiet);
+    let chunk = 250;
+    let mut done = 0;
+    while done < anchor::SETTLE {
+        let n = chunk.min(anchor::SETTLE - done);
+        w.step_n(n);
+        done += n;
+        pb.set_position(done);
+    }
+    pb.finish_and_clear();
+    if let Some(dir) = cache.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    let _ = std::fs::write(&cache, w.save());
+    Ok(w)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn bed(
+    threads: usize,
+    steps: u64,
+    particles: usize,
+    vs: bool,
+    anchors: &Path,
+    fresh: bool,
+    json_out: bool,
+) -> Result<(), String> {
+    let saved = settled_bed(particles, fresh, json_out)?.save();
+    let mut w = World::restore(&saved).map_err(|e| e.to_string())?;
+    let pool = World::make_pool(threads).map_err(|e| e.to_string())?;
+    let nthreads = pool.current_num_threads();
+    w.set_pool(Some(pool));
+    let before = w.counters();
+    let rebuilds0 = w.contacts().list.rebuilds;
+    let t0 = Instant::now();
+    w.step_n(steps);
+    let wall = t0.elapsed().as_secs_f64();
+    let mut c = w.counters();
+    c.contacts -= before.contacts;
+    c.neighbours -= before.neighbours;
+    c.integrate -= before.integrate;
+    c.gather -= before.gather;
+    c.bodies -= before.bodies;
+    c.bonds -= before.bonds;
+    c.ledger -= before.ledger;
+    let n = w.particles().len();
+    let rate = (n as f64 * steps as f64) / wall;
+    let touching = w.touching_pairs();
+    let peer = if vs {
+        Some(liggghts(anchors, steps, nthreads, json_out)?)
+    } else {
+        None
+    };
+    if json_out {
+        let mut v = json!({
+            "bench": "bed",
+            "particles": n,
+            "steps": steps,
+            "threads": nthreads,
+            "wall_s": wall,
+            "particle_steps_per_s": rate,
+            "touching_per_particle": touching as f64 / n as f64,
+            "list_entries_per_particle": w.contacts().list.len() as f64 / n as f64,
+            "rebuilds": w.contacts().list.rebuilds - rebuilds0,
+            "shares": shares(&c),
+        });
+        if let Some(p) = peer {
+            v["liggghts_particle_steps_per_s"] = json!(p);
+            v["ratio_vs_liggghts"] = json!(rate / p);
+        }
+        super::print_json(&v);
+    } else {
+        let s = shares(&c);
+        println!("bench bed: {n} spheres, {steps} steps on {nthreads} thread(s) in {wall:.2} s");
+        println!("  {:.2} M particle-steps/s", rate / 1e6);
+        println!(
+            "  {:.2} touching contacts and {:.2} list entries per particle; {} list rebuilds",
+            touching as f64 / n as f64,
+            w.contacts().list.len() as f64 / n as f64,
+            w.contacts().list.rebuilds - rebuilds0
+        );
+        println!(
+            "  time shares: contacts {:.0}%, neighbours {:.0}%, integration {:.0}%, walls {:.0}%",
+            100.0 * s["contacts"].as_f64().unwrap(),
+            100.0 * s["neighbours"].as_f64().unwrap(),
+            100.0 * s["integration"].as_f64().unwrap(),
+            100.0 * s["bodies"].as_f64().unwrap()
+        );
+        if let Some(p) = peer {
+            println!(
+                "  LIGGGHTS on {nthreads} core(s): {:.2} M particle-steps/s; ratio {:.2}",
+                p / 1e6,
+                rate / p
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Runs the anchor deck and returns its particle-steps per second on `ranks` ranks.
+fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64, String> {
+    let which = |p: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!("command -v {p}"))
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false)
+    };
+    if !which("liggghts") {
+        return Err("--vs-liggghts: liggghts is not on the PATH (apt-get install liggghts)".into());
+    }
+    for f in ["in.bench", "in.bed", "in.bed2"] {
+        if !anchors.join(f).exists() {
+            return Err(format!(
+                "--vs-liggghts: {} not found",
+                anchors.join(f).display()
+            ));
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("touchdown-liggghts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let abs = |f: &str| {
+        std::fs::canonicalize(anchors.join(f))
+            .map(|p| p.display().to_string())
+            .map_err(|e| e.to_string())
+    };
+    if !quiet {
+        eprintln!("LIGGGHTS: pouring and settling its bed (about a minute)...");
+    }
+    let out = Command::new("liggghts")
+        .current_dir(&dir)
+        .args([
+            "-in",
+            &abs("in.bench")?,
+            "-var",
+            "N",
+            "10000",
+            "-var",
+            "hins",
+            "0.08",
+            "-var",
+            "dt",
+            "2e-5",
+            "-var",
+            "nsettle",
+            "15000",
+            "-var",
+            "nbed",
+            "10",
+            "-log",
+            "none",
+        ])
+        .output()
+        .map_err(|e| e.to_string())?;
+    if !out.status.success() {
+        return Err(format!(
+            "liggghts settle failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let steps_s = steps.to_string();
+    let out = if ranks > 1 {
+        Command::new("mpirun")
+            .current_dir(&dir)
+            .args([
+                "--allow-run-as-root",
+                "-np",
+                &ranks.to_string(),
+                "liggghts",
+                "-in",
+                &abs("in.bed2")?,
+            ])
+            .args([
+                "-var",
+                "roll",
+                "rolling_friction cdt",
+                "-var",
+                "nbed",
+                &steps_s,
+                "-log",
+                "none",
+            ])
+            .output()
+    } else {
+        Command::new("liggghts")
+            .current_dir(&dir)
+            .args([
+                "-in",
+                &abs("in.bed")?,
+                "-var",
+                "roll",
+                "rolling_friction cdt",
+                "-var",
+                "nbed",
+                &steps_s,
+                "-log",
+                "none",
+            ])
+            .output()
+    }
+    .map_err(|e| e.to_string())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let _ = std::fs::remove_dir_all(&dir);
+    // "Loop time of 10.9 on 1 procs for 3000 steps with 10000 atoms"
+    let line = text
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("Loop time of"))
+        .ok_or("liggghts printed no loop time")?;
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let secs: f64 = words
+        .get(3)
+        .and_then(|w| w.parse().ok())
+        .ok_or("cannot read loop time")?;
+    let atoms: f64 = words
+        .last()
+        .and_then(|w| w.parse().ok())
+        .or_else(|| words.get(words.len() - 2).and_then(|w| w.parse().ok()))
+        .ok_or("cannot read atom count")?;
+    Ok(atoms * steps as f64 / secs)
+}
+
+fn bonds(threads: usize, steps: u64, json_out: bool) -> Result<(), String> {
+    let mut w = bonded_lattice(12, 12, 20, 0.05).map_err(|e| e.to_string())?;
+    let pool = World::make_pool(threads).map_err(|e| e.to_string())?;
+    let nthreads = pool.current_num_threads();
+    w.set_pool(Some(pool));
+    w.prime();
+    let t0 = Instant::now();
+    w.step_n(steps);
+    let wall = t0.elapsed().as_secs_f64();
+    let n = w.particles().len();
+    let nb = w.bonds().intact();
+    let rate = nb as f64 * steps as f64 / wall;
+    if json_out {
+        super::print_json(&json!({
+            "bench": "bonds",
+            "particles": n,
+            "bonds": nb,
+            "steps": steps,
+            "threads": nthreads,
+            "wall_s": wall,
+            "bond_steps_per_s": rate,
+            "particle_steps_per_s": n as f64 * steps as f64 / wall,
+            "shares": shares(&w.counters()),
+        }));
+    } else {
+        println!("bench bonds: {n} particles, {nb} bonds, {steps} steps on {nthreads} thread(s) in {wall:.2} s");
+        println!(
+            "  {:.2} M bond-steps/s, {:.2} M particle-steps/s",
+            rate / 1e6,
+            n as f64 * steps as f64 / wall / 1e6
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! The command line: every command prints a readable summary, or one JSON object with `--json`.
+
+mod bench;
+
+use clap::{Parser, Subcommand};
+
+/// Touchdown: DEM contact model of a lunar lander's honeycomb buffer on regolith.
+#[derive(Parser, Debug)]
+#[command(name = "touchdown", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Throughput benchmarks.
+    Bench(bench::BenchArgs),
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bench(a) => bench::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("touchdown: error: {e}");
+            1
+        }
+    }
+}
+
+/// Prints a JSON value on stdout as one line.
+pub(crate) fn print_json(v: &serde_json::Value) {
+    println!("{}", serde_json::to_string(v).expect("JSON serializes"));
+}

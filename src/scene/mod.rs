@@ -1,0 +1,4 @@
+//! Scenes: builders that turn a description into a world.
+
+pub mod bench;
+pub mod pack;
