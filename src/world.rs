@@ -135,8 +135,8 @@ impl World {
         }
         let contacts = ContactSet {
             list: NeighborList::new(skin),
-            body: Vec::new(),
             stale: true,
+            ..Default::default()
         };
         Ok(Self {
             st: State {

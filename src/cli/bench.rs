@@ -330,7 +330,7 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
     .map_err(|e| e.to_string())?;
     let text = String::from_utf8_lossy(&out.stdout);
     let _ = std::fs::remove_dir_all(&dir);
-    // "Loop time of 10.9 on 1 procs for 3000 steps with 10000 atoms"
+    // "Loop time of 10.9 on 1 procs for 3000 steps with 10000 atoms[, finish time ...]"
     let line = text
         .lines()
         .rev()
@@ -342,9 +342,10 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
         .and_then(|w| w.parse().ok())
         .ok_or("cannot read loop time")?;
     let atoms: f64 = words
-        .last()
+        .iter()
+        .position(|w| *w == "with")
+        .and_then(|k| words.get(k + 1))
         .and_then(|w| w.parse().ok())
-        .or_else(|| words.get(words.len() - 2).and_then(|w| w.parse().ok()))
         .ok_or("cannot read atom count")?;
     Ok(atoms * steps as f64 / secs)
 }

@@ -59,6 +59,35 @@ pub struct ContactSet {
     pub body: Vec<BodyContact>,
     /// Forces a rebuild at the next step (a bond broke, particles were added).
     pub stale: bool,
+    /// Bodies each particle may touch before the next rebuild, in compressed rows.
+    pub cand_start: Vec<u32>,
+    /// Body ids of the rows.
+    pub cand: Vec<u16>,
+    /// Particles whose row is not empty, ascending.
+    pub cand_particles: Vec<u32>,
+    /// Each body's pose at the last rebuild, and how far its surface may sweep per radian.
+    pub body_ref: Vec<(V3, nalgebra::UnitQuaternion<f64>, f64)>,
+}
+
+impl ContactSet {
+    /// True when the particles or a body moved far enough that the lists may miss a contact.
+    pub fn needs_rebuild(&self, ps: &ParticleSet, bodies: &BodySet) -> bool {
+        if self.stale
+            || self.list.needs_rebuild(ps)
+            || self.body_ref.len() != bodies.len()
+            || self.cand_start.len() != ps.len() + 1
+        {
+            return true;
+        }
+        let half = 0.5 * self.list.skin;
+        bodies
+            .bodies
+            .iter()
+            .zip(&self.body_ref)
+            .any(|(b, (pos, rot, reach))| {
+                norm(sub(b.pos, *pos)) + b.rot.angle_to(rot) * reach > half
+            })
+    }
 }
 
 /// Time spent per stage, and event counts.
@@ -114,8 +143,8 @@ struct PairLedger {
 #[derive(Clone, Copy, Debug, Default)]
 struct BodyOut {
     point: V3,
-    n: V3,
     f_b: V3,
+    t_b: V3,
     t_p: V3,
     roll_a: V3,
     damp: V3,
@@ -150,6 +179,8 @@ impl Sums {
 pub struct Pipeline {
     pair: Vec<PairOut>,
     pair_ledger: Vec<PairLedger>,
+    /// Whether each list entry touched this step; untouched entries' outputs are stale.
+    touch: Vec<bool>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
     pb_force: Vec<V3>,
@@ -191,7 +222,7 @@ impl Pipeline {
     /// Evaluates forces at the current state without advancing any history, and starts the
     /// ledger. Called once before the first step so the first kick has the right forces.
     pub fn prime(&mut self, s: &mut Sets, st: &StepSettings) {
-        if s.contacts.stale || s.contacts.list.needs_rebuild(s.particles) {
+        if s.contacts.needs_rebuild(s.particles, s.bodies) {
             self.rebuild(s);
         }
         let sums = self.forces(s, st, 0.0);
@@ -220,7 +251,7 @@ impl Pipeline {
         }
         let t1 = Instant::now();
         self.counters.integrate += t1 - t0;
-        if s.contacts.stale || s.contacts.list.needs_rebuild(s.particles) {
+        if s.contacts.needs_rebuild(s.particles, s.bodies) {
             self.rebuild(s);
         }
         self.counters.neighbours += t1.elapsed();
@@ -264,19 +295,84 @@ impl Pipeline {
             .sort_unstable_by_key(|c| (c.p, c.body, c.feature));
         let bonded = s.bonds.bonded_ids(ps);
         s.contacts.list.rebuild(ps, &old, &bonded);
+        self.touch.clear();
+        self.rebuild_body_candidates(s);
         s.contacts.stale = false;
         self.counters.rebuilds += 1;
     }
 
+    /// Lists, for each particle, the bodies within a skin of it; records the body poses.
+    fn rebuild_body_candidates(&mut self, s: &mut Sets) {
+        let ps = &*s.particles;
+        let bodies = &*s.bodies;
+        let skin = s.contacts.list.skin;
+        let rows: Vec<Vec<u16>> = (0..ps.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut hits = Vec::new();
+                let mut pts = Vec::new();
+                let mut row = Vec::new();
+                for (bi, b) in bodies.bodies.iter().enumerate() {
+                    pts.clear();
+                    b.shape.sphere_contacts(
+                        &b.frame,
+                        b.pos,
+                        ps.pos[i],
+                        ps.radius[i] + skin,
+                        &mut hits,
+                        &mut pts,
+                    );
+                    if !pts.is_empty() {
+                        row.push(bi as u16);
+                    }
+                }
+                row
+            })
+            .collect();
+        let c = &mut *s.contacts;
+        c.cand_start.clear();
+        c.cand_start.push(0);
+        c.cand.clear();
+        c.cand_particles.clear();
+        for (i, r) in rows.into_iter().enumerate() {
+            if !r.is_empty() {
+                c.cand_particles.push(i as u32);
+            }
+            c.cand.extend(r);
+            c.cand_start.push(c.cand.len() as u32);
+        }
+        // A rotating body sweeps its surface by angle x distance from its origin; for an
+        // unbounded plane the particles farthest from it bound that distance.
+        let far = ps
+            .pos
+            .iter()
+            .zip(&ps.radius)
+            .fold(0.0f64, |m, (x, r)| m.max(norm(*x) + r));
+        c.body_ref = bodies
+            .bodies
+            .iter()
+            .map(|b| {
+                let reach = b.shape.bound_radius().unwrap_or(far + norm(b.pos)) + skin;
+                (b.pos, b.rot, reach)
+            })
+            .collect();
+    }
+
     /// Computes pair, bond and body forces into scratch; advances histories by `dt`.
-    fn forces(&mut self, s: &mut Sets, _st: &StepSettings, dt: f64) -> Sums {
+    fn forces(&mut self, s: &mut Sets, st: &StepSettings, dt: f64) -> Sums {
         let t0 = Instant::now();
+        let keep_ledger = st.ledger;
         let n = s.particles.len();
         let nchunks = n.div_ceil(CHUNK);
         let list = &mut s.contacts.list;
         let ne = list.j.len();
         self.pair.resize(ne, PairOut::default());
         self.pair_ledger.resize(ne, PairLedger::default());
+        if self.touch.len() != ne {
+            // Unknown: assume touching so a separated pair's history is cleared.
+            self.touch.clear();
+            self.touch.resize(ne, true);
+        }
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
             .collect();
@@ -287,12 +383,14 @@ impl Pipeline {
         let hist_chunks = split_at_ends(&mut list.hist, &ends);
         let pair_chunks = split_at_ends(&mut self.pair, &ends);
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
+        let touch_chunks = split_at_ends(&mut self.touch, &ends);
         let contact_sums: Sums = hist_chunks
             .into_par_iter()
             .zip(pair_chunks)
             .zip(led_chunks)
+            .zip(touch_chunks)
             .enumerate()
-            .map(|(c, ((hist, out), led))| {
+            .map(|(c, (((hist, out), led), touch))| {
                 let mut sums = Sums::default();
                 let lo = c * CHUNK;
                 let hi = ((c + 1) * CHUNK).min(n);
@@ -308,11 +406,14 @@ impl Pipeline {
                         let dist2 = norm2(d);
                         let reach = ri + rj;
                         if dist2 >= reach * reach {
-                            hist[k] = ContactHistory::default();
+                            if touch[k] {
+                                hist[k] = ContactHistory::default();
+                                touch[k] = false;
+                            }
                             out[k] = PairOut::default();
-                            led[k] = PairLedger::default();
                             continue;
                         }
+                        touch[k] = true;
                         let dist = dist2.sqrt();
                         let nrm = scale(d, 1.0 / dist);
                         let li = dist * ri / reach;
@@ -338,11 +439,13 @@ impl Pipeline {
                             ti,
                             tj,
                         };
-                        led[k] = PairLedger {
-                            damp: o.f_damp,
-                            ts: o.f_spring_t,
-                            roll: o.roll_a,
-                        };
+                        if keep_ledger {
+                            led[k] = PairLedger {
+                                damp: o.f_damp,
+                                ts: o.f_spring_t,
+                                roll: o.roll_a,
+                            };
+                        }
                         sums.u_n += o.u_normal;
                         sums.u_t += o.u_tangential;
                         sums.u_r += o.u_rolling;
@@ -396,37 +499,33 @@ impl Pipeline {
         let t2 = Instant::now();
         self.counters.bonds += t2 - t1;
 
-        // Particle-body contacts.
-        self.pb_force.resize(n, [0.0; 3]);
-        self.pb_torque.resize(n, [0.0; 3]);
+        // Particle-body contacts, only for particles that have a body within a skin.
         let mut body_sums = Sums::default();
-        if !s.bodies.is_empty() {
+        self.body_out.clear();
+        let mut list = Vec::new();
+        if !s.contacts.cand_particles.is_empty() {
             let bodies = &*s.bodies;
             let old = &s.contacts.body;
-            let results: Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)> = self
-                .pb_force
-                .par_chunks_mut(CHUNK)
-                .zip(self.pb_torque.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(|(c, (pf, pt))| {
+            let c = &*s.contacts;
+            let results: Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)> = c
+                .cand_particles
+                .par_chunks(CHUNK)
+                .map(|chunk| {
                     let mut contacts = Vec::new();
                     let mut outs = Vec::new();
                     let mut sums = Sums::default();
                     let mut hits: Vec<MeshHit> = Vec::new();
                     let mut pts: Vec<SurfacePoint> = Vec::new();
-                    let lo = c * CHUNK;
-                    // Old contacts of this chunk start here (the list is sorted by particle).
-                    let mut oi = old.partition_point(|o| (o.p as usize) < lo);
-                    for (k, (f, t)) in pf.iter_mut().zip(pt.iter_mut()).enumerate() {
-                        let i = lo + k;
-                        *f = [0.0; 3];
-                        *t = [0.0; 3];
+                    for &i in chunk {
+                        let i = i as usize;
                         let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                         let (m, inertia) = (ps.mass[i], ps.inertia[i]);
-                        let old_end = oi + old[oi..].partition_point(|o| o.p as usize == i);
-                        let mine = &old[oi..old_end];
-                        oi = old_end;
-                        for (bi, b) in bodies.bodies.iter().enumerate() {
+                        let from = old.partition_point(|o| (o.p as usize) < i);
+                        let to = from + old[from..].partition_point(|o| o.p as usize == i);
+                        let mine = &old[from..to];
+                        for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize] {
+                            let bi = bi as usize;
+                            let b = &bodies.bodies[bi];
                             pts.clear();
                             b.shape
                                 .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
@@ -455,8 +554,6 @@ impl Pipeline {
                                 let o = hertz_mindlin(p, &kin, &mut h, dt);
                                 let fp = scale(o.force_b, -1.0);
                                 let tp = add(cross(arm, fp), o.roll_a);
-                                add_assign(f, fp);
-                                add_assign(t, tp);
                                 let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
                                 contacts.push(BodyContact {
                                     p: i as u32,
@@ -466,9 +563,9 @@ impl Pipeline {
                                 });
                                 outs.push(BodyOut {
                                     point: sp.point,
-                                    n: sp.n,
                                     f_b: o.force_b,
-                                    t_p: tb,
+                                    t_b: tb,
+                                    t_p: tp,
                                     roll_a: o.roll_a,
                                     damp: o.f_damp,
                                     ts: o.f_spring_t,
@@ -482,31 +579,32 @@ impl Pipeline {
                     (contacts, outs, sums)
                 })
                 .collect();
-            let mut list = Vec::new();
-            self.body_out.clear();
             for (c, o, su) in results {
                 list.extend(c);
                 self.body_out.extend(o);
                 body_sums = body_sums.add(su);
             }
-            s.contacts.body = list;
-            // Body loads, summed in contact order.
-            for b in &mut s.bodies.bodies {
-                b.force = [0.0; 3];
-                b.torque = [0.0; 3];
-            }
-            for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
-                let b = &mut s.bodies.bodies[c.body as usize];
-                add_assign(&mut b.force, o.f_b);
-                add_assign(&mut b.torque, o.t_p);
-            }
-            for b in &mut s.bodies.bodies {
-                b.impulse = add(b.impulse, scale(b.force, dt));
-                b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
-            }
-        } else {
-            self.pb_force.iter_mut().for_each(|f| *f = [0.0; 3]);
-            self.pb_torque.iter_mut().for_each(|f| *f = [0.0; 3]);
+        }
+        s.contacts.body = list;
+        self.pb_force.clear();
+        self.pb_force.resize(n, [0.0; 3]);
+        self.pb_torque.clear();
+        self.pb_torque.resize(n, [0.0; 3]);
+        for b in &mut s.bodies.bodies {
+            b.force = [0.0; 3];
+            b.torque = [0.0; 3];
+        }
+        // Loads summed in contact order, which is fixed.
+        for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
+            sub_assign(&mut self.pb_force[c.p as usize], o.f_b);
+            add_assign(&mut self.pb_torque[c.p as usize], o.t_p);
+            let b = &mut s.bodies.bodies[c.body as usize];
+            add_assign(&mut b.force, o.f_b);
+            add_assign(&mut b.torque, o.t_b);
+        }
+        for b in &mut s.bodies.bodies {
+            b.impulse = add(b.impulse, scale(b.force, dt));
+            b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
         self.counters.bodies += t2.elapsed();
         contact_sums.add(bond_sums).add(body_sums)
@@ -538,12 +636,13 @@ impl Pipeline {
                     let i = lo + k;
                     let mut f = pbf[i];
                     let mut t = pbt[i];
+                    // Entries that do not touch hold zeros, so no branch is needed here.
                     for e in list.start[i] as usize..list.start[i + 1] as usize {
                         sub_assign(&mut f, pair[e].f);
                         add_assign(&mut t, pair[e].ti);
                     }
-                    for &e in &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize]
-                    {
+                    let rev = &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize];
+                    for &e in rev {
                         add_assign(&mut f, pair[e as usize].f);
                         add_assign(&mut t, pair[e as usize].tj);
                     }
@@ -591,6 +690,7 @@ impl Pipeline {
         let list = &s.contacts.list;
         let n = ps.len();
         let led = &self.pair_ledger;
+        let touch = &self.touch;
         let c = st.global_damping;
         let g = st.gravity;
         // (damping work, tangential work, rolling work, global damping, boundary work, external work)
@@ -601,10 +701,10 @@ impl Pipeline {
                 for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                     let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                     for e in list.start[i] as usize..list.start[i + 1] as usize {
-                        let l = &led[e];
-                        if l.ts == [0.0; 3] && l.damp == [0.0; 3] && l.roll == [0.0; 3] {
+                        if !touch[e] {
                             continue;
                         }
+                        let l = &led[e];
                         let j = list.j[e] as usize;
                         let d = sub(ps.pos[j], xi);
                         let dist = norm(d);
@@ -656,7 +756,6 @@ impl Pipeline {
             acc[1] += dot(o.ts, v) * dt;
             acc[2] += dot(o.roll_a, sub(ps.omega[i], b.omega)) * dt;
             if matches!(b.motion, Motion::Kinematic) {
-                let _ = o.n;
                 acc[4] -= (dot(o.f_b, vb) - dot(o.roll_a, b.omega)) * dt;
             }
         }

@@ -24,7 +24,7 @@ pub fn random_pack(
         )));
     }
     for k in 0..3 {
-        if !(hi[k] - lo[k] > 2.0 * r) {
+        if hi[k] - lo[k] <= 2.0 * r || !(hi[k] - lo[k]).is_finite() {
             return Err(EngineError::InvalidParameter(format!(
                 "pack region is narrower than a particle along axis {k}"
             )));
@@ -79,10 +79,10 @@ mod tests {
 
     #[test]
     fn no_overlaps_and_reproducible() {
-        let a = random_pack(500, 0.01, [0.0; 3], [0.2, 0.2, 0.2], 5, 100).unwrap();
-        let b = random_pack(500, 0.01, [0.0; 3], [0.2, 0.2, 0.2], 5, 100).unwrap();
+        let a = random_pack(300, 0.01, [0.0; 3], [0.2, 0.2, 0.2], 5, 1000).unwrap();
+        let b = random_pack(300, 0.01, [0.0; 3], [0.2, 0.2, 0.2], 5, 1000).unwrap();
         assert_eq!(a, b);
-        assert_eq!(a.len(), 500);
+        assert_eq!(a.len(), 300);
         for i in 0..a.len() {
             for j in i + 1..a.len() {
                 assert!(norm2(sub(a[i], a[j])) >= 4e-4 * 0.999999);

@@ -3,6 +3,7 @@
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -17,11 +18,19 @@ const SNAP: f64 = 1e-9;
 /// A triangle mesh in its local frame, with a uniform grid over its bounds so that a sphere
 /// query only looks at the triangles near the sphere.
 ///
+/// Immutable once built and shared behind an `Arc`: cloning (a body, a scene snapshot) is
+/// free, and the shape enum holding it stays small.
+///
 /// Serialised as its vertices and triangles only; everything derived is rebuilt (and the
 /// data validated again) on load, so a damaged save cannot produce a mesh that panics later.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(try_from = "MeshData", into = "MeshData")]
 pub struct TriMesh {
+    inner: Arc<Inner>,
+}
+
+#[derive(Debug)]
+struct Inner {
     vertices: Vec<V3>,
     triangles: Vec<[u32; 3]>,
     tris: Vec<TriData>,
@@ -63,8 +72,8 @@ impl TryFrom<MeshData> for TriMesh {
 impl From<TriMesh> for MeshData {
     fn from(m: TriMesh) -> Self {
         MeshData {
-            vertices: m.vertices,
-            triangles: m.triangles,
+            vertices: m.inner.vertices.clone(),
+            triangles: m.inner.triangles.clone(),
         }
     }
 }
@@ -389,15 +398,17 @@ impl TriMesh {
             })
             .collect();
         TriMesh {
-            vertices,
-            triangles,
-            tris,
-            reach,
-            vertex_degree,
-            lo,
-            hi,
-            eps,
-            grid,
+            inner: Arc::new(Inner {
+                vertices,
+                triangles,
+                tris,
+                reach,
+                vertex_degree,
+                lo,
+                hi,
+                eps,
+                grid,
+            }),
         }
     }
 
@@ -530,35 +541,35 @@ impl TriMesh {
             s.is_finite() && s != 0.0,
             "mesh scale factor must be finite and non-zero, got {s}"
         );
-        let vertices = self.vertices.iter().map(|&v| scale(v, s)).collect();
-        Self::new(vertices, self.triangles.clone())
+        let vertices = self.inner.vertices.iter().map(|&v| scale(v, s)).collect();
+        Self::new(vertices, self.inner.triangles.clone())
             .unwrap_or_else(|e| panic!("scaling the mesh by {s} made it invalid: {e}"))
     }
 
     /// Local-frame bounding box (min, max).
     pub fn aabb(&self) -> (V3, V3) {
-        (self.lo, self.hi)
+        (self.inner.lo, self.inner.hi)
     }
 
     /// Number of triangles; `MeshHit::feature` lies in `0..triangle_count()`.
     pub fn triangle_count(&self) -> usize {
-        self.triangles.len()
+        self.inner.triangles.len()
     }
 
     /// The merged vertices, local frame.
     pub fn vertices(&self) -> &[V3] {
-        &self.vertices
+        &self.inner.vertices
     }
 
     /// The triangles as indices into [`TriMesh::vertices`], in input order.
     pub fn triangles(&self) -> &[[u32; 3]] {
-        &self.triangles
+        &self.inner.triangles
     }
 
     /// Unit normal of triangle `t` (right-hand rule on its vertex order). Useful where a
     /// sphere centre lies exactly on the surface and the centre-to-point direction is undefined.
     pub fn triangle_normal(&self, t: u32) -> V3 {
-        self.tris[t as usize].n
+        self.inner.tris[t as usize].n
     }
 
     /// Every contact of a sphere of radius `r` centred at `x` (local frame) with the mesh,
@@ -583,11 +594,11 @@ impl TriMesh {
         if !(r > 0.0 && r.is_finite() && x.iter().all(|c| c.is_finite())) {
             return;
         }
-        let pad = r + self.eps;
-        if (0..3).any(|k| x[k] + pad < self.lo[k] || x[k] - pad > self.hi[k]) {
+        let pad = r + self.inner.eps;
+        if (0..3).any(|k| x[k] + pad < self.inner.lo[k] || x[k] - pad > self.inner.hi[k]) {
             return;
         }
-        let g = &self.grid;
+        let g = &self.inner.grid;
         let i0 = [0, 1, 2].map(|k| g.index(x[k] - pad, k));
         let i1 = [0, 1, 2].map(|k| g.index(x[k] + pad, k));
         let first = i0.map(|q| q as u32);
@@ -600,7 +611,7 @@ impl TriMesh {
                         let c = g.flat(i, j, k);
                         let here = [i, j, k].map(|q| q as u32);
                         for &t in &g.items[g.start[c]..g.start[c + 1]] {
-                            let q = &self.reach[t as usize];
+                            let q = &self.inner.reach[t as usize];
                             if (0..3).any(|a| here[a] != q.cell_lo[a].max(first[a])) {
                                 continue;
                             }
@@ -619,20 +630,20 @@ impl TriMesh {
         if norm2(sub(x, q.centre)) >= reach * reach {
             return;
         }
-        let td = &self.tris[t as usize];
+        let td = &self.inner.tris[t as usize];
         let (point, region) = closest_on_triangle(x, td);
         let d2 = norm2(sub(x, point));
         if d2 >= r * r {
             return;
         }
-        let tri = &self.triangles[t as usize];
+        let tri = &self.inner.triangles[t as usize];
         let (key, degree) = match region {
             Region::Face => ((0, t, 0), 1),
             Region::Edge(e) => {
                 let (v, w) = (tri[e], tri[(e + 1) % 3]);
                 ((1, v.min(w), v.max(w)), td.edge_degree[e])
             }
-            Region::Vertex(v) => ((2, tri[v], 0), self.vertex_degree[tri[v] as usize]),
+            Region::Vertex(v) => ((2, tri[v], 0), self.inner.vertex_degree[tri[v] as usize]),
         };
         cands.push(Cand {
             tri: t,
@@ -679,14 +690,14 @@ impl TriMesh {
     fn shadowed(&self, x: V3, e: &Cand, faces: &[Cand]) -> bool {
         let de = e.d2.sqrt();
         faces.iter().any(|f| {
-            if f.d2.sqrt() > de + self.eps {
+            if f.d2.sqrt() > de + self.inner.eps {
                 return false;
             }
-            let n = self.tris[f.tri as usize].n;
+            let n = self.inner.tris[f.tri as usize].n;
             let side = dot(sub(x, f.point), n);
             let ahead = dot(sub(e.point, f.point), n);
             let ahead = if side < 0.0 { -ahead } else { ahead };
-            ahead <= self.eps
+            ahead <= self.inner.eps
         })
     }
 }
@@ -1259,7 +1270,7 @@ mod tests {
     fn brute_hits(m: &TriMesh, x: V3, r: f64) -> Vec<MeshHit> {
         let mut cands = Vec::new();
         for t in 0..m.triangle_count() as u32 {
-            m.push_candidate(t, &m.reach[t as usize], x, r, &mut cands);
+            m.push_candidate(t, &m.inner.reach[t as usize], x, r, &mut cands);
         }
         let mut out = Vec::new();
         m.resolve(x, &mut cands, &mut out);
@@ -1270,7 +1281,7 @@ mod tests {
     fn grid_query_agrees_with_brute_force() {
         let m = grid_mesh(20, 0.1);
         assert_eq!(m.triangle_count(), 800);
-        assert!(m.grid.cell_count() <= 4 * 800 + 64);
+        assert!(m.inner.grid.cell_count() <= 4 * 800 + 64);
         let mut rng = Lcg(12345);
         let mut touched = 0;
         let mut out = Vec::new();
@@ -1285,6 +1296,7 @@ mod tests {
             assert_eq!(out, brute_hits(&m, x, r), "at {x:?}, r {r}");
             // Independent check: the nearest point of the whole mesh is always reported.
             let nearest = m
+                .inner
                 .tris
                 .iter()
                 .map(|t| norm(sub(x, closest_on_triangle(x, t).0)))
@@ -1414,13 +1426,13 @@ mod tests {
         let m = grid_mesh(150, 0.1);
         let t = m.triangle_count();
         assert_eq!(t, 45_000);
-        assert!(m.grid.cell_count() <= 4 * t + 64);
+        assert!(m.inner.grid.cell_count() <= 4 * t + 64);
         assert!(
-            m.grid.items.len() <= 8 * t,
+            m.inner.grid.items.len() <= 8 * t,
             "{} entries",
-            m.grid.items.len()
+            m.inner.grid.items.len()
         );
-        let g = &m.grid;
+        let g = &m.inner.grid;
         let x = [0.5, 0.5, 0.0];
         let r = 0.01;
         let mut visited = 0;
@@ -1446,7 +1458,7 @@ mod tests {
         let mut t2 = t.clone();
         t2.extend(t.iter().map(|tri| tri.map(|k| k + 8)));
         let m = TriMesh::new(v2, t2).unwrap();
-        assert!(m.grid.cell_count() <= 4 * 24 + 64);
+        assert!(m.inner.grid.cell_count() <= 4 * 24 + 64);
         let h = hits(&m, [1e4 + 0.5, 1e4 + 0.5, 1e4 + 1.1], 0.2);
         assert_eq!(h.len(), 1);
         assert!(h[0].feature >= 12);
@@ -1470,7 +1482,7 @@ mod tests {
         let back: TriMesh = serde_json::from_str(&s).unwrap();
         assert_eq!(back.vertices(), m.vertices());
         assert_eq!(back.triangles(), m.triangles());
-        assert_eq!(back.grid.items, m.grid.items);
+        assert_eq!(back.inner.grid.items, m.inner.grid.items);
         let x = [0.4, 0.6, 0.05];
         assert_eq!(hits(&back, x, 0.2), hits(&m, x, 0.2));
         let broken = s.replacen("\"triangles\":[[0,1,2]", "\"triangles\":[[0,1,700]", 1);

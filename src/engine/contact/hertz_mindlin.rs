@@ -81,12 +81,15 @@ pub fn hertz_mindlin(
 ) -> ContactOutput {
     let n = k.n;
     let sqrt_rd = (k.r_eff * k.delta).sqrt();
-    // Normal: F = (4/3) E* sqrt(R*) delta^1.5, tangent stiffness S_n = 2 E* sqrt(R* delta).
+    // Normal: F = (4/3) E* sqrt(R*) delta^1.5; tangent stiffness S_n = 2 E* sqrt(R* delta).
     let f_el = 4.0 / 3.0 * p.e_star * sqrt_rd * k.delta;
-    let s_n = 2.0 * p.e_star * sqrt_rd;
-    let damp = -2.0 * (5.0f64 / 6.0).sqrt() * p.beta;
+    // Both dashpots scale with sqrt(S m*) = sqrt(2 E* or 8 G*) (R* delta)^(1/4) sqrt(m*):
+    // one shared root instead of two.
+    let root = (sqrt_rd * k.m_eff).sqrt();
+    const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
+    let damp = -TWO_SQRT_5_6 * p.beta * root;
     let vn = dot(k.v_rel, n);
-    let c_n = damp * (s_n * k.m_eff).sqrt();
+    let c_n = damp * (2.0 * p.e_star).sqrt();
     let f_nd = -c_n * vn;
     let f_n = f_el + f_nd;
 
@@ -96,7 +99,7 @@ pub fn hertz_mindlin(
     let mut xi = project_keep_length(h.xi, n);
     xi = add(xi, scale(v_t, dt));
     let mut f_ts = scale(xi, -s_t);
-    let c_t = damp * (s_t * k.m_eff).sqrt();
+    let c_t = damp * (8.0 * p.g_star).sqrt();
     let mut f_td = scale(v_t, -c_t);
     let f_t = add(f_ts, f_td);
     let cap = p.mu * f_n.max(0.0);
