@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
+use super::contact::block::{Block, B as BLOCK};
 use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
@@ -395,17 +396,21 @@ impl Pipeline {
                 let lo = c * CHUNK;
                 let hi = ((c + 1) * CHUNK).min(n);
                 let base = start[lo] as usize;
+                let mut blk = Block::new();
+                let mut lanes = [0usize; BLOCK];
+                let mut used = 0;
                 for i in lo..hi {
-                    let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                    let (mi, ii, mat_i) = (ps.mass[i], ps.inertia[i], ps.material[i]);
+                    let xi = ps.pos[i];
+                    let ri = ps.radius[i];
+                    let mat_i = ps.material[i];
+                    let side_i = (ps.vel[i], ps.omega[i], ri, ps.mass[i], ps.inertia[i]);
                     for e in start[i] as usize..start[i + 1] as usize {
                         let k = e - base;
                         let j = jlist[e] as usize;
                         let d = sub(ps.pos[j], xi);
                         let rj = ps.radius[j];
-                        let dist2 = norm2(d);
                         let reach = ri + rj;
-                        if dist2 >= reach * reach {
+                        if norm2(d) >= reach * reach {
                             if touch[k] {
                                 hist[k] = ContactHistory::default();
                                 touch[k] = false;
@@ -414,42 +419,45 @@ impl Pipeline {
                             continue;
                         }
                         touch[k] = true;
-                        let dist = dist2.sqrt();
-                        let nrm = scale(d, 1.0 / dist);
-                        let li = dist * ri / reach;
-                        let lj = dist - li;
-                        let (vj, wj, mj, ij) = (ps.vel[j], ps.omega[j], ps.mass[j], ps.inertia[j]);
-                        let vci = add(vi, cross(wi, scale(nrm, li)));
-                        let vcj = add(vj, cross(wj, scale(nrm, -lj)));
-                        let kin = ContactKinematics {
-                            n: nrm,
-                            delta: reach - dist,
-                            r_eff: ri * rj / reach,
-                            m_eff: mi * mj / (mi + mj),
-                            i_eff: 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj)),
-                            v_rel: sub(vcj, vci),
-                            w_rel: sub(wi, wj),
-                        };
-                        let p = mats.pair(mat_i, ps.material[j]);
-                        let o = hertz_mindlin(p, &kin, &mut hist[k], dt);
-                        let ti = add(cross(scale(nrm, -li), o.force_b), o.roll_a);
-                        let tj = sub(cross(scale(nrm, -lj), o.force_b), o.roll_a);
-                        out[k] = PairOut {
-                            f: o.force_b,
-                            ti,
-                            tj,
-                        };
-                        if keep_ledger {
-                            led[k] = PairLedger {
-                                damp: o.f_damp,
-                                ts: o.f_spring_t,
-                                roll: o.roll_a,
-                            };
+                        let side_j = (ps.vel[j], ps.omega[j], rj, ps.mass[j], ps.inertia[j]);
+                        blk.load(
+                            used,
+                            d,
+                            side_i,
+                            side_j,
+                            mats.pair(mat_i, ps.material[j]),
+                            &hist[k],
+                        );
+                        lanes[used] = k;
+                        used += 1;
+                        if used == BLOCK {
+                            // The history of a lane is read before its block computes, and
+                            // each entry belongs to one lane, so deferring the write is safe.
+                            flush_block(
+                                &mut blk,
+                                &lanes[..used],
+                                hist,
+                                out,
+                                led,
+                                keep_ledger,
+                                dt,
+                                &mut sums,
+                            );
+                            used = 0;
                         }
-                        sums.u_n += o.u_normal;
-                        sums.u_t += o.u_tangential;
-                        sums.u_r += o.u_rolling;
                     }
+                }
+                if used > 0 {
+                    flush_block(
+                        &mut blk,
+                        &lanes[..used],
+                        hist,
+                        out,
+                        led,
+                        keep_ledger,
+                        dt,
+                        &mut sums,
+                    );
                 }
                 sums
             })
@@ -775,6 +783,41 @@ impl Pipeline {
         l.kinetic = ke;
         l.potential = pe;
         l.settle_derived();
+    }
+}
+
+/// Computes a block of touching pairs and writes back their histories and outputs.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn flush_block(
+    blk: &mut Block,
+    lanes: &[usize],
+    hist: &mut [ContactHistory],
+    out: &mut [PairOut],
+    led: &mut [PairLedger],
+    keep_ledger: bool,
+    dt: f64,
+    sums: &mut Sums,
+) {
+    blk.compute(dt);
+    for (l, &k) in lanes.iter().enumerate() {
+        hist[k] = blk.history(l);
+        let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
+        out[k] = PairOut {
+            f: g(&blk.f),
+            ti: g(&blk.ti),
+            tj: g(&blk.tj),
+        };
+        if keep_ledger {
+            led[k] = PairLedger {
+                damp: g(&blk.damp),
+                ts: g(&blk.ts),
+                roll: g(&blk.ra),
+            };
+        }
+        sums.u_n += blk.u_n[l];
+        sums.u_t += blk.u_t[l];
+        sums.u_r += blk.u_r[l];
     }
 }
 

@@ -1,6 +1,5 @@
 //! Rigid bodies: primitive shapes and triangle meshes, moved from outside or integrated.
 
-#[path = "mesh_stub.rs"]
 mod mesh;
 mod shape;
 

@@ -1,5 +1,6 @@
 //! Contact laws between spheres, and between a sphere and a body surface.
 
+pub(crate) mod block;
 mod hertz_mindlin;
 mod rolling;
 

@@ -1,0 +1,304 @@
+//! The Hertz-Mindlin law for a block of touching pairs at once, written without branches
+//! so that the compiler vectorises it (the scalar law in `hertz_mindlin.rs` costs four
+//! times as much per contact in its chain of square roots and divisions). Same formulas;
+//! pairs go through one path or the other depending only on the scene, never on threads.
+
+use super::hertz_mindlin::ContactHistory;
+use crate::engine::material::{PairParams, RollingModel};
+use crate::engine::vec3::V3;
+
+/// Pairs per block.
+pub(crate) const B: usize = 64;
+
+/// Inputs and outputs of one block, one array per component so the loop vectorises.
+pub(crate) struct Block {
+    // inputs
+    pub d: [[f64; B]; 3],
+    pub vi: [[f64; B]; 3],
+    pub vj: [[f64; B]; 3],
+    pub wi: [[f64; B]; 3],
+    pub wj: [[f64; B]; 3],
+    pub ri: [f64; B],
+    pub rj: [f64; B],
+    pub mi: [f64; B],
+    pub mj: [f64; B],
+    pub ii: [f64; B],
+    pub ij: [f64; B],
+    pub e_star: [f64; B],
+    pub g_star: [f64; B],
+    pub beta: [f64; B],
+    pub mu: [f64; B],
+    pub mu_r: [f64; B],
+    pub eta_r: [f64; B],
+    /// 1.0 for the spring-dashpot rolling model, 0.0 for constant torque (or none: mu_r = 0).
+    pub sd: [f64; B],
+    pub xi: [[f64; B]; 3],
+    pub roll: [[f64; B]; 3],
+    // outputs
+    pub f: [[f64; B]; 3],
+    pub ti: [[f64; B]; 3],
+    pub tj: [[f64; B]; 3],
+    pub damp: [[f64; B]; 3],
+    pub ts: [[f64; B]; 3],
+    pub ra: [[f64; B]; 3],
+    pub u_n: [f64; B],
+    pub u_t: [f64; B],
+    pub u_r: [f64; B],
+}
+
+impl Block {
+    pub(crate) fn new() -> Box<Self> {
+        // Zeroed: every field is plain f64 data.
+        Box::new(Self {
+            d: [[1.0; B], [0.0; B], [0.0; B]],
+            vi: [[0.0; B]; 3],
+            vj: [[0.0; B]; 3],
+            wi: [[0.0; B]; 3],
+            wj: [[0.0; B]; 3],
+            ri: [1.0; B],
+            rj: [1.0; B],
+            mi: [1.0; B],
+            mj: [1.0; B],
+            ii: [1.0; B],
+            ij: [1.0; B],
+            e_star: [0.0; B],
+            g_star: [0.0; B],
+            beta: [0.0; B],
+            mu: [0.0; B],
+            mu_r: [0.0; B],
+            eta_r: [0.0; B],
+            sd: [0.0; B],
+            xi: [[0.0; B]; 3],
+            roll: [[0.0; B]; 3],
+            f: [[0.0; B]; 3],
+            ti: [[0.0; B]; 3],
+            tj: [[0.0; B]; 3],
+            damp: [[0.0; B]; 3],
+            ts: [[0.0; B]; 3],
+            ra: [[0.0; B]; 3],
+            u_n: [0.0; B],
+            u_t: [0.0; B],
+            u_r: [0.0; B],
+        })
+    }
+
+    /// Loads lane `k` with one pair: `d = x_j - x_i` and the pair's state.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn load(
+        &mut self,
+        k: usize,
+        d: V3,
+        (vi, wi, ri, mi, ii): (V3, V3, f64, f64, f64),
+        (vj, wj, rj, mj, ij): (V3, V3, f64, f64, f64),
+        p: &PairParams,
+        h: &ContactHistory,
+    ) {
+        for c in 0..3 {
+            self.d[c][k] = d[c];
+            self.vi[c][k] = vi[c];
+            self.vj[c][k] = vj[c];
+            self.wi[c][k] = wi[c];
+            self.wj[c][k] = wj[c];
+            self.xi[c][k] = h.xi[c];
+            self.roll[c][k] = h.roll[c];
+        }
+        self.ri[k] = ri;
+        self.rj[k] = rj;
+        self.mi[k] = mi;
+        self.mj[k] = mj;
+        self.ii[k] = ii;
+        self.ij[k] = ij;
+        self.e_star[k] = p.e_star;
+        self.g_star[k] = p.g_star;
+        self.beta[k] = p.beta;
+        self.mu[k] = p.mu;
+        self.mu_r[k] = if p.rolling == RollingModel::None {
+            0.0
+        } else {
+            p.mu_r
+        };
+        self.eta_r[k] = p.rolling_damping;
+        self.sd[k] = if p.rolling == RollingModel::SpringDashpot {
+            1.0
+        } else {
+            0.0
+        };
+    }
+
+    /// History of lane `k` after [`Block::compute`].
+    #[inline(always)]
+    pub(crate) fn history(&self, k: usize) -> ContactHistory {
+        ContactHistory {
+            xi: [self.xi[0][k], self.xi[1][k], self.xi[2][k]],
+            roll: [self.roll[0][k], self.roll[1][k], self.roll[2][k]],
+        }
+    }
+
+    /// Evaluates every lane, advancing histories by `dt`.
+    pub(crate) fn compute(&mut self, dt: f64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2; the body uses no other feature, and AVX2 without
+                // FMA rounds every operation exactly as the scalar build does.
+                unsafe { compute_avx2(self, dt) };
+                return;
+            }
+        }
+        compute_body(self, dt);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn compute_avx2(b: &mut Block, dt: f64) {
+    compute_body(b, dt)
+}
+
+#[inline(always)]
+fn sel(mask: bool, a: f64, b: f64) -> f64 {
+    if mask {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn compute_body(b: &mut Block, dt: f64) {
+    const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
+    const TINY: f64 = 1e-300;
+    for k in 0..B {
+        let (dx, dy, dz) = (b.d[0][k], b.d[1][k], b.d[2][k]);
+        let dist = (dx * dx + dy * dy + dz * dz).sqrt();
+        let inv = 1.0 / dist;
+        let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+        let (ri, rj) = (b.ri[k], b.rj[k]);
+        let reach = ri + rj;
+        let li = dist * ri / reach;
+        let lj = dist - li;
+        let delta = reach - dist;
+        // Contact-point velocities: v + w x (l n) on i, v + w x (-l n) on j.
+        let (wix, wiy, wiz) = (b.wi[0][k], b.wi[1][k], b.wi[2][k]);
+        let (wjx, wjy, wjz) = (b.wj[0][k], b.wj[1][k], b.wj[2][k]);
+        let vcix = b.vi[0][k] + li * (wiy * nz - wiz * ny);
+        let vciy = b.vi[1][k] + li * (wiz * nx - wix * nz);
+        let vciz = b.vi[2][k] + li * (wix * ny - wiy * nx);
+        let vcjx = b.vj[0][k] - lj * (wjy * nz - wjz * ny);
+        let vcjy = b.vj[1][k] - lj * (wjz * nx - wjx * nz);
+        let vcjz = b.vj[2][k] - lj * (wjx * ny - wjy * nx);
+        let (vx, vy, vz) = (vcjx - vcix, vcjy - vciy, vcjz - vciz);
+        let (mi, mj) = (b.mi[k], b.mj[k]);
+        let r_eff = ri * rj / reach;
+        let m_eff = mi * mj / (mi + mj);
+        let e_star = b.e_star[k];
+        let g_star = b.g_star[k];
+        let sqrt_rd = (r_eff * delta).sqrt();
+        let f_el = 4.0 / 3.0 * e_star * sqrt_rd * delta;
+        let damp = -TWO_SQRT_5_6 * b.beta[k] * (sqrt_rd * m_eff).sqrt();
+        let vn = vx * nx + vy * ny + vz * nz;
+        let f_nd = -damp * (2.0 * e_star).sqrt() * vn;
+        let f_n = f_el + f_nd;
+        let (vtx, vty, vtz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+        let s_t = 8.0 * g_star * sqrt_rd;
+        // Tangential history, rotated into the tangent plane at its old length.
+        let (hx, hy, hz) = (b.xi[0][k], b.xi[1][k], b.xi[2][k]);
+        let hn = hx * nx + hy * ny + hz * nz;
+        let (px, py, pz) = (hx - hn * nx, hy - hn * ny, hz - hn * nz);
+        let s = ((hx * hx + hy * hy + hz * hz) / (px * px + py * py + pz * pz).max(TINY)).sqrt();
+        let xx = px * s + vtx * dt;
+        let xy = py * s + vty * dt;
+        let xz = pz * s + vtz * dt;
+        let c_t = damp * (8.0 * g_star).sqrt();
+        let (ftx, fty, ftz) = (
+            -s_t * xx - c_t * vtx,
+            -s_t * xy - c_t * vty,
+            -s_t * xz - c_t * vtz,
+        );
+        let cap = b.mu[k] * f_n.max(0.0);
+        let ft2 = ftx * ftx + fty * fty + ftz * ftz;
+        let slide = ft2 > cap * cap;
+        let sc = cap / ft2.max(TINY).sqrt();
+        let tsx = sel(slide, ftx * sc, -s_t * xx);
+        let tsy = sel(slide, fty * sc, -s_t * xy);
+        let tsz = sel(slide, ftz * sc, -s_t * xz);
+        let tdx = sel(slide, 0.0, -c_t * vtx);
+        let tdy = sel(slide, 0.0, -c_t * vty);
+        let tdz = sel(slide, 0.0, -c_t * vtz);
+        let inv_st = 1.0 / s_t;
+        b.xi[0][k] = sel(slide, -tsx * inv_st, xx);
+        b.xi[1][k] = sel(slide, -tsy * inv_st, xy);
+        b.xi[2][k] = sel(slide, -tsz * inv_st, xz);
+
+        // Rolling: relative rolling velocity in the tangent plane.
+        let (wrx, wry, wrz) = (wix - wjx, wiy - wjy, wiz - wjz);
+        let wrn = wrx * nx + wry * ny + wrz * nz;
+        let (wx, wy, wz) = (wrx - wrn * nx, wry - wrn * ny, wrz - wrn * nz);
+        let mu_r = b.mu_r[k];
+        let m_max = mu_r * r_eff * f_el;
+        let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
+        let cdt = -m_max / wnorm.max(TINY);
+        // Spring-dashpot: k_r = 2.25 (F_el / delta) mu_r^2 R*^2.
+        let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
+        let (gx, gy, gz) = (b.roll[0][k], b.roll[1][k], b.roll[2][k]);
+        let gn = gx * nx + gy * ny + gz * nz;
+        let (qx, qy, qz) = (gx - gn * nx, gy - gn * ny, gz - gn * nz);
+        let qs = ((gx * gx + gy * gy + gz * gz) / (qx * qx + qy * qy + qz * qz).max(TINY)).sqrt();
+        let mx = qx * qs - wx * k_r * dt;
+        let my = qy * qs - wy * k_r * dt;
+        let mz = qz * qs - wz * k_r * dt;
+        let mn = (mx * mx + my * my + mz * mz).sqrt();
+        let plastic = mn > m_max;
+        let ms = m_max / mn.max(TINY);
+        let (sx, sy, sz) = (
+            sel(plastic, mx * ms, mx),
+            sel(plastic, my * ms, my),
+            sel(plastic, mz * ms, mz),
+        );
+        let (ii, ij) = (b.ii[k], b.ij[k]);
+        let i_eff = 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj));
+        let c_r = sel(plastic, 0.0, b.eta_r[k] * 2.0 * (i_eff * k_r).sqrt());
+        let is_sd = b.sd[k] != 0.0;
+        let rax = sel(is_sd, sx - c_r * wx, cdt * wx);
+        let ray = sel(is_sd, sy - c_r * wy, cdt * wy);
+        let raz = sel(is_sd, sz - c_r * wz, cdt * wz);
+        b.roll[0][k] = sel(is_sd, sx, 0.0);
+        b.roll[1][k] = sel(is_sd, sy, 0.0);
+        b.roll[2][k] = sel(is_sd, sz, 0.0);
+        b.u_r[k] = sel(
+            is_sd & (k_r > 0.0),
+            0.5 * (sx * sx + sy * sy + sz * sz) / k_r.max(TINY),
+            0.0,
+        );
+
+        let dampx = nx * f_nd + tdx;
+        let dampy = ny * f_nd + tdy;
+        let dampz = nz * f_nd + tdz;
+        let fx = nx * f_el + dampx + tsx;
+        let fy = ny * f_el + dampy + tsy;
+        let fz = nz * f_el + dampz + tsz;
+        b.f[0][k] = fx;
+        b.f[1][k] = fy;
+        b.f[2][k] = fz;
+        // Torques: (-l n) x F on each side, plus the rolling torque (opposite on j).
+        let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
+        b.ti[0][k] = -li * cx + rax;
+        b.ti[1][k] = -li * cy + ray;
+        b.ti[2][k] = -li * cz + raz;
+        b.tj[0][k] = -lj * cx - rax;
+        b.tj[1][k] = -lj * cy - ray;
+        b.tj[2][k] = -lj * cz - raz;
+        b.damp[0][k] = dampx;
+        b.damp[1][k] = dampy;
+        b.damp[2][k] = dampz;
+        b.ts[0][k] = tsx;
+        b.ts[1][k] = tsy;
+        b.ts[2][k] = tsz;
+        b.ra[0][k] = rax;
+        b.ra[1][k] = ray;
+        b.ra[2][k] = raz;
+        b.u_n[k] = 8.0 / 15.0 * e_star * sqrt_rd * delta * delta;
+        b.u_t[k] = 0.5 * (tsx * tsx + tsy * tsy + tsz * tsz) * inv_st;
+    }
+}
