@@ -134,10 +134,6 @@ pub struct NeighborList {
     pub j: Vec<u32>,
     /// History of each entry, side a = the row's particle, side b = the partner.
     pub hist: Vec<ContactHistory>,
-    /// For each particle, the entries where it is the partner: `rev[rev_start[p]..rev_start[p + 1]]`.
-    pub rev_start: Vec<u32>,
-    /// Entry indices, grouped by partner, ascending within a group.
-    pub rev: Vec<u32>,
     /// Positions at the last rebuild, m.
     pub x_ref: Vec<V3>,
     /// Verlet skin, m.
@@ -227,21 +223,6 @@ impl NeighborList {
                     }
                 }
             }
-        }
-        // Reverse index, ascending entry order within each partner.
-        let mut count = vec![0u32; n + 1];
-        for &j in &self.j {
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        self.rev_start = count.clone();
-        self.rev = vec![0; self.j.len()];
-        for (e, &j) in self.j.iter().enumerate() {
-            let slot = &mut count[j as usize];
-            self.rev[*slot as usize] = e as u32;
-            *slot += 1;
         }
         self.x_ref = ps.pos.clone();
         self.rebuilds += 1;

@@ -22,6 +22,8 @@ use super::vec3::*;
 
 /// Particles per parallel work unit. Fixed, so results do not depend on the thread count.
 const CHUNK: usize = 512;
+/// A chunk accumulates pair forces for its own particles and the next chunk's.
+const WINDOW: usize = 2 * CHUNK;
 /// Bonds per parallel work unit.
 const BOND_CHUNK: usize = 2048;
 
@@ -128,13 +130,6 @@ impl Counters {
 }
 
 #[derive(Clone, Copy, Debug, Default)]
-struct PairOut {
-    f: V3,
-    ti: V3,
-    tj: V3,
-}
-
-#[derive(Clone, Copy, Debug, Default)]
 struct PairLedger {
     damp: V3,
     ts: V3,
@@ -178,7 +173,10 @@ impl Sums {
 /// Scratch memory of the step and its counters; holds no state that outlives a step.
 #[derive(Default)]
 pub struct Pipeline {
-    pair: Vec<PairOut>,
+    /// Per-chunk force and torque accumulators covering the chunk and the next one.
+    acc: Vec<[V3; 2]>,
+    /// Contributions to particles beyond a chunk's window, sorted by particle at gather.
+    spill: Vec<Spill>,
     pair_ledger: Vec<PairLedger>,
     /// Whether each list entry touched this step; untouched entries' outputs are stale.
     touch: Vec<bool>,
@@ -367,7 +365,7 @@ impl Pipeline {
         let nchunks = n.div_ceil(CHUNK);
         let list = &mut s.contacts.list;
         let ne = list.j.len();
-        self.pair.resize(ne, PairOut::default());
+        self.acc.resize(nchunks * WINDOW, [[0.0; 3]; 2]);
         self.pair_ledger.resize(ne, PairLedger::default());
         if self.touch.len() != ne {
             // Unknown: assume touching so a separated pair's history is cleared.
@@ -382,88 +380,114 @@ impl Pipeline {
         let start = &list.start;
         let jlist = &list.j;
         let hist_chunks = split_at_ends(&mut list.hist, &ends);
-        let pair_chunks = split_at_ends(&mut self.pair, &ends);
+        let acc_chunks = self.acc.chunks_mut(WINDOW);
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
-        let contact_sums: Sums = hist_chunks
+        let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
+        let parts: Vec<(Sums, Vec<Spill>)> = hist_chunks
             .into_par_iter()
-            .zip(pair_chunks)
+            .zip(acc_chunks)
             .zip(led_chunks)
             .zip(touch_chunks)
             .enumerate()
-            .map(|(c, (((hist, out), led), touch))| {
+            .map(|(c, (((hist, acc), led), touch))| {
                 let mut sums = Sums::default();
+                acc.fill([[0.0; 3]; 2]);
+                let mut out = Accum {
+                    lo: c * CHUNK,
+                    acc,
+                    spill: Vec::new(),
+                };
                 let lo = c * CHUNK;
                 let hi = ((c + 1) * CHUNK).min(n);
                 let base = start[lo] as usize;
-                let mut blk = Block::new();
-                let mut lanes = [0usize; BLOCK];
-                let mut used = 0;
-                for i in lo..hi {
-                    let xi = ps.pos[i];
-                    let ri = ps.radius[i];
-                    let mat_i = ps.material[i];
-                    let side_i = (ps.vel[i], ps.omega[i], ri, ps.mass[i], ps.inertia[i]);
-                    for e in start[i] as usize..start[i + 1] as usize {
-                        let k = e - base;
-                        let j = jlist[e] as usize;
-                        let d = sub(ps.pos[j], xi);
-                        let rj = ps.radius[j];
-                        let reach = ri + rj;
-                        if norm2(d) >= reach * reach {
-                            if touch[k] {
-                                hist[k] = ContactHistory::default();
-                                touch[k] = false;
+                BLOCK_SCRATCH.with_borrow_mut(|blk| {
+                    let blk: &mut Block = blk;
+                    let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
+                    let mut used = 0;
+                    let mut key = (u16::MAX, u16::MAX);
+                    for i in lo..hi {
+                        let xi = ps.pos[i];
+                        let ri = ps.radius[i];
+                        let mat_i = ps.material[i];
+                        let side_i = (ps.vel[i], ps.omega[i], ri, ps.mass[i], ps.inertia[i]);
+                        for e in start[i] as usize..start[i + 1] as usize {
+                            let k = e - base;
+                            let j = jlist[e] as usize;
+                            let d = sub(ps.pos[j], xi);
+                            let rj = ps.radius[j];
+                            let reach = ri + rj;
+                            if norm2(d) >= reach * reach {
+                                if touch[k] {
+                                    hist[k] = ContactHistory::default();
+                                    touch[k] = false;
+                                }
+                                continue;
                             }
-                            out[k] = PairOut::default();
-                            continue;
-                        }
-                        touch[k] = true;
-                        let side_j = (ps.vel[j], ps.omega[j], rj, ps.mass[j], ps.inertia[j]);
-                        blk.load(
-                            used,
-                            d,
-                            side_i,
-                            side_j,
-                            mats.pair(mat_i, ps.material[j]),
-                            &hist[k],
-                        );
-                        lanes[used] = k;
-                        used += 1;
-                        if used == BLOCK {
-                            // The history of a lane is read before its block computes, and
-                            // each entry belongs to one lane, so deferring the write is safe.
-                            flush_block(
-                                &mut blk,
-                                &lanes[..used],
-                                hist,
-                                out,
-                                led,
-                                keep_ledger,
-                                dt,
-                                &mut sums,
-                            );
-                            used = 0;
+                            touch[k] = true;
+                            let side_j = (ps.vel[j], ps.omega[j], rj, ps.mass[j], ps.inertia[j]);
+                            let pair_key = (mat_i, ps.material[j]);
+                            if pair_key != key {
+                                if used > 0 {
+                                    flush_block(
+                                        blk,
+                                        &lanes[..used],
+                                        hist,
+                                        &mut out,
+                                        led,
+                                        keep_ledger,
+                                        dt,
+                                        &mut sums,
+                                    );
+                                    used = 0;
+                                }
+                                blk.set_params(mats.pair(pair_key.0, pair_key.1));
+                                key = pair_key;
+                            }
+                            blk.load(used, d, side_i, side_j, &hist[k]);
+                            lanes[used] = (k, i, j);
+                            used += 1;
+                            if used == BLOCK {
+                                // The history of a lane is read before its block computes, and
+                                // each entry belongs to one lane, so deferring the write is safe.
+                                flush_block(
+                                    blk,
+                                    &lanes[..used],
+                                    hist,
+                                    &mut out,
+                                    led,
+                                    keep_ledger,
+                                    dt,
+                                    &mut sums,
+                                );
+                                used = 0;
+                            }
                         }
                     }
-                }
-                if used > 0 {
-                    flush_block(
-                        &mut blk,
-                        &lanes[..used],
-                        hist,
-                        out,
-                        led,
-                        keep_ledger,
-                        dt,
-                        &mut sums,
-                    );
-                }
-                sums
+                    if used > 0 {
+                        flush_block(
+                            blk,
+                            &lanes[..used],
+                            hist,
+                            &mut out,
+                            led,
+                            keep_ledger,
+                            dt,
+                            &mut sums,
+                        );
+                    }
+                    (sums, out.spill)
+                })
             })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold(Sums::default(), Sums::add);
+            .collect();
+        let mut contact_sums = Sums::default();
+        self.spill.clear();
+        for (su, sp) in parts {
+            contact_sums = contact_sums.add(su);
+            self.spill.extend(sp);
+        }
+        // Stable: equal targets keep chunk order, so the sum order is fixed.
+        self.spill.sort_by_key(|x| x.0);
         let t1 = Instant::now();
         self.counters.contacts += t1 - t0;
 
@@ -621,9 +645,9 @@ impl Pipeline {
     /// Sums every particle's force in a fixed order and applies the second half-kick.
     fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64) {
         let t0 = Instant::now();
-        let list = &s.contacts.list;
         let bonds = &*s.bonds;
-        let pair = &self.pair;
+        let acc = &self.acc;
+        let spill = &self.spill;
         let bout = &self.bond_out;
         let pbf = &self.pb_force;
         let pbt = &self.pb_torque;
@@ -640,19 +664,25 @@ impl Pipeline {
             .enumerate()
             .for_each(|(ci, (((fs, ts), vs), ws))| {
                 let lo = ci * CHUNK;
+                let mut sp = spill.partition_point(|x| (x.0 as usize) < lo);
                 for k in 0..fs.len() {
                     let i = lo + k;
                     let mut f = pbf[i];
                     let mut t = pbt[i];
-                    // Entries that do not touch hold zeros, so no branch is needed here.
-                    for e in list.start[i] as usize..list.start[i + 1] as usize {
-                        sub_assign(&mut f, pair[e].f);
-                        add_assign(&mut t, pair[e].ti);
+                    // Pair forces in a fixed order: this chunk's window, the previous
+                    // chunk's, then spills (sorted by chunk of origin).
+                    let own = acc[ci * WINDOW + k];
+                    add_assign(&mut f, own[0]);
+                    add_assign(&mut t, own[1]);
+                    if ci > 0 {
+                        let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
+                        add_assign(&mut f, prev[0]);
+                        add_assign(&mut t, prev[1]);
                     }
-                    let rev = &list.rev[list.rev_start[i] as usize..list.rev_start[i + 1] as usize];
-                    for &e in rev {
-                        add_assign(&mut f, pair[e as usize].f);
-                        add_assign(&mut t, pair[e as usize].tj);
+                    while sp < spill.len() && spill[sp].0 as usize == i {
+                        add_assign(&mut f, spill[sp].1);
+                        add_assign(&mut t, spill[sp].2);
+                        sp += 1;
                     }
                     if has_bonds {
                         for &(b, is_j) in
@@ -786,28 +816,55 @@ impl Pipeline {
     }
 }
 
-/// Computes a block of touching pairs and writes back their histories and outputs.
+/// A pair force and torque for a particle outside the computing chunk's window.
+type Spill = (u32, V3, V3);
+
+thread_local! {
+    /// One block per worker thread: it is 30 kB, too big to build on every call.
+    static BLOCK_SCRATCH: std::cell::RefCell<Box<Block>> = std::cell::RefCell::new(Block::new());
+}
+
+/// Where a chunk's pair forces go: a dense window over the chunk and the next one, and a
+/// spill list for partners beyond it. Order of arrival is the entry order.
+struct Accum<'a> {
+    lo: usize,
+    acc: &'a mut [[V3; 2]],
+    spill: Vec<Spill>,
+}
+
+impl Accum<'_> {
+    #[inline(always)]
+    fn add(&mut self, p: usize, f: V3, t: V3) {
+        let k = p - self.lo;
+        if k < WINDOW {
+            add_assign(&mut self.acc[k][0], f);
+            add_assign(&mut self.acc[k][1], t);
+        } else {
+            self.spill.push((p as u32, f, t));
+        }
+    }
+}
+
+/// Computes a block of touching pairs and writes back their histories and forces.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn flush_block(
     blk: &mut Block,
-    lanes: &[usize],
+    lanes: &[(usize, usize, usize)],
     hist: &mut [ContactHistory],
-    out: &mut [PairOut],
+    out: &mut Accum,
     led: &mut [PairLedger],
     keep_ledger: bool,
     dt: f64,
     sums: &mut Sums,
 ) {
     blk.compute(dt);
-    for (l, &k) in lanes.iter().enumerate() {
+    for (l, &(k, i, j)) in lanes.iter().enumerate() {
         hist[k] = blk.history(l);
         let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
-        out[k] = PairOut {
-            f: g(&blk.f),
-            ti: g(&blk.ti),
-            tj: g(&blk.tj),
-        };
+        let f = g(&blk.f);
+        out.add(i, scale(f, -1.0), g(&blk.ti));
+        out.add(j, f, g(&blk.tj));
         if keep_ledger {
             led[k] = PairLedger {
                 damp: g(&blk.damp),

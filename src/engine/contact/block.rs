@@ -24,14 +24,14 @@ pub(crate) struct Block {
     pub mj: [f64; B],
     pub ii: [f64; B],
     pub ij: [f64; B],
-    pub e_star: [f64; B],
-    pub g_star: [f64; B],
-    pub beta: [f64; B],
-    pub mu: [f64; B],
-    pub mu_r: [f64; B],
-    pub eta_r: [f64; B],
-    /// 1.0 for the spring-dashpot rolling model, 0.0 for constant torque (or none: mu_r = 0).
-    pub sd: [f64; B],
+    pub e_star: f64,
+    pub g_star: f64,
+    pub beta: f64,
+    pub mu: f64,
+    pub mu_r: f64,
+    pub eta_r: f64,
+    /// True for the spring-dashpot rolling model, false for constant torque (or none: mu_r = 0).
+    pub sd: bool,
     pub xi: [[f64; B]; 3],
     pub roll: [[f64; B]; 3],
     // outputs
@@ -61,13 +61,13 @@ impl Block {
             mj: [1.0; B],
             ii: [1.0; B],
             ij: [1.0; B],
-            e_star: [0.0; B],
-            g_star: [0.0; B],
-            beta: [0.0; B],
-            mu: [0.0; B],
-            mu_r: [0.0; B],
-            eta_r: [0.0; B],
-            sd: [0.0; B],
+            e_star: 0.0,
+            g_star: 0.0,
+            beta: 0.0,
+            mu: 0.0,
+            mu_r: 0.0,
+            eta_r: 0.0,
+            sd: false,
             xi: [[0.0; B]; 3],
             roll: [[0.0; B]; 3],
             f: [[0.0; B]; 3],
@@ -82,7 +82,8 @@ impl Block {
         })
     }
 
-    /// Loads lane `k` with one pair: `d = x_j - x_i` and the pair's state.
+    /// Loads lane `k` with one pair: `d = x_j - x_i` and the pair's state. All lanes of a
+    /// block share one material pair (see [`Block::set_params`]).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn load(
@@ -91,7 +92,6 @@ impl Block {
         d: V3,
         (vi, wi, ri, mi, ii): (V3, V3, f64, f64, f64),
         (vj, wj, rj, mj, ij): (V3, V3, f64, f64, f64),
-        p: &PairParams,
         h: &ContactHistory,
     ) {
         for c in 0..3 {
@@ -109,21 +109,21 @@ impl Block {
         self.mj[k] = mj;
         self.ii[k] = ii;
         self.ij[k] = ij;
-        self.e_star[k] = p.e_star;
-        self.g_star[k] = p.g_star;
-        self.beta[k] = p.beta;
-        self.mu[k] = p.mu;
-        self.mu_r[k] = if p.rolling == RollingModel::None {
+    }
+
+    /// Sets the material-pair constants shared by every lane of the block.
+    pub(crate) fn set_params(&mut self, p: &PairParams) {
+        self.e_star = p.e_star;
+        self.g_star = p.g_star;
+        self.beta = p.beta;
+        self.mu = p.mu;
+        self.mu_r = if p.rolling == RollingModel::None {
             0.0
         } else {
             p.mu_r
         };
-        self.eta_r[k] = p.rolling_damping;
-        self.sd[k] = if p.rolling == RollingModel::SpringDashpot {
-            1.0
-        } else {
-            0.0
-        };
+        self.eta_r = p.rolling_damping;
+        self.sd = p.rolling == RollingModel::SpringDashpot;
     }
 
     /// History of lane `k` after [`Block::compute`].
@@ -192,11 +192,11 @@ fn compute_body(b: &mut Block, dt: f64) {
         let (mi, mj) = (b.mi[k], b.mj[k]);
         let r_eff = ri * rj / reach;
         let m_eff = mi * mj / (mi + mj);
-        let e_star = b.e_star[k];
-        let g_star = b.g_star[k];
+        let e_star = b.e_star;
+        let g_star = b.g_star;
         let sqrt_rd = (r_eff * delta).sqrt();
         let f_el = 4.0 / 3.0 * e_star * sqrt_rd * delta;
-        let damp = -TWO_SQRT_5_6 * b.beta[k] * (sqrt_rd * m_eff).sqrt();
+        let damp = -TWO_SQRT_5_6 * b.beta * (sqrt_rd * m_eff).sqrt();
         let vn = vx * nx + vy * ny + vz * nz;
         let f_nd = -damp * (2.0 * e_star).sqrt() * vn;
         let f_n = f_el + f_nd;
@@ -216,7 +216,7 @@ fn compute_body(b: &mut Block, dt: f64) {
             -s_t * xy - c_t * vty,
             -s_t * xz - c_t * vtz,
         );
-        let cap = b.mu[k] * f_n.max(0.0);
+        let cap = b.mu * f_n.max(0.0);
         let ft2 = ftx * ftx + fty * fty + ftz * ftz;
         let slide = ft2 > cap * cap;
         let sc = cap / ft2.max(TINY).sqrt();
@@ -235,7 +235,7 @@ fn compute_body(b: &mut Block, dt: f64) {
         let (wrx, wry, wrz) = (wix - wjx, wiy - wjy, wiz - wjz);
         let wrn = wrx * nx + wry * ny + wrz * nz;
         let (wx, wy, wz) = (wrx - wrn * nx, wry - wrn * ny, wrz - wrn * nz);
-        let mu_r = b.mu_r[k];
+        let mu_r = b.mu_r;
         let m_max = mu_r * r_eff * f_el;
         let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
         let cdt = -m_max / wnorm.max(TINY);
@@ -258,8 +258,8 @@ fn compute_body(b: &mut Block, dt: f64) {
         );
         let (ii, ij) = (b.ii[k], b.ij[k]);
         let i_eff = 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj));
-        let c_r = sel(plastic, 0.0, b.eta_r[k] * 2.0 * (i_eff * k_r).sqrt());
-        let is_sd = b.sd[k] != 0.0;
+        let c_r = sel(plastic, 0.0, b.eta_r * 2.0 * (i_eff * k_r).sqrt());
+        let is_sd = b.sd;
         let rax = sel(is_sd, sx - c_r * wx, cdt * wx);
         let ray = sel(is_sd, sy - c_r * wy, cdt * wy);
         let raz = sel(is_sd, sz - c_r * wz, cdt * wz);
