@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cli;
+pub mod coupling;
 pub mod engine;
 pub mod scene;
 pub mod world;

@@ -235,6 +235,25 @@ impl World {
     pub fn dt(&self) -> f64 {
         self.st.dt
     }
+    /// Changes the time step, s, refusing one that is not positive or lies above the
+    /// stability limit (the FMU takes h/n so that its sub-steps land on the communication point).
+    pub fn set_step(&mut self, dt: f64) -> Result<(), EngineError> {
+        let (limit, which) = self.limits.min();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "time step must be positive and finite, got {dt}"
+            )));
+        }
+        if dt > limit {
+            return Err(EngineError::Unstable {
+                dt,
+                limit,
+                which: which.into(),
+            });
+        }
+        self.st.dt = dt;
+        Ok(())
+    }
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.st.time

@@ -1,0 +1,467 @@
+//! One communication step: place the lander at the input pose, sub-step the engine, return the mean wrench and diagnostics.
+//!
+//! The master's world frame and the engine's terrain frame differ by the rigid map of the
+//! scene's [`LanderSpec`] (a slope tilts the terrain, not gravity); inputs are mapped into
+//! the engine frame on the way in, and the wrench back into the world frame on the way out.
+
+use std::sync::Arc;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::engine::body::Motion;
+use crate::engine::particles::FIXED;
+use crate::engine::vec3::*;
+use crate::engine::EngineError;
+use crate::scene::footpad::LanderSpec;
+use crate::world::World;
+
+/// Most DEM sub-steps one communication step may take; a longer step is refused rather than
+/// left to run for hours.
+pub const MAX_SUBSTEPS: u64 = 50_000_000;
+
+/// A pose of the lander frame in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position of the lander frame's origin, m.
+    pub pos: V3,
+    /// Orientation, lander to world.
+    pub rot: UnitQuaternion<f64>,
+}
+
+/// The lander's velocity in the world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    /// Velocity of the lander frame's origin, m/s.
+    pub vel: V3,
+    /// Angular velocity, rad/s.
+    pub omega: V3,
+}
+
+/// The rate of change of the twist over a step (the first input derivatives), world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TwistRate {
+    /// Acceleration of the lander frame's origin, m/s2.
+    pub acc: V3,
+    /// Angular acceleration, rad/s2.
+    pub alpha: V3,
+}
+
+/// What a communication step hands back, world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    /// Mean force of the buffer and ground on the lander over the step (impulse / h), N.
+    pub force: V3,
+    /// Mean torque about the lander frame's origin over the step, N m.
+    pub torque: V3,
+    /// Honeycomb crush, m (0 in a scene without a buffer).
+    pub stroke: f64,
+    /// Energy absorbed by the buffer, J (0 in a scene without a buffer).
+    pub buffer_energy: f64,
+    /// Energy dissipated in the regolith since the coupling started, J: contact damping,
+    /// sliding and rolling friction (in a scene without a buffer, all the dissipation).
+    pub soil_energy: f64,
+    /// Deepest penetration so far of the lander's underside below the undisturbed surface,
+    /// m (0 before it touches).
+    pub sinkage: f64,
+    /// Bonds broken so far.
+    pub bonds_broken: u64,
+    /// Particles the engine integrates (not held fixed).
+    pub particles_active: u64,
+    /// DEM steps taken in the last communication step.
+    pub substeps: u64,
+    /// Energy-ledger residual since the coupling started, jump work included, J.
+    pub residual: f64,
+}
+
+/// Bookkeeping that survives from step to step; saved with the world.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Books {
+    /// The world's own time step, s: sub-steps are never longer.
+    dt_nominal: f64,
+    /// Work done on the particles by placing the lander at each step's input pose, J.
+    jump_work: f64,
+    /// Ledger figures when the coupling started (the scene's settling is not ours).
+    dissipated0: f64,
+    residual0: f64,
+    max_sinkage: f64,
+    /// Outputs of the last step.
+    last: Outputs,
+    /// End of the last step, s.
+    time: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    spec: LanderSpec,
+    books: Books,
+    world: Vec<u8>,
+}
+
+/// A world with a lander in it, stepped one communication step at a time.
+pub struct Coupling {
+    world: World,
+    spec: LanderSpec,
+    books: Books,
+}
+
+fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
+    (q * Vector3::from(v)).into()
+}
+
+impl Coupling {
+    /// Couples `world` to the lander of `spec`, whose bodies must be kinematic. The outputs
+    /// count from here: the ledger's past (the scene's settling) is the baseline.
+    pub fn new(world: World, spec: LanderSpec) -> Result<Self, EngineError> {
+        if spec.bodies.is_empty() {
+            return Err(EngineError::InvalidParameter(
+                "the scene's lander has no body".into(),
+            ));
+        }
+        for lb in &spec.bodies {
+            let b = world.bodies().bodies.get(lb.id).ok_or_else(|| {
+                EngineError::InvalidParameter(format!(
+                    "lander body id {} but the world has {} bodies",
+                    lb.id,
+                    world.bodies().len()
+                ))
+            })?;
+            if b.motion != Motion::Kinematic {
+                return Err(EngineError::InvalidParameter(format!(
+                    "lander body '{}' must be kinematic",
+                    b.name
+                )));
+            }
+        }
+        let l = world.ledger();
+        let books = Books {
+            dt_nominal: world.dt(),
+            jump_work: 0.0,
+            dissipated0: l.dissipated(),
+            residual0: l.residual(),
+            max_sinkage: 0.0,
+            last: Outputs::default(),
+            time: 0.0,
+        };
+        let mut c = Self { world, spec, books };
+        c.books.last = c.diagnostics([0.0; 3], [0.0; 3], 0);
+        Ok(c)
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The scene's lander.
+    pub fn spec(&self) -> &LanderSpec {
+        &self.spec
+    }
+
+    /// Runs the world's parallel loops on `pool` (see [`World::set_pool`]).
+    pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.world.set_pool(pool);
+    }
+
+    /// Outputs of the last step (at construction: no force, the diagnostics of the start).
+    pub fn outputs(&self) -> Outputs {
+        self.books.last
+    }
+
+    /// End of the last step, s (what the master passed as t + h).
+    pub fn time(&self) -> f64 {
+        self.books.time
+    }
+
+    /// The world's own time step, s; a communication step of h takes ceil(h / dt) sub-steps.
+    pub fn nominal_dt(&self) -> f64 {
+        self.books.dt_nominal
+    }
+
+    /// One communication step over [t, t + h] (s): the lander is placed at `pose` (world
+    /// frame), moves rigidly with `twist` (changing at `rate`, if given) and the engine takes
+    /// n = ceil(h / dt) sub-steps of h / n. Returns the mean wrench and the diagnostics at
+    /// t + h. Nothing changes when the inputs are refused.
+    pub fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        pose: &Pose,
+        twist: &Twist,
+        rate: Option<&TwistRate>,
+    ) -> Result<Outputs, EngineError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "communication step must be positive and finite, got {h} s"
+            )));
+        }
+        if !t.is_finite() {
+            return Err(EngineError::NonFinite(format!("communication point {t}")));
+        }
+        let rate = rate.copied().unwrap_or_default();
+        for (name, v) in [
+            ("lander position", pose.pos),
+            ("lander velocity", twist.vel),
+            ("lander angular velocity", twist.omega),
+            ("lander acceleration", rate.acc),
+            ("lander angular acceleration", rate.alpha),
+        ] {
+            if !finite(v) {
+                return Err(EngineError::NonFinite(format!("{name} {v:?}")));
+            }
+        }
+        if !pose.rot.coords.iter().all(|c| c.is_finite()) {
+            return Err(EngineError::NonFinite("lander orientation".into()));
+        }
+        let ratio = h / self.books.dt_nominal;
+        // A hair under 1 so that h = k dt (give or take rounding) takes k steps, not k + 1.
+        let n = (ratio * (1.0 - 1e-12)).ceil().max(1.0);
+        if n > MAX_SUBSTEPS as f64 {
+            return Err(EngineError::InvalidParameter(format!(
+                "communication step {h} s needs {n:e} DEM steps of {:e} s; the most is {MAX_SUBSTEPS}",
+                self.books.dt_nominal
+            )));
+        }
+        let n = n as u64;
+        let dt = h / n as f64;
+        self.world.set_step(dt)?;
+
+        // Into the engine frame.
+        let inv = self.spec.frame_rot.inverse();
+        let o0 = rotate(&inv, sub(pose.pos, self.spec.frame_pos));
+        let rot = inv * pose.rot;
+        let v0 = rotate(&inv, twist.vel);
+        let w0 = rotate(&inv, twist.omega);
+        let acc = rotate(&inv, rate.acc);
+        let alpha = rotate(&inv, rate.alpha);
+
+        // Place the lander, remembering the jump of each body and the load it carried, to
+        // book the work of the jump once the load at the new pose is known.
+        let mut jumps = Vec::with_capacity(self.spec.bodies.len());
+        for lb in &self.spec.bodies {
+            let b = &mut self.world.bodies_mut().bodies[lb.id];
+            let pos = add(o0, rotate(&rot, lb.offset_pos));
+            let brot = rot * lb.offset_rot;
+            let dx = sub(pos, b.pos);
+            let dtheta: V3 = (brot * b.rot.inverse()).scaled_axis().into();
+            jumps.push((dx, dtheta, b.force, b.torque));
+            b.set_pose(pos, brot);
+            b.take_impulse();
+        }
+
+        let mut o = o0;
+        let mut arm_impulse = [0.0; 3];
+        let mut deepest = self.books.max_sinkage;
+        for k in 0..n {
+            // The twist at mid-step, so that a linearly changing one is integrated exactly.
+            let tm = (k as f64 + 0.5) * dt;
+            let v = add(v0, scale(acc, tm));
+            let w = add(w0, scale(alpha, tm));
+            for lb in &self.spec.bodies {
+                let b = &mut self.world.bodies_mut().bodies[lb.id];
+                b.vel = add(v, cross(w, sub(b.pos, o)));
+                b.omega = w;
+            }
+            self.world.step();
+            o = add(o, scale(v, dt));
+            let bodies = &self.world.bodies().bodies;
+            if k == 0 {
+                // Trapezoid rule over the jump; the force acts on the body, so the work
+                // done on the particles is minus force times displacement.
+                for (lb, (dx, dth, f0, t0)) in self.spec.bodies.iter().zip(&jumps) {
+                    let b = &bodies[lb.id];
+                    self.books.jump_work -=
+                        0.5 * (dot(add(*f0, b.force), *dx) + dot(add(*t0, b.torque), *dth));
+                }
+            }
+            for lb in &self.spec.bodies {
+                let b = &bodies[lb.id];
+                // The body's angular impulse is about its own origin; the master wants it
+                // about the lander's, which differs by the lever arm between the two.
+                add_assign(&mut arm_impulse, scale(cross(sub(b.pos, o), b.force), dt));
+            }
+            let lander_rot =
+                bodies[self.spec.bodies[0].id].rot * self.spec.bodies[0].offset_rot.inverse();
+            deepest = deepest.max(self.depth(o, &lander_rot));
+        }
+
+        let mut impulse = [0.0; 3];
+        let mut angular = arm_impulse;
+        for lb in &self.spec.bodies {
+            let (j, l) = self.world.bodies_mut().bodies[lb.id].take_impulse();
+            add_assign(&mut impulse, j);
+            add_assign(&mut angular, l);
+        }
+        if !finite(impulse) || !finite(angular) {
+            return Err(EngineError::NonFinite(format!(
+                "contact impulse over [{t}, {}] s; the DEM step {dt:e} s may be too long for the impact",
+                t + h
+            )));
+        }
+        self.books.max_sinkage = deepest;
+        self.books.time = t + h;
+        let force = rotate(&self.spec.frame_rot, scale(impulse, 1.0 / h));
+        let torque = rotate(&self.spec.frame_rot, scale(angular, 1.0 / h));
+        self.books.last = self.diagnostics(force, torque, n);
+        Ok(self.books.last)
+    }
+
+    /// Depth of the deepest probe below the undisturbed surface, m (negative: above), with
+    /// the lander origin at `o` and orientation `rot`, both in the engine frame.
+    fn depth(&self, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
+        let s = &self.spec;
+        let mut deepest = f64::NEG_INFINITY;
+        for p in &s.probes {
+            let x = add(o, rotate(rot, *p));
+            let xw = add(rotate(&s.frame_rot, x), s.frame_pos);
+            deepest = deepest.max(-dot(sub(xw, s.surface_point), s.surface_normal));
+        }
+        deepest
+    }
+
+    fn diagnostics(&self, force: V3, torque: V3, substeps: u64) -> Outputs {
+        let l = self.world.ledger();
+        Outputs {
+            force,
+            torque,
+            stroke: 0.0,
+            buffer_energy: 0.0,
+            soil_energy: l.dissipated() - self.books.dissipated0,
+            sinkage: self.books.max_sinkage.max(0.0),
+            bonds_broken: self.world.bonds().broken,
+            particles_active: self
+                .world
+                .particles()
+                .flags
+                .iter()
+                .filter(|&&f| f & FIXED == 0)
+                .count() as u64,
+            substeps,
+            residual: l.residual() - self.books.residual0 - self.books.jump_work,
+        }
+    }
+
+    /// The complete state, world included: a restored coupling continues bit-identically.
+    pub fn save(&self) -> Vec<u8> {
+        postcard::to_allocvec(&Saved {
+            spec: self.spec.clone(),
+            books: self.books.clone(),
+            world: self.world.save(),
+        })
+        .expect("coupling state serializes")
+    }
+
+    /// Restores a coupling saved by [`Coupling::save`] (without a thread pool: set one).
+    pub fn restore(bytes: &[u8]) -> Result<Self, EngineError> {
+        let s: Saved = postcard::from_bytes(bytes)
+            .map_err(|e| EngineError::Corrupt(format!("coupling state: {e}")))?;
+        Ok(Self {
+            world: World::restore(&s.world)?,
+            spec: s.spec,
+            books: s.books,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::footpad::{cached, FootpadParams, PAD_HALF_HEIGHT, START_POS};
+
+    fn tiny() -> Coupling {
+        let (w, spec) = cached(&FootpadParams::tiny(1), None).unwrap();
+        Coupling::new(w, spec).unwrap()
+    }
+
+    /// Descends at `speed` (m/s) from the start pose for `time` s in steps of `h`.
+    fn descend(c: &mut Coupling, speed: f64, time: f64, h: f64) -> Vec<Outputs> {
+        let n = (time / h).round() as usize;
+        let mut out = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * h;
+            let pose = Pose {
+                pos: [0.0, 0.0, START_POS[2] - speed * t],
+                rot: UnitQuaternion::identity(),
+            };
+            let tw = Twist {
+                vel: [0.0, 0.0, -speed],
+                omega: [0.0; 3],
+            };
+            out.push(c.do_step(t, h, &pose, &tw, None).unwrap());
+        }
+        out
+    }
+
+    #[test]
+    fn descent_pushes_up_after_contact_and_books_balance() {
+        let mut c = tiny();
+        let out = descend(&mut c, 0.4, 0.03, 1e-3);
+        // 0.5 mm clearance at 0.4 m/s: contact after 1.25 ms.
+        assert!(
+            norm(out[0].force) < 1e-9,
+            "force before contact: {:?}",
+            out[0].force
+        );
+        let last = out.last().unwrap();
+        assert!(last.force[2] > 1.0, "no upward force: {:?}", last.force);
+        assert!(last.force[0].abs() < 0.2 * last.force[2]);
+        assert!(
+            last.sinkage > 0.005 && last.sinkage < 0.012,
+            "{}",
+            last.sinkage
+        );
+        assert!(last.soil_energy > 0.0);
+        assert!(last.substeps >= 1);
+        // Work put in by the pad: about the mean force times the penetration.
+        let work: f64 = out.iter().map(|o| o.force[2] * 0.4 * 1e-3).sum();
+        assert!(
+            last.residual.abs() < 0.05 * work,
+            "residual {} J against {work} J of work",
+            last.residual
+        );
+    }
+
+    #[test]
+    fn impulse_does_not_depend_on_the_communication_step() {
+        let total = |h: f64| {
+            let mut c = tiny();
+            let out = descend(&mut c, 0.5, 0.02, h);
+            out.iter().map(|o| o.force[2] * h).sum::<f64>()
+        };
+        let a = total(1e-3);
+        let b = total(2.5e-4);
+        assert!((a - b).abs() < 0.02 * a.abs(), "{a} vs {b}");
+    }
+
+    #[test]
+    fn save_restore_continues_identically() {
+        let mut c = tiny();
+        descend(&mut c, 0.5, 0.005, 1e-3);
+        let saved = c.save();
+        let a = descend(&mut c, 0.5, 0.003, 1e-3);
+        let mut d = Coupling::restore(&saved).unwrap();
+        let b = descend(&mut d, 0.5, 0.003, 1e-3);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn refuses_bad_steps_without_changing_anything() {
+        let mut c = tiny();
+        let before = c.save();
+        let pose = Pose {
+            pos: [0.0, 0.0, f64::NAN],
+            rot: UnitQuaternion::identity(),
+        };
+        let err = c
+            .do_step(0.0, 1e-3, &pose, &Twist::default(), None)
+            .unwrap_err();
+        assert!(err.to_string().contains("lander position"), "{err}");
+        let pose = Pose {
+            pos: START_POS,
+            rot: UnitQuaternion::identity(),
+        };
+        assert!(c.do_step(0.0, 0.0, &pose, &Twist::default(), None).is_err());
+        assert_eq!(before, c.save());
+        let _ = PAD_HALF_HEIGHT;
+    }
+}

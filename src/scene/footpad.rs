@@ -1,0 +1,519 @@
+//! The footpad-regolith scene: a rigid circular footpad, no buffer, over a settled regolith bed.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::engine::body::{Body, BodySet, Shape};
+use crate::engine::bond::BondSet;
+use crate::engine::material::{Material, MaterialTable, RollingModel};
+use crate::engine::particles::ParticleSet;
+use crate::engine::vec3::*;
+use crate::engine::EngineError;
+use crate::world::{World, WorldSettings};
+
+/// Half height of the footpad, m. The lander frame's origin is the pad's centre, so its
+/// lowest face lies this far below the origin.
+pub const PAD_HALF_HEIGHT: f64 = 0.01;
+/// Gap between the pad's lowest face and the highest grain under it at the start pose, m.
+pub const START_CLEARANCE: f64 = 0.0005;
+/// Start position of the lander frame's origin, world frame, m: the same for every bed size
+/// and slope, because the scene places the terrain under it.
+pub const START_POS: V3 = [0.0, 0.0, PAD_HALF_HEIGHT + START_CLEARANCE];
+/// Grain radius, m.
+pub const GRAIN_RADIUS: f64 = 0.005;
+/// Largest impact speed the time step must resolve, m/s.
+pub const IMPACT_SPEED: f64 = 5.0;
+/// Version of the settled-bed file layout and of the recipe: bump it when either changes,
+/// so a stale cached bed is rebuilt rather than used.
+const BED_VERSION: u32 = 1;
+const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
+
+/// One rigid body that moves with the lander frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LanderBody {
+    /// Body id in the world's body set.
+    pub id: usize,
+    /// Position of the body's origin in the lander frame, m.
+    pub offset_pos: V3,
+    /// Orientation of the body in the lander frame (body to lander).
+    pub offset_rot: UnitQuaternion<f64>,
+}
+
+/// How a scene's lander is coupled to the world: its bodies, its start pose, and where the
+/// engine's frame sits in the master's world frame.
+///
+/// The engine works in the terrain's own frame (floor at z = 0, gravity tilted for a slope);
+/// the master's world frame is z up. `frame_rot` and `frame_pos` map engine to world:
+/// x_world = frame_rot * x_engine + frame_pos.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LanderSpec {
+    /// The lander's bodies (kinematic).
+    pub bodies: Vec<LanderBody>,
+    /// Start position of the lander frame's origin, world frame, m.
+    pub start_pos: V3,
+    /// Start orientation of the lander frame, body to world.
+    pub start_rot: UnitQuaternion<f64>,
+    /// Rotation from the engine frame to the world frame.
+    pub frame_rot: UnitQuaternion<f64>,
+    /// Position of the engine frame's origin in the world frame, m.
+    pub frame_pos: V3,
+    /// A point of the undisturbed ground surface, world frame, m.
+    pub surface_point: V3,
+    /// Upward unit normal of the undisturbed ground surface, world frame.
+    pub surface_normal: V3,
+    /// Points of the lander's underside in the lander frame, m: the sinkage is the deepest
+    /// of them below the undisturbed surface.
+    pub probes: Vec<V3>,
+}
+
+/// Bed size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BedSize {
+    /// A pad of 0.1 m radius over a bed of a few thousand grains.
+    Full,
+    /// A pad of 0.03 m radius over a few hundred grains, for fast tests.
+    Tiny,
+}
+
+impl BedSize {
+    /// (pad radius m, container radius m, grains).
+    fn dims(self) -> (f64, f64, usize) {
+        match self {
+            BedSize::Full => (0.1, 0.13, 3000),
+            BedSize::Tiny => (0.03, 0.045, 300),
+        }
+    }
+}
+
+/// What a footpad scene is built from; equal parameters give a bit-identical world.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FootpadParams {
+    /// Random seed of the grain placement.
+    pub seed: u64,
+    /// Terrain slope, deg: the terrain is tilted about the world y axis.
+    pub slope_deg: f64,
+    /// Gravity, m/s2 (magnitude, pointing down the world z axis).
+    pub gravity: f64,
+    /// Bed size.
+    pub size: BedSize,
+}
+
+impl Default for FootpadParams {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            slope_deg: 0.0,
+            gravity: 1.62,
+            size: BedSize::Full,
+        }
+    }
+}
+
+impl FootpadParams {
+    /// The tiny bed with this seed, flat, under lunar gravity.
+    pub fn tiny(seed: u64) -> Self {
+        Self {
+            seed,
+            size: BedSize::Tiny,
+            ..Default::default()
+        }
+    }
+
+    /// Checks the ranges, naming the parameter.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        if !(self.slope_deg.is_finite() && self.slope_deg.abs() <= 30.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "slope must lie in [-30, 30] deg, got {}",
+                self.slope_deg
+            )));
+        }
+        if !(self.gravity.is_finite() && self.gravity > 0.0 && self.gravity <= 30.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "gravity must lie in (0, 30] m/s2, got {}",
+                self.gravity
+            )));
+        }
+        Ok(())
+    }
+
+    /// A file name that identifies these parameters, for a cache of settled beds.
+    pub fn file_name(&self) -> String {
+        let size = match self.size {
+            BedSize::Full => "full",
+            BedSize::Tiny => "tiny",
+        };
+        format!(
+            "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
+            self.seed,
+            self.slope_deg.to_bits(),
+            self.gravity.to_bits()
+        )
+    }
+}
+
+/// Lunar regolith grains, with the stiffness lowered to keep the time step affordable.
+pub fn regolith() -> Material {
+    Material {
+        name: "regolith".into(),
+        young: 5e7,
+        poisson: 0.3,
+        density: 3100.0,
+        restitution: 0.7,
+        friction: 0.44,
+        rolling_friction: 0.2,
+        rolling_model: RollingModel::SpringDashpot,
+    }
+}
+
+/// The default scene with this seed: full bed, flat, lunar gravity.
+pub fn footpad_regolith(seed: u64) -> Result<(World, LanderSpec), EngineError> {
+    build(&FootpadParams {
+        seed,
+        ..Default::default()
+    })
+}
+
+/// The tiny scene with this seed.
+pub fn footpad_regolith_tiny(seed: u64) -> Result<(World, LanderSpec), EngineError> {
+    build(&FootpadParams::tiny(seed))
+}
+
+fn rot_y(deg: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::y_axis(), deg.to_radians())
+}
+
+fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
+    (q * Vector3::from(v)).into()
+}
+
+/// Builds and settles the scene (seconds to minutes: use [`cached`] where it repeats).
+///
+/// The grains start on a jittered lattice, fall and settle under damping, then the damping
+/// is removed and the bed settles a little longer with its contact histories in place.
+/// The terrain is placed in the world so that the highest grain under the pad at the start
+/// pose is [`START_CLEARANCE`] below the pad's face.
+pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
+    p.validate()?;
+    let (pad_r, cont_r, n) = p.size.dims();
+    let r = GRAIN_RADIUS;
+    let frame_rot = rot_y(p.slope_deg);
+    // Gravity points down the world z axis; the engine works in the terrain frame.
+    let g = rotate(&frame_rot.inverse(), [0.0, 0.0, -p.gravity]);
+
+    let mut mats = MaterialTable::new();
+    let grain = mats.add(regolith())?;
+    let pad_mat = mats.add(Material {
+        name: "pad".into(),
+        density: 2700.0,
+        restitution: 0.7,
+        friction: 0.44,
+        rolling_friction: 0.2,
+        ..regolith()
+    })?;
+
+    let mut ps = ParticleSet::new();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(p.seed);
+    // A loose lattice with jitter: dense enough to settle in a fraction of a second, random
+    // enough that the bed does not stay crystalline.
+    let a = 2.3 * r;
+    let m = (cont_r / a).ceil() as i64;
+    let mut layer = 0;
+    while ps.len() < n {
+        let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
+        let z = r * 1.2 + layer as f64 * a;
+        for i in -m..=m {
+            for j in -m..=m {
+                if ps.len() >= n {
+                    break;
+                }
+                let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                if (x * x + y * y).sqrt() <= cont_r - 1.05 * r {
+                    ps.add([x, y, z], [0.0; 3], r, regolith().density, grain)?;
+                }
+            }
+        }
+        layer += 1;
+    }
+    let wall_h = 0.5 * (layer as f64 * a + 0.2);
+    let mut bodies = BodySet::default();
+    bodies.add(Body::kinematic("floor", Shape::Plane, pad_mat, [0.0; 3]))?;
+    bodies.add(Body::kinematic(
+        "container",
+        Shape::Cylinder {
+            radius: cont_r,
+            half_height: wall_h,
+            wall: true,
+        },
+        pad_mat,
+        [0.0, 0.0, wall_h],
+    ))?;
+    let settings = WorldSettings {
+        gravity: g,
+        max_impact_speed: IMPACT_SPEED,
+        global_damping: 8.0,
+        ledger: false,
+        ..Default::default()
+    };
+    let mut w = World::new(mats.clone(), ps, BondSet::new(), bodies.clone(), settings)?;
+    settle(&mut w, 3.0, 2e-3);
+
+    // Start again without damping, from rest; the pad joins out of reach of the grains.
+    let mut ps = w.particles().clone();
+    for k in 0..ps.len() {
+        ps.vel[k] = [0.0; 3];
+        ps.omega[k] = [0.0; 3];
+    }
+    let frame_pos = place_terrain(&ps, &frame_rot, pad_r);
+    let start_rot = UnitQuaternion::identity();
+    let to_engine = |x: V3| rotate(&frame_rot.inverse(), sub(x, frame_pos));
+    let pad = Body::kinematic(
+        "footpad",
+        Shape::Cylinder {
+            radius: pad_r,
+            half_height: PAD_HALF_HEIGHT,
+            wall: false,
+        },
+        pad_mat,
+        to_engine(START_POS),
+    )
+    .with_rotation(frame_rot.inverse() * start_rot);
+    let pad_id = bodies.add(pad)?;
+    let settings = WorldSettings {
+        gravity: g,
+        max_impact_speed: IMPACT_SPEED,
+        ledger: true,
+        ..Default::default()
+    };
+    let mut w = World::new(mats, ps, BondSet::new(), bodies, settings)?;
+    settle(&mut w, 0.3, 2e-3);
+    // The last settling may have lifted a grain: place the terrain again from the final bed
+    // and move the pad there, still out of contact.
+    let frame_pos = place_terrain(w.particles(), &frame_rot, pad_r);
+    let to_engine = |x: V3| rotate(&frame_rot.inverse(), sub(x, frame_pos));
+    w.bodies_mut().bodies[pad_id].set_pose(to_engine(START_POS), frame_rot.inverse() * start_rot);
+
+    let bottom = -PAD_HALF_HEIGHT;
+    let mut probes = vec![[0.0, 0.0, bottom]];
+    for k in 0..32 {
+        let phi = k as f64 * std::f64::consts::TAU / 32.0;
+        probes.push([pad_r * phi.cos(), pad_r * phi.sin(), bottom]);
+    }
+    let spec = LanderSpec {
+        bodies: vec![LanderBody {
+            id: pad_id,
+            offset_pos: [0.0; 3],
+            offset_rot: UnitQuaternion::identity(),
+        }],
+        start_pos: START_POS,
+        start_rot,
+        frame_rot,
+        frame_pos,
+        surface_point: [0.0; 3],
+        surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
+        probes,
+    };
+    Ok((w, spec))
+}
+
+/// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
+fn settle(w: &mut World, t_max: f64, v_tol: f64) {
+    let chunk = ((0.01 / w.dt()).ceil() as u64).max(1);
+    let mut t = 0.0;
+    while t < t_max {
+        w.step_n(chunk);
+        t += chunk as f64 * w.dt();
+        let vmax2 = w
+            .particles()
+            .vel
+            .iter()
+            .fold(0.0f64, |m, v| m.max(norm2(*v)));
+        if vmax2 < v_tol * v_tol && t > 0.05 {
+            break;
+        }
+    }
+}
+
+/// Where the engine frame goes in the world: returns `frame_pos` such that the highest point
+/// a vertically descending pad of radius `pad_r` would meet first lies at the world origin,
+/// with the pad's axis over the container's axis.
+fn place_terrain(ps: &ParticleSet, frame_rot: &UnitQuaternion<f64>, pad_r: f64) -> V3 {
+    let top_e = ps
+        .pos
+        .iter()
+        .zip(&ps.radius)
+        .fold(0.0f64, |m, (x, r)| m.max(x[2] + r));
+    let axis = rotate(frame_rot, [0.0, 0.0, top_e]);
+    let mut h = f64::NEG_INFINITY;
+    for (x, &r) in ps.pos.iter().zip(&ps.radius) {
+        let xw = rotate(frame_rot, *x);
+        let rho = ((xw[0] - axis[0]).powi(2) + (xw[1] - axis[1]).powi(2)).sqrt();
+        let z = if rho <= pad_r {
+            xw[2] + r
+        } else if rho < pad_r + r {
+            xw[2] + (r * r - (rho - pad_r).powi(2)).sqrt()
+        } else {
+            continue;
+        };
+        h = h.max(z);
+    }
+    [-axis[0], -axis[1], -h]
+}
+
+#[derive(Serialize, Deserialize)]
+struct BedFile {
+    params: FootpadParams,
+    spec: LanderSpec,
+    world: Vec<u8>,
+}
+
+/// A settled scene as bytes (magic, version, CRC-32, payload), for a cache or the FMU's
+/// resources.
+pub fn save_bed(params: &FootpadParams, world: &World, spec: &LanderSpec) -> Vec<u8> {
+    let payload = postcard::to_allocvec(&BedFile {
+        params: *params,
+        spec: spec.clone(),
+        world: world.save(),
+    })
+    .expect("bed serializes");
+    let mut out = Vec::with_capacity(payload.len() + 16);
+    out.extend_from_slice(BED_MAGIC);
+    out.extend_from_slice(&BED_VERSION.to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    out.extend_from_slice(&payload);
+    out
+}
+
+/// Reads a bed saved by [`save_bed`]; refuses a damaged one or one built from other
+/// parameters.
+pub fn load_bed(bytes: &[u8], want: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
+    if bytes.len() < 16 || &bytes[..8] != BED_MAGIC {
+        return Err(EngineError::Corrupt(
+            "not a Touchdown settled-bed file".into(),
+        ));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+    if version != BED_VERSION {
+        return Err(EngineError::Corrupt(format!(
+            "settled bed version {version}, this build reads {BED_VERSION}"
+        )));
+    }
+    let crc = u32::from_le_bytes(bytes[12..16].try_into().unwrap());
+    if crc32fast::hash(&bytes[16..]) != crc {
+        return Err(EngineError::Corrupt("settled bed checksum mismatch".into()));
+    }
+    let f: BedFile = postcard::from_bytes(&bytes[16..])
+        .map_err(|e| EngineError::Corrupt(format!("settled bed payload: {e}")))?;
+    if f.params != *want {
+        return Err(EngineError::Corrupt(format!(
+            "settled bed was built for {:?}, not {:?}",
+            f.params, want
+        )));
+    }
+    Ok((World::restore(&f.world)?, f.spec))
+}
+
+type Cache = Mutex<HashMap<String, Arc<Vec<u8>>>>;
+
+fn memory_cache() -> &'static Cache {
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    CACHE.get_or_init(Default::default)
+}
+
+/// The scene for `params`, settled once per process: from the memory cache, else from
+/// `dir/<params.file_name()>` when that file exists and matches, else built (and kept in
+/// memory). A damaged file is ignored and the bed rebuilt.
+pub fn cached(
+    params: &FootpadParams,
+    dir: Option<&Path>,
+) -> Result<(World, LanderSpec), EngineError> {
+    params.validate()?;
+    let key = params.file_name();
+    let hit = memory_cache().lock().unwrap().get(&key).cloned();
+    if let Some(bytes) = hit {
+        return load_bed(&bytes, params);
+    }
+    if let Some(d) = dir {
+        if let Ok(bytes) = std::fs::read(d.join(&key)) {
+            match load_bed(&bytes, params) {
+                Ok(out) => {
+                    memory_cache().lock().unwrap().insert(key, Arc::new(bytes));
+                    return Ok(out);
+                }
+                Err(e) => log::warn!("ignoring settled bed {key}: {e}"),
+            }
+        }
+    }
+    let (w, spec) = build(params)?;
+    let bytes = save_bed(params, &w, &spec);
+    memory_cache().lock().unwrap().insert(key, Arc::new(bytes));
+    Ok((w, spec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiny_bed_settles_under_the_pad_with_clearance() {
+        let (w, spec) = build(&FootpadParams::tiny(3)).unwrap();
+        let pad = &w.bodies().bodies[spec.bodies[0].id];
+        assert_eq!(pad.force, [0.0; 3], "pad must start out of contact");
+        // Lowest face of the pad in the world, then the highest grain under it.
+        let face = START_POS[2] - PAD_HALF_HEIGHT;
+        assert!((face - START_CLEARANCE).abs() < 1e-12);
+        let vmax = w
+            .particles()
+            .vel
+            .iter()
+            .map(|v| norm(*v))
+            .fold(0.0, f64::max);
+        assert!(vmax < 0.01, "bed not settled: {vmax} m/s");
+        let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
+        let highest = w
+            .particles()
+            .pos
+            .iter()
+            .zip(&w.particles().radius)
+            .filter(|(x, _)| {
+                let xw = to_world(**x);
+                xw[0].hypot(xw[1]) < 0.03
+            })
+            .map(|(x, r)| to_world(*x)[2] + r)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(highest.abs() < 1e-9, "highest grain at {highest} m, not 0");
+    }
+
+    #[test]
+    fn bed_file_round_trip_and_refusals() {
+        let p = FootpadParams::tiny(4);
+        let (w, spec) = cached(&p, None).unwrap();
+        let bytes = save_bed(&p, &w, &spec);
+        let (w2, spec2) = load_bed(&bytes, &p).unwrap();
+        assert_eq!(spec, spec2);
+        assert_eq!(w.save(), w2.save());
+        let mut bad = bytes.clone();
+        let k = bad.len() - 3;
+        bad[k] ^= 1;
+        assert!(load_bed(&bad, &p)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("checksum"));
+        assert!(load_bed(&bytes, &FootpadParams::tiny(5)).is_err());
+    }
+
+    #[test]
+    fn out_of_range_parameters_are_named() {
+        let p = FootpadParams {
+            slope_deg: 45.0,
+            ..FootpadParams::tiny(1)
+        };
+        assert!(build(&p).err().unwrap().to_string().contains("slope"));
+    }
+}
