@@ -246,46 +246,49 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
             ));
         }
     }
-    let dir = std::env::temp_dir().join(format!("touchdown-liggghts-{}", std::process::id()));
+    // The peer's settled bed is kept beside ours, so only the first run pays for settling.
+    let dir = PathBuf::from("target/bench/liggghts");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let abs = |f: &str| {
         std::fs::canonicalize(anchors.join(f))
             .map(|p| p.display().to_string())
             .map_err(|e| e.to_string())
     };
-    if !quiet {
-        eprintln!("LIGGGHTS: pouring and settling its bed (about a minute)...");
-    }
-    let out = Command::new("liggghts")
-        .current_dir(&dir)
-        .args([
-            "-in",
-            &abs("in.bench")?,
-            "-var",
-            "N",
-            "10000",
-            "-var",
-            "hins",
-            "0.08",
-            "-var",
-            "dt",
-            "2e-5",
-            "-var",
-            "nsettle",
-            "15000",
-            "-var",
-            "nbed",
-            "10",
-            "-log",
-            "none",
-        ])
-        .output()
-        .map_err(|e| e.to_string())?;
-    if !out.status.success() {
-        return Err(format!(
-            "liggghts settle failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        ));
+    if !dir.join("bed.restart").exists() {
+        if !quiet {
+            eprintln!("LIGGGHTS: pouring and settling its bed (about a minute, once)...");
+        }
+        let out = Command::new("liggghts")
+            .current_dir(&dir)
+            .args([
+                "-in",
+                &abs("in.bench")?,
+                "-var",
+                "N",
+                "10000",
+                "-var",
+                "hins",
+                "0.08",
+                "-var",
+                "dt",
+                "2e-5",
+                "-var",
+                "nsettle",
+                "15000",
+                "-var",
+                "nbed",
+                "10",
+                "-log",
+                "none",
+            ])
+            .output()
+            .map_err(|e| e.to_string())?;
+        if !out.status.success() {
+            return Err(format!(
+                "liggghts settle failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
     }
     let steps_s = steps.to_string();
     let out = if ranks > 1 {
@@ -329,7 +332,6 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
     }
     .map_err(|e| e.to_string())?;
     let text = String::from_utf8_lossy(&out.stdout);
-    let _ = std::fs::remove_dir_all(&dir);
     // "Loop time of 10.9 on 1 procs for 3000 steps with 10000 atoms[, finish time ...]"
     let line = text
         .lines()
@@ -351,7 +353,7 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
 }
 
 fn bonds(threads: usize, steps: u64, json_out: bool) -> Result<(), String> {
-    let mut w = bonded_lattice(12, 12, 20, 0.05).map_err(|e| e.to_string())?;
+    let mut w = bonded_lattice(6, 6, 20, 0.05).map_err(|e| e.to_string())?;
     let pool = World::make_pool(threads).map_err(|e| e.to_string())?;
     let nthreads = pool.current_num_threads();
     w.set_pool(Some(pool));

@@ -548,13 +548,22 @@ impl Pipeline {
                     let mut sums = Sums::default();
                     let mut hits: Vec<MeshHit> = Vec::new();
                     let mut pts: Vec<SurfacePoint> = Vec::new();
+                    contacts.reserve(chunk.len());
+                    outs.reserve(chunk.len());
+                    // Old contacts are sorted by particle, as the chunk is: walk them along.
+                    let mut from = old.partition_point(|o| o.p < chunk[0]);
                     for &i in chunk {
+                        while from < old.len() && old[from].p < i {
+                            from += 1;
+                        }
+                        let mut to = from;
+                        while to < old.len() && old[to].p == i {
+                            to += 1;
+                        }
+                        let mine = &old[from..to];
                         let i = i as usize;
                         let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                         let (m, inertia) = (ps.mass[i], ps.inertia[i]);
-                        let from = old.partition_point(|o| (o.p as usize) < i);
-                        let to = from + old[from..].partition_point(|o| o.p as usize == i);
-                        let mine = &old[from..to];
                         for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize] {
                             let bi = bi as usize;
                             let b = &bodies.bodies[bi];

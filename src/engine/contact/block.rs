@@ -142,18 +142,28 @@ impl Block {
             if std::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2; the body uses no other feature, and AVX2 without
                 // FMA rounds every operation exactly as the scalar build does.
-                unsafe { compute_avx2(self, dt) };
+                unsafe {
+                    if self.sd {
+                        compute_avx2::<true>(self, dt)
+                    } else {
+                        compute_avx2::<false>(self, dt)
+                    }
+                };
                 return;
             }
         }
-        compute_body(self, dt);
+        if self.sd {
+            compute_body::<true>(self, dt)
+        } else {
+            compute_body::<false>(self, dt)
+        }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn compute_avx2(b: &mut Block, dt: f64) {
-    compute_body(b, dt)
+unsafe fn compute_avx2<const SD: bool>(b: &mut Block, dt: f64) {
+    compute_body::<SD>(b, dt)
 }
 
 #[inline(always)]
@@ -166,7 +176,7 @@ fn sel(mask: bool, a: f64, b: f64) -> f64 {
 }
 
 #[inline(always)]
-fn compute_body(b: &mut Block, dt: f64) {
+fn compute_body<const SD: bool>(b: &mut Block, dt: f64) {
     const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
     const TINY: f64 = 1e-300;
     for k in 0..B {
@@ -176,7 +186,8 @@ fn compute_body(b: &mut Block, dt: f64) {
         let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
         let (ri, rj) = (b.ri[k], b.rj[k]);
         let reach = ri + rj;
-        let li = dist * ri / reach;
+        let inv_reach = 1.0 / reach;
+        let li = dist * ri * inv_reach;
         let lj = dist - li;
         let delta = reach - dist;
         // Contact-point velocities: v + w x (l n) on i, v + w x (-l n) on j.
@@ -190,7 +201,7 @@ fn compute_body(b: &mut Block, dt: f64) {
         let vcjz = b.vj[2][k] - lj * (wjx * ny - wjy * nx);
         let (vx, vy, vz) = (vcjx - vcix, vcjy - vciy, vcjz - vciz);
         let (mi, mj) = (b.mi[k], b.mj[k]);
-        let r_eff = ri * rj / reach;
+        let r_eff = ri * rj * inv_reach;
         let m_eff = mi * mj / (mi + mj);
         let e_star = b.e_star;
         let g_star = b.g_star;
@@ -237,40 +248,52 @@ fn compute_body(b: &mut Block, dt: f64) {
         let (wx, wy, wz) = (wrx - wrn * nx, wry - wrn * ny, wrz - wrn * nz);
         let mu_r = b.mu_r;
         let m_max = mu_r * r_eff * f_el;
-        let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
-        let cdt = -m_max / wnorm.max(TINY);
-        // Spring-dashpot: k_r = 2.25 (F_el / delta) mu_r^2 R*^2.
-        let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
-        let (gx, gy, gz) = (b.roll[0][k], b.roll[1][k], b.roll[2][k]);
-        let gn = gx * nx + gy * ny + gz * nz;
-        let (qx, qy, qz) = (gx - gn * nx, gy - gn * ny, gz - gn * nz);
-        let qs = ((gx * gx + gy * gy + gz * gz) / (qx * qx + qy * qy + qz * qz).max(TINY)).sqrt();
-        let mx = qx * qs - wx * k_r * dt;
-        let my = qy * qs - wy * k_r * dt;
-        let mz = qz * qs - wz * k_r * dt;
-        let mn = (mx * mx + my * my + mz * mz).sqrt();
-        let plastic = mn > m_max;
-        let ms = m_max / mn.max(TINY);
-        let (sx, sy, sz) = (
-            sel(plastic, mx * ms, mx),
-            sel(plastic, my * ms, my),
-            sel(plastic, mz * ms, mz),
-        );
-        let (ii, ij) = (b.ii[k], b.ij[k]);
-        let i_eff = 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj));
-        let c_r = sel(plastic, 0.0, b.eta_r * 2.0 * (i_eff * k_r).sqrt());
-        let is_sd = b.sd;
-        let rax = sel(is_sd, sx - c_r * wx, cdt * wx);
-        let ray = sel(is_sd, sy - c_r * wy, cdt * wy);
-        let raz = sel(is_sd, sz - c_r * wz, cdt * wz);
-        b.roll[0][k] = sel(is_sd, sx, 0.0);
-        b.roll[1][k] = sel(is_sd, sy, 0.0);
-        b.roll[2][k] = sel(is_sd, sz, 0.0);
-        b.u_r[k] = sel(
-            is_sd & (k_r > 0.0),
-            0.5 * (sx * sx + sy * sy + sz * sz) / k_r.max(TINY),
-            0.0,
-        );
+        let (rax, ray, raz);
+        if SD {
+            // Spring-dashpot: k_r = 2.25 (F_el / delta) mu_r^2 R*^2.
+            let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
+            let (gx, gy, gz) = (b.roll[0][k], b.roll[1][k], b.roll[2][k]);
+            let gn = gx * nx + gy * ny + gz * nz;
+            let (qx, qy, qz) = (gx - gn * nx, gy - gn * ny, gz - gn * nz);
+            let qs =
+                ((gx * gx + gy * gy + gz * gz) / (qx * qx + qy * qy + qz * qz).max(TINY)).sqrt();
+            let mx = qx * qs - wx * k_r * dt;
+            let my = qy * qs - wy * k_r * dt;
+            let mz = qz * qs - wz * k_r * dt;
+            let mn = (mx * mx + my * my + mz * mz).sqrt();
+            let plastic = mn > m_max;
+            let ms = m_max / mn.max(TINY);
+            let (sx, sy, sz) = (
+                sel(plastic, mx * ms, mx),
+                sel(plastic, my * ms, my),
+                sel(plastic, mz * ms, mz),
+            );
+            let (ii, ij) = (b.ii[k], b.ij[k]);
+            let i_eff = 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj));
+            let c_r = sel(plastic, 0.0, b.eta_r * 2.0 * (i_eff * k_r).sqrt());
+            rax = sx - c_r * wx;
+            ray = sy - c_r * wy;
+            raz = sz - c_r * wz;
+            b.roll[0][k] = sx;
+            b.roll[1][k] = sy;
+            b.roll[2][k] = sz;
+            b.u_r[k] = sel(
+                k_r > 0.0,
+                0.5 * (sx * sx + sy * sy + sz * sz) / k_r.max(TINY),
+                0.0,
+            );
+        } else {
+            // Constant directional torque against the rolling velocity.
+            let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
+            let cdt = -m_max / wnorm.max(TINY);
+            rax = cdt * wx;
+            ray = cdt * wy;
+            raz = cdt * wz;
+            b.roll[0][k] = 0.0;
+            b.roll[1][k] = 0.0;
+            b.roll[2][k] = 0.0;
+            b.u_r[k] = 0.0;
+        }
 
         let dampx = nx * f_nd + tdx;
         let dampy = ny * f_nd + tdy;
