@@ -36,9 +36,12 @@ fn impact(shape: Shape) -> (f64, f64) {
     let id = mats.add(m.clone()).unwrap();
     let mut ps = ParticleSet::new();
     // Off the mesh's diagonal so the contact lies inside one triangle.
-    ps.add([0.3, -0.2, r + 1e-7], [0.1, 0.0, -1.0], r, m.density, id).unwrap();
+    ps.add([0.3, -0.2, r + 1e-7], [0.1, 0.0, -1.0], r, m.density, id)
+        .unwrap();
     let mut bodies = BodySet::default();
-    bodies.add(Body::kinematic("ground", shape, id, [0.0; 3])).unwrap();
+    bodies
+        .add(Body::kinematic("ground", shape, id, [0.0; 3]))
+        .unwrap();
     let settings = WorldSettings {
         gravity: [0.0; 3],
         dt: Some(2e-8),
@@ -61,9 +64,18 @@ fn sphere_on_stl_mesh_matches_sphere_on_plane() {
     let (f_plane, v_plane) = impact(Shape::Plane);
     // The same geometry gives the same overlaps, so agreement is to rounding.
     assert!(f_plane > 100.0, "the sphere should hit: {f_plane}");
-    assert!((f_mesh - f_plane).abs() < 1e-9 * f_plane, "mesh {f_mesh} N, plane {f_plane} N");
-    assert!((v_mesh - v_plane).abs() < 1e-9, "rebound {v_mesh} vs {v_plane}");
-    assert!((v_plane - 0.8).abs() < 0.02 * 0.8, "rebound at e = 0.8: {v_plane}");
+    assert!(
+        (f_mesh - f_plane).abs() < 1e-9 * f_plane,
+        "mesh {f_mesh} N, plane {f_plane} N"
+    );
+    assert!(
+        (v_mesh - v_plane).abs() < 1e-9,
+        "rebound {v_mesh} vs {v_plane}"
+    );
+    assert!(
+        (v_plane - 0.8).abs() < 0.02 * 0.8,
+        "rebound at e = 0.8: {v_plane}"
+    );
 }
 
 fn lone_body(body: Body, gravity: [f64; 3]) -> World {
@@ -71,7 +83,8 @@ fn lone_body(body: Body, gravity: [f64; 3]) -> World {
     let id = mats.add(steel(0.5, 0.3, 0.0, RollingModel::None)).unwrap();
     let mut ps = ParticleSet::new();
     // One particle far away gives the world a time step.
-    ps.add([100.0, 0.0, 0.0], [0.0; 3], 0.01, 7800.0, id).unwrap();
+    ps.add([100.0, 0.0, 0.0], [0.0; 3], 0.01, 7800.0, id)
+        .unwrap();
     let mut bodies = BodySet::default();
     bodies.add(body).unwrap();
     let settings = WorldSettings {
@@ -83,7 +96,15 @@ fn lone_body(body: Body, gravity: [f64; 3]) -> World {
 
 #[test]
 fn dynamic_body_falls_as_g_t_squared_over_two() {
-    let b = Body::dynamic("lander", Shape::Box { half: [0.5; 3] }, 0, [0.0, 0.0, 10.0], 1200.0, [400.0; 3]).unwrap();
+    let b = Body::dynamic(
+        "lander",
+        Shape::Box { half: [0.5; 3] },
+        0,
+        [0.0, 0.0, 10.0],
+        1200.0,
+        [400.0; 3],
+    )
+    .unwrap();
     let mut w = lone_body(b, [0.0, 0.0, -1.62]);
     w.step_n(10_000);
     let t = w.time();
@@ -95,12 +116,24 @@ fn dynamic_body_falls_as_g_t_squared_over_two() {
 
 #[test]
 fn torque_free_body_keeps_angular_momentum() {
-    let mut b = Body::dynamic("tumbler", Shape::Box { half: [0.5, 0.3, 0.1] }, 0, [0.0; 3], 10.0, [1.0, 2.0, 3.0]).unwrap();
+    let mut b = Body::dynamic(
+        "tumbler",
+        Shape::Box {
+            half: [0.5, 0.3, 0.1],
+        },
+        0,
+        [0.0; 3],
+        10.0,
+        [1.0, 2.0, 3.0],
+    )
+    .unwrap();
     b.omega = [0.1, 2.0, 0.05];
     let mut w = lone_body(b, [0.0; 3]);
     let l = |w: &World| {
         let b = &w.bodies().bodies[0];
-        let wb = b.rot.inverse_transform_vector(&nalgebra::Vector3::from(b.omega));
+        let wb = b
+            .rot
+            .inverse_transform_vector(&nalgebra::Vector3::from(b.omega));
         let lb = nalgebra::Vector3::new(1.0 * wb.x, 2.0 * wb.y, 3.0 * wb.z);
         b.rot.transform_vector(&lb)
     };
@@ -108,7 +141,10 @@ fn torque_free_body_keeps_angular_momentum() {
     let e0 = w.bodies().bodies[0].kinetic_energy();
     w.step_n(500_000);
     let turned = w.bodies().bodies[0].rot.angle();
-    assert!(turned > 1.0, "the body should have tumbled, turned {turned} rad");
+    assert!(
+        turned > 1.0,
+        "the body should have tumbled, turned {turned} rad"
+    );
     let l1 = l(&w);
     // The explicit update of Euler's equations errs at second order in w dt (a few 1e-6
     // rad per step here): far below 1e-6 of |L| over the run.
