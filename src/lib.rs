@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod coupling;
 pub mod engine;
+pub mod fmi2;
 pub mod scene;
 pub mod world;
 

@@ -1,0 +1,520 @@
+//! The FMI 2.0 functions called as an importer would, through the rlib: lifecycle, descent,
+//! refusals, states, reset, and instances on two threads. Scenes are the tiny bed.
+
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::sync::Mutex;
+
+use touchdown::fmi2::ctypes::*;
+use touchdown::fmi2::exports::*;
+use touchdown::fmi2::variables::{by_name, guid};
+use touchdown::scene::footpad::START_POS;
+
+use fmi2Status::*;
+
+type Log = Mutex<Vec<(c_int, String, String)>>;
+
+// The FMU calls its logger as the C variadic `(env, name, status, category, "%s", msg)`; on
+// x86-64 a non-variadic function with the same leading arguments reads them correctly.
+extern "C" fn logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    fmt: *const c_char,
+    msg: *const c_char,
+) {
+    // SAFETY: env is the Log this test handed over; the strings are NUL-terminated.
+    unsafe {
+        assert_eq!(
+            CStr::from_ptr(fmt).to_str().unwrap(),
+            "%s",
+            "message must not be the format"
+        );
+        let log = &*(env as *const Log);
+        log.lock().unwrap().push((
+            status,
+            CStr::from_ptr(category).to_string_lossy().into_owned(),
+            CStr::from_ptr(msg).to_string_lossy().into_owned(),
+        ));
+    }
+}
+
+fn vr(name: &str) -> u32 {
+    by_name(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
+}
+
+struct Fmu {
+    c: fmi2Component,
+    log: Box<Log>,
+    _callbacks: Box<fmi2CallbackFunctions>,
+}
+
+impl Fmu {
+    /// Instantiated only.
+    fn instantiate() -> Self {
+        Self::try_instantiate(guid(), "file:///nonexistent/resources", fmi2CoSimulation)
+            .0
+            .unwrap()
+    }
+
+    fn try_instantiate(g: &str, res: &str, kind: c_int) -> (Option<Self>, Vec<String>) {
+        let log: Box<Log> = Box::default();
+        // SAFETY: see `logger`.
+        let l: fmi2CallbackLogger =
+            unsafe { std::mem::transmute(logger as extern "C" fn(_, _, _, _, _, _)) };
+        let cb = Box::new(fmi2CallbackFunctions {
+            logger: Some(l),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*log as *const Log as *mut c_void,
+        });
+        let name = CString::new("pad").unwrap();
+        let g = CString::new(g).unwrap();
+        let res = CString::new(res).unwrap();
+        let c =
+            unsafe { fmi2Instantiate(name.as_ptr(), kind, g.as_ptr(), res.as_ptr(), &*cb, 0, 0) };
+        let msgs = log.lock().unwrap().iter().map(|m| m.2.clone()).collect();
+        if c.is_null() {
+            (None, msgs)
+        } else {
+            (
+                Some(Self {
+                    c,
+                    log,
+                    _callbacks: cb,
+                }),
+                msgs,
+            )
+        }
+    }
+
+    /// Initialized on the tiny scene, ready to step.
+    fn ready(threads: i32) -> Self {
+        let f = Self::instantiate();
+        f.init(threads);
+        f
+    }
+
+    fn init(&self, threads: i32) {
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            self.set_string("scene", "footpad-regolith-tiny");
+            assert_eq!(self.set_int("threads", threads), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(self.c), fmi2OK);
+            assert_eq!(
+                fmi2ExitInitializationMode(self.c),
+                fmi2OK,
+                "{:?}",
+                self.messages()
+            );
+        }
+    }
+
+    fn set_real(&self, name: &str, x: f64) -> fmi2Status {
+        unsafe { fmi2SetReal(self.c, &vr(name), 1, &x) }
+    }
+    fn set_int(&self, name: &str, x: i32) -> fmi2Status {
+        unsafe { fmi2SetInteger(self.c, &vr(name), 1, &x) }
+    }
+    fn set_string(&self, name: &str, s: &str) -> fmi2Status {
+        let s = CString::new(s).unwrap();
+        unsafe { fmi2SetString(self.c, &vr(name), 1, &s.as_ptr()) }
+    }
+    fn get_reals(&self, names: &[&str]) -> Vec<f64> {
+        let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+        let mut v = vec![0.0; vrs.len()];
+        assert_eq!(
+            unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) },
+            fmi2OK
+        );
+        v
+    }
+    fn get_int(&self, name: &str) -> i32 {
+        let mut v = 0;
+        assert_eq!(
+            unsafe { fmi2GetInteger(self.c, &vr(name), 1, &mut v) },
+            fmi2OK
+        );
+        v
+    }
+
+    /// One step of a constant-speed descent from the start pose; returns every output.
+    fn descend_step(&self, t: f64, h: f64, speed: f64) -> Vec<f64> {
+        assert_eq!(
+            self.set_real("lander.pos.z", START_POS[2] - speed * t),
+            fmi2OK
+        );
+        assert_eq!(self.set_real("lander.vel.z", -speed), fmi2OK);
+        assert_eq!(
+            unsafe { fmi2DoStep(self.c, t, h, 1) },
+            fmi2OK,
+            "{:?}",
+            self.messages()
+        );
+        self.outputs()
+    }
+
+    fn outputs(&self) -> Vec<f64> {
+        let mut o = self.get_reals(&[
+            "contact.force.x",
+            "contact.force.y",
+            "contact.force.z",
+            "contact.torque.x",
+            "contact.torque.y",
+            "contact.torque.z",
+            "soil.energy",
+            "soil.sinkage",
+            "energy.residual",
+        ]);
+        for n in ["bonds.broken", "particles.active", "dem.substeps"] {
+            o.push(self.get_int(n) as f64);
+        }
+        o
+    }
+
+    fn descend(&self, t0: f64, steps: usize, h: f64) -> Vec<Vec<f64>> {
+        (0..steps)
+            .map(|k| self.descend_step(t0 + k as f64 * h, h, 0.4))
+            .collect()
+    }
+
+    fn messages(&self) -> Vec<String> {
+        self.log
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|m| m.2.clone())
+            .collect()
+    }
+
+    fn logged(&self, s: &str) -> bool {
+        self.messages().iter().any(|m| m.contains(s))
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+#[test]
+fn descent_force_rises_after_contact_and_points_up() {
+    let f = Fmu::ready(1);
+    let h = 1e-3;
+    let out = f.descend(0.0, 25, h);
+    // 0.5 mm clearance at 0.4 m/s: the first step ends before contact.
+    assert_eq!(out[0][2], 0.0, "force before contact");
+    let last = out.last().unwrap();
+    assert!(last[2] > 10.0, "no upward force: {last:?}");
+    assert!(last[0].abs() < 0.3 * last[2] && last[1].abs() < 0.3 * last[2]);
+    let peak_rising = out.windows(5).last().map(|w| w[4][2] > w[0][2]).unwrap();
+    assert!(peak_rising, "force should still rise while the pad sinks");
+    assert!(last[7] > 0.005, "sinkage {}", last[7]);
+    assert!(last[10] > 100.0, "particles.active {}", last[10]);
+    assert!(last[11] >= 1.0, "dem.substeps {}", last[11]);
+    let work: f64 = out.iter().map(|o| o[2] * 0.4 * h).sum();
+    assert!(
+        last[8].abs() < 0.05 * work,
+        "residual {} J, work {work} J",
+        last[8]
+    );
+    // Status calls a master uses.
+    let mut t = 0.0;
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(f.c, fmi2LastSuccessfulTime, &mut t) },
+        fmi2OK
+    );
+    assert!((t - 0.025).abs() < 1e-12);
+    let mut b = 7;
+    assert_eq!(
+        unsafe { fmi2GetBooleanStatus(f.c, fmi2Terminated, &mut b) },
+        fmi2OK
+    );
+    assert_eq!(b, fmi2False);
+    let mut s = fmi2OK;
+    assert_eq!(
+        unsafe { fmi2GetStatus(f.c, fmi2DoStepStatus, &mut s) },
+        fmi2Discard
+    );
+    assert_eq!(unsafe { fmi2Terminate(f.c) }, fmi2OK);
+}
+
+#[test]
+fn wrong_call_sequences_are_refused_and_logged() {
+    let f = Fmu::instantiate();
+    unsafe {
+        assert_eq!(fmi2DoStep(f.c, 0.0, 1e-3, 1), fmi2Error);
+        assert!(f.logged("fmi2DoStep: illegal call sequence: not allowed in state Instantiated"));
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2Error);
+        let mut x = 0.0;
+        assert_eq!(
+            fmi2GetReal(f.c, &vr("contact.force.z"), 1, &mut x),
+            fmi2Error
+        );
+        // Refused calls change nothing: the normal sequence still works.
+        f.init(1);
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2Error);
+        assert_eq!(fmi2CancelStep(f.c), fmi2Error);
+        assert!(f.logged("fmi2CancelStep: no step is in progress"));
+        // A step that does not continue the last one, and one past the stop time.
+        assert_eq!(fmi2DoStep(f.c, 0.5, 1e-3, 1), fmi2Error);
+        assert!(f.logged("does not continue the last step"));
+    }
+    let f = Fmu::instantiate();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 1, 0.002), fmi2OK);
+        f.set_string("scene", "footpad-regolith-tiny");
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2OK);
+        assert_eq!(f.set_real("slope", 5.0), fmi2Error);
+        assert!(f.logged("parameter 'slope' is fixed"));
+    }
+    let f = Fmu::instantiate();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 1, 0.002), fmi2OK);
+        f.set_string("scene", "footpad-regolith-tiny");
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2OK);
+        // 0.001 + 0.001 reaches the stop time despite rounding; a third step passes it.
+        assert_eq!(fmi2DoStep(f.c, 0.0, 1e-3, 1), fmi2OK);
+        assert_eq!(fmi2DoStep(f.c, 1e-3, 1e-3, 1), fmi2OK);
+        assert_eq!(fmi2DoStep(f.c, 2e-3, 1e-3, 1), fmi2Error);
+        assert!(f.logged("passes the stop time"));
+        // After an error only reading, restoring, resetting or freeing help.
+        assert_eq!(fmi2DoStep(f.c, 2e-3, 1e-3, 1), fmi2Error);
+        assert!(f.logged("not allowed in state Error"));
+        let mut t = 0.0;
+        assert_eq!(
+            fmi2GetRealStatus(f.c, fmi2LastSuccessfulTime, &mut t),
+            fmi2OK
+        );
+        assert!((t - 2e-3).abs() < 1e-15);
+        assert_eq!(fmi2Reset(f.c), fmi2OK);
+        f.init(1);
+        assert_eq!(fmi2DoStep(f.c, 0.0, 1e-3, 1), fmi2OK);
+    }
+}
+
+#[test]
+fn bad_values_are_refused_naming_the_problem() {
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_string("scene", "lunar-base"), fmi2Error);
+    assert!(f.logged("unknown scene 'lunar-base'"));
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_int("fidelity", 1), fmi2Error);
+    assert!(f.logged("fidelity 'analytic' (1) is not built"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(f.set_int("fidelity", 42), fmi2Error);
+    assert!(f.logged("not an item of Fidelity"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(f.set_real("gravity", -1.0), fmi2Error);
+    assert!(f.logged("gravity = -1 m/s2 is out of its range"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SetReal(f.c, &vr("scene"), 1, &1.0) },
+        fmi2Error
+    );
+    assert!(f.logged("is the String 'scene', not a Real"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(unsafe { fmi2SetReal(f.c, &9999, 1, &1.0) }, fmi2Error);
+    assert!(f.logged("unknown value reference 9999"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(f.set_real("contact.force.z", 1.0), fmi2Error);
+    assert!(f.logged("'contact.force.z' is an output"));
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SetString(f.c, &vr("scene"), 1, &std::ptr::null()) },
+        fmi2Error
+    );
+    assert!(f.logged("null string"));
+
+    let f = Fmu::ready(1);
+    assert_eq!(f.set_real("lander.pos.z", f64::NAN), fmi2Error);
+    assert!(f.logged("lander.pos.z = NaN is not finite"));
+    let f = Fmu::ready(1);
+    assert_eq!(f.set_real("lander.vel.x", f64::INFINITY), fmi2Error);
+    assert!(f.logged("lander.vel.x = inf is not finite"));
+    let f = Fmu::ready(1);
+    // fmpy's SSP master starts every connector at 0, a quaternion of zeros included.
+    for n in [
+        "lander.rot.w",
+        "lander.rot.x",
+        "lander.rot.y",
+        "lander.rot.z",
+    ] {
+        assert_eq!(f.set_real(n, 0.0), fmi2OK);
+    }
+    assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, 1e-3, 1) }, fmi2Error);
+    assert!(f.logged("has length 0, not 1"));
+    let f = Fmu::ready(1);
+    assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, -1e-3, 1) }, fmi2Error);
+    assert!(f.logged("must be positive"));
+    let f = Fmu::ready(1);
+    assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, f64::NAN, 1) }, fmi2Error);
+
+    let (i, msgs) = Fmu::try_instantiate(
+        "{00000000-0000-0000-0000-000000000000}",
+        "file:///x",
+        fmi2CoSimulation,
+    );
+    assert!(
+        i.is_none() && msgs.iter().any(|m| m.contains("does not match")),
+        "{msgs:?}"
+    );
+    let (i, msgs) = Fmu::try_instantiate(guid(), "file:///x", fmi2ModelExchange);
+    assert!(
+        i.is_none() && msgs.iter().any(|m| m.contains("co-simulation")),
+        "{msgs:?}"
+    );
+    let (i, msgs) = Fmu::try_instantiate(guid(), "http://example.com/r", fmi2CoSimulation);
+    assert!(
+        i.is_none() && msgs.iter().any(|m| m.contains("not a file URI")),
+        "{msgs:?}"
+    );
+    let (i, _) = Fmu::try_instantiate(guid(), "file:/tmp/with%20space/", fmi2CoSimulation);
+    assert!(i.is_some());
+}
+
+#[test]
+fn logging_follows_the_categories() {
+    let f = Fmu::instantiate();
+    let cats = [CString::new("logDem").unwrap()];
+    let ptrs: Vec<_> = cats.iter().map(|c| c.as_ptr()).collect();
+    unsafe {
+        assert_eq!(fmi2SetDebugLogging(f.c, 1, 1, ptrs.as_ptr()), fmi2OK);
+    }
+    f.init(1);
+    f.descend(0.0, 2, 1e-3);
+    let log = f.log.lock().unwrap().clone();
+    assert!(log
+        .iter()
+        .any(|m| m.1 == "logDem" && m.2.contains("DEM steps")));
+    assert!(!log.iter().any(|m| m.1 == "logEvents"), "logEvents is off");
+    drop(log);
+    let bad = [CString::new("logEverything").unwrap()];
+    let ptrs: Vec<_> = bad.iter().map(|c| c.as_ptr()).collect();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, 1, 1, ptrs.as_ptr()) },
+        fmi2Error
+    );
+    assert!(f.logged("unknown log category 'logEverything'"));
+}
+
+#[test]
+fn get_set_state_rolls_back_exactly() {
+    let f = Fmu::ready(1);
+    f.descend(0.0, 5, 1e-3);
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(f.c, &mut st), fmi2OK);
+        assert!(!st.is_null());
+        let a = f.descend(0.005, 4, 1e-3);
+        assert_eq!(fmi2SetFMUstate(f.c, st), fmi2OK);
+        let b = f.descend(0.005, 4, 1e-3);
+        assert_eq!(a, b, "rollback must reproduce the outputs bit for bit");
+        // A non-null state is reused, not leaked.
+        let before = st;
+        assert_eq!(fmi2GetFMUstate(f.c, &mut st), fmi2OK);
+        assert_eq!(st, before);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut st), fmi2OK);
+        assert!(st.is_null());
+    }
+}
+
+#[test]
+fn serialized_state_continues_in_a_fresh_instance() {
+    let f = Fmu::ready(1);
+    f.descend(0.0, 5, 1e-3);
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0;
+    let mut buf;
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(f.c, &mut st), fmi2OK);
+        assert_eq!(fmi2SerializedFMUstateSize(f.c, st, &mut size), fmi2OK);
+        buf = vec![0 as c_char; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(f.c, st, buf.as_mut_ptr(), size),
+            fmi2OK
+        );
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut st), fmi2OK);
+    }
+    let a = f.descend(0.005, 4, 1e-3);
+
+    let g = Fmu::instantiate();
+    let mut st2: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(g.c, buf.as_ptr(), size, &mut st2),
+            fmi2OK
+        );
+        assert_eq!(fmi2SetFMUstate(g.c, st2), fmi2OK, "{:?}", g.messages());
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut st2), fmi2OK);
+    }
+    let b = g.descend(0.005, 4, 1e-3);
+    assert_eq!(a, b);
+
+    // A damaged state is refused with a message, and nothing is allocated.
+    let k = size - 5;
+    buf[k] ^= 0x11;
+    let mut st3: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(g.c, buf.as_ptr(), size, &mut st3) },
+        fmi2Error
+    );
+    assert!(st3.is_null());
+    assert!(g.logged("FMU state is corrupt"));
+}
+
+#[test]
+fn reset_reruns_identically() {
+    let f = Fmu::ready(1);
+    let a = f.descend(0.0, 6, 1e-3);
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    let mut s = std::ptr::null();
+    assert_eq!(
+        unsafe { fmi2GetString(f.c, &vr("scene"), 1, &mut s) },
+        fmi2Error,
+        "no reading before initialization"
+    );
+    f.init(1);
+    unsafe {
+        assert_eq!(fmi2GetString(f.c, &vr("scene"), 1, &mut s), fmi2OK);
+        assert_eq!(CStr::from_ptr(s).to_str().unwrap(), "footpad-regolith-tiny");
+    }
+    let b = f.descend(0.0, 6, 1e-3);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn variable_steps_give_the_same_impulse() {
+    let impulse = |h: f64, steps: usize| {
+        let f = Fmu::ready(1);
+        (0..steps)
+            .map(|k| f.descend_step(k as f64 * h, h, 0.4)[2] * h)
+            .sum::<f64>()
+    };
+    let a = impulse(1e-3, 20);
+    let b = impulse(5e-4, 40);
+    assert!((a - b).abs() < 0.02 * a, "{a} vs {b} N s");
+}
+
+#[test]
+fn two_instances_on_two_threads_agree() {
+    let run = |threads: i32| {
+        std::thread::spawn(move || {
+            let f = Fmu::ready(threads);
+            f.descend(0.0, 12, 1e-3)
+        })
+    };
+    let a = run(1);
+    let b = run(2);
+    let (a, b) = (a.join().unwrap(), b.join().unwrap());
+    assert_eq!(
+        a, b,
+        "results must not depend on the thread count or on another instance"
+    );
+}
