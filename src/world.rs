@@ -215,7 +215,7 @@ impl World {
             for _ in 0..n {
                 pipeline.step(&mut sets, &settings);
                 st.steps += 1;
-                st.time = st.steps as f64 * settings.dt;
+                st.time += settings.dt;
             }
         });
     }
@@ -229,6 +229,53 @@ impl World {
     /// otherwise). Call after changing the state from outside to refresh the forces.
     pub fn prime(&mut self) {
         self.step_n(0);
+    }
+
+    /// Keeps the particles whose `keep` flag is set and drops the rest, with their bonds.
+    /// Contact history and the ledger start afresh: this is a setup operation (trimming a
+    /// bed), not something to do mid-run.
+    pub fn retain_particles(&mut self, keep: &[bool]) -> Result<(), EngineError> {
+        let st = &mut self.st;
+        if keep.len() != st.particles.len() {
+            return Err(EngineError::InvalidParameter(format!(
+                "retain_particles: {} flags for {} particles",
+                keep.len(),
+                st.particles.len()
+            )));
+        }
+        let mut new_of_old = vec![u32::MAX; keep.len()];
+        let perm: Vec<u32> = (0..keep.len() as u32)
+            .filter(|&i| keep[i as usize])
+            .collect();
+        for (new, &old) in perm.iter().enumerate() {
+            new_of_old[old as usize] = new as u32;
+        }
+        st.particles.permute(&perm);
+        st.bonds
+            .bonds
+            .retain(|b| keep[b.i as usize] && keep[b.j as usize]);
+        st.bonds.remap(&new_of_old);
+        let skin = st.contacts.list.skin;
+        st.contacts = ContactSet {
+            list: NeighborList::new(skin),
+            stale: true,
+            ..Default::default()
+        };
+        st.ledger = EnergyLedger::default();
+        st.primed = false;
+        Ok(())
+    }
+
+    /// Changes gravity (m/s2), e.g. to tilt it for a sloped terrain; the ledger restarts
+    /// because potential energy is measured against gravity.
+    pub fn set_gravity(&mut self, g: V3) -> Result<(), EngineError> {
+        if !crate::engine::vec3::finite(g) {
+            return Err(EngineError::NonFinite("gravity".into()));
+        }
+        self.st.settings.gravity = g;
+        self.st.ledger = EnergyLedger::default();
+        self.st.primed = false;
+        Ok(())
     }
 
     /// Time step, s.

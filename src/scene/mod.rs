@@ -1,5 +1,9 @@
 //! Scenes: builders that turn a description into a world.
 
 pub mod bench;
+pub mod compress;
+pub mod core;
 pub mod footpad;
+pub mod honeycomb;
 pub mod pack;
+pub mod regolith;
