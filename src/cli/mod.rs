@@ -1,6 +1,8 @@
 //! The command line: every command prints a readable summary, or one JSON object with `--json`.
 
 mod bench;
+mod compress;
+mod regolith;
 
 use clap::{Parser, Subcommand};
 
@@ -16,6 +18,12 @@ struct Cli {
 enum Command {
     /// Throughput benchmarks.
     Bench(bench::BenchArgs),
+    /// Crush a honeycomb block between platens (T, L or W) and write its curve.
+    Compress(compress::CompressArgs),
+    /// Angle of repose of the regolith by the lifting-cylinder test.
+    Repose(regolith::ReposeArgs),
+    /// Push a flat footpad into a regolith bed: the pressure-sinkage curve.
+    Penetrate(regolith::PenetrateArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -23,6 +31,9 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
+        Command::Compress(a) => compress::run(a),
+        Command::Repose(a) => regolith::run_repose(a),
+        Command::Penetrate(a) => regolith::run_penetrate(a),
     };
     match result {
         Ok(()) => 0,

@@ -6,4 +6,6 @@ pub mod core;
 pub mod footpad;
 pub mod honeycomb;
 pub mod pack;
+pub mod penetrate;
 pub mod regolith;
+pub mod repose;

@@ -1,0 +1,190 @@
+//! `touchdown repose` and `touchdown penetrate`: the regolith's calibration tests.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::scene::penetrate::{self, PenetrateSpec};
+use crate::scene::regolith::{regolith_material, BedSpec};
+use crate::scene::repose::{self, ReposeSpec};
+
+/// Arguments of `touchdown repose`.
+#[derive(Args, Debug)]
+pub struct ReposeArgs {
+    /// Grain radius, mm (the resolution).
+    #[arg(long, default_value_t = 2.5)]
+    resolution: f64,
+    /// Number of grains.
+    #[arg(long, default_value_t = 3000)]
+    grains: usize,
+    /// Tube radius, in grain radii.
+    #[arg(long, default_value_t = 12.0)]
+    tube_radii: f64,
+    /// Lifting speed, m/s.
+    #[arg(long, default_value_t = 0.05)]
+    lift_speed: f64,
+    /// Gravity, m/s2.
+    #[arg(long, default_value_t = 1.62)]
+    gravity: f64,
+    /// Seed of the pour.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Folder for the profile CSV.
+    #[arg(long, default_value = "results/repose")]
+    out: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `touchdown penetrate`.
+#[derive(Args, Debug)]
+pub struct PenetrateArgs {
+    /// Fine grain radius, mm.
+    #[arg(long, default_value_t = 2.5)]
+    resolution: f64,
+    /// Footpad radius, m.
+    #[arg(long, default_value_t = 0.03)]
+    pad_radius: f64,
+    /// Bed radius, m.
+    #[arg(long, default_value_t = 0.08)]
+    bed_radius: f64,
+    /// Bed depth, m.
+    #[arg(long, default_value_t = 0.05)]
+    bed_depth: f64,
+    /// Pushing speed, m/s.
+    #[arg(long, default_value_t = 0.05)]
+    speed: f64,
+    /// Deepest sinkage, m.
+    #[arg(long, default_value_t = 0.015)]
+    max_sinkage: f64,
+    /// Gravity, m/s2.
+    #[arg(long, default_value_t = 1.62)]
+    gravity: f64,
+    /// Seed of the pour.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Folder for the curve CSV.
+    #[arg(long, default_value = "results/penetrate")]
+    out: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn spinner(quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    pb.set_style(ProgressStyle::with_template("{spinner} {msg} ({elapsed})").expect("template"));
+    pb
+}
+
+fn write_csv(path: &std::path::Path, header: &str, rows: impl Iterator<Item = String>) -> Result<(), String> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let mut f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    writeln!(f, "{header}").map_err(|e| e.to_string())?;
+    for r in rows {
+        writeln!(f, "{r}").map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
+    if !(a.resolution.is_finite() && a.resolution > 0.0) {
+        return Err("--resolution must be a positive grain radius in mm".into());
+    }
+    let spec = ReposeSpec {
+        material: regolith_material(),
+        radius: a.resolution * 1e-3,
+        grains: a.grains,
+        tube_radii: a.tube_radii,
+        lift_speed: a.lift_speed,
+        gravity: a.gravity,
+        seed: a.seed,
+    };
+    let pb = spinner(a.json);
+    let t0 = std::time::Instant::now();
+    let (res, _) = repose::run(&spec, &mut |stage, t| pb.set_message(format!("{stage}: {t:.3} s simulated"))).map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let csv = a.out.join("profile.csv");
+    write_csv(&csv, "radius_m,surface_m", res.profile.iter().map(|(r, h)| format!("{r},{h}")))?;
+    if a.json {
+        super::print_json(&json!({
+            "angle_deg": res.angle_deg,
+            "height_m": res.height_m,
+            "base_radius_m": res.base_radius_m,
+            "grains": res.grains,
+            "grain_radius_m": spec.radius,
+            "sim_time_s": res.sim_time_s,
+            "wall_s": wall,
+            "profile_csv": csv,
+        }));
+    } else {
+        println!("repose (lifting cylinder): {} grains of {} mm", res.grains, a.resolution);
+        println!("  angle of repose {:.1} deg (the study's regolith: 37 deg)", res.angle_deg);
+        println!("  heap height {:.4} m, base radius {:.4} m", res.height_m, res.base_radius_m);
+        println!("  profile: {}; {wall:.1} s wall time", csv.display());
+    }
+    Ok(())
+}
+
+pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
+    let spec = PenetrateSpec {
+        bed: BedSpec {
+            radius: a.bed_radius,
+            depth: a.bed_depth,
+            fine_radius: a.resolution * 1e-3,
+            growth: 1.0,
+            fine_zone: a.bed_radius,
+            seed: a.seed,
+            ..Default::default()
+        },
+        pad_radius: a.pad_radius,
+        speed: a.speed,
+        max_sinkage: a.max_sinkage,
+        gravity: a.gravity,
+    };
+    let pb = spinner(a.json);
+    let t0 = std::time::Instant::now();
+    let res = penetrate::run(&spec, &mut |stage, t| pb.set_message(format!("{stage}: {t:.3} s simulated"))).map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let csv = a.out.join("pressure_sinkage.csv");
+    write_csv(
+        &csv,
+        "sinkage_m,pressure_pa",
+        res.sinkage_m.iter().zip(&res.pressure_pa).map(|(s, p)| format!("{s},{p}")),
+    )?;
+    let last = res.pressure_pa.last().copied().unwrap_or(0.0);
+    if a.json {
+        super::print_json(&json!({
+            "sinkage_m": res.sinkage_m,
+            "pressure_pa": res.pressure_pa,
+            "terzaghi_surface_pa": res.terzaghi_pa.0,
+            "terzaghi_at_max_sinkage_pa": res.terzaghi_pa.1,
+            "bulk_density_kg_m3": res.bulk_density,
+            "grains": res.grains,
+            "wall_s": wall,
+            "curve_csv": csv,
+        }));
+    } else {
+        println!("penetrate: pad {:.3} m radius into {} grains at {} m/s", a.pad_radius, res.grains, a.speed);
+        println!("  pressure at {:.4} m sinkage: {:.2} kPa", a.max_sinkage, last / 1e3);
+        println!(
+            "  Terzaghi (c = 0, phi = 37 deg, bulk {:.0} kg/m3): {:.2} kPa at the surface, {:.2} kPa at that depth",
+            res.bulk_density,
+            res.terzaghi_pa.0 / 1e3,
+            res.terzaghi_pa.1 / 1e3
+        );
+        println!("  curve: {}; {wall:.1} s wall time", csv.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,172 @@
+//! The angle of repose by the lifting-cylinder test: grains poured into a tube standing on
+//! the floor, the tube lifted slowly, the heap left behind measured.
+
+use serde::Serialize;
+
+use crate::engine::body::{Body, BodySet, Shape};
+use crate::engine::bond::BondSet;
+use crate::engine::material::{Material, MaterialTable};
+use crate::engine::particles::ParticleSet;
+use crate::engine::EngineError;
+use crate::scene::pack::random_pack;
+use crate::scene::regolith::settle;
+use crate::world::{World, WorldSettings};
+
+/// A repose test's set-up.
+#[derive(Clone, Debug)]
+pub struct ReposeSpec {
+    /// Grain material.
+    pub material: Material,
+    /// Grain radius, m.
+    pub radius: f64,
+    /// Number of grains.
+    pub grains: usize,
+    /// Tube radius in grain radii.
+    pub tube_radii: f64,
+    /// Lifting speed, m/s.
+    pub lift_speed: f64,
+    /// Gravity, m/s2.
+    pub gravity: f64,
+    /// Seed of the pour.
+    pub seed: u64,
+}
+
+/// What the test measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReposeResult {
+    /// Angle of repose, degrees.
+    pub angle_deg: f64,
+    /// Heap height at the axis, m.
+    pub height_m: f64,
+    /// Heap base radius, m.
+    pub base_radius_m: f64,
+    /// Surface profile: radial distance, m, and surface height, m.
+    pub profile: Vec<(f64, f64)>,
+    /// Grains in the test.
+    pub grains: usize,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+}
+
+/// Runs the test. `progress(stage, t)` reports the stage ("pour", "lift", "rest") and time.
+pub fn run(spec: &ReposeSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<(ReposeResult, World), EngineError> {
+    if !(spec.radius.is_finite() && spec.radius > 0.0) {
+        return Err(EngineError::InvalidParameter("repose radius must be positive".into()));
+    }
+    if spec.grains < 50 {
+        return Err(EngineError::InvalidParameter("repose needs at least 50 grains to make a heap".into()));
+    }
+    if !(spec.gravity.is_finite() && spec.gravity > 0.0) {
+        return Err(EngineError::InvalidParameter("repose needs gravity > 0".into()));
+    }
+    let r = spec.radius;
+    let tube = spec.tube_radii * r;
+    // Pour column: packed loosely (0.25) in a square prism inside the tube.
+    let side = tube * std::f64::consts::SQRT_2 * 0.98;
+    let grain_volume = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let height = spec.grains as f64 * grain_volume / (0.25 * side * side) + 2.0 * r;
+    let centres = random_pack(spec.grains, r, [-0.5 * side, -0.5 * side, 0.0], [0.5 * side, 0.5 * side, height], spec.seed, 5000)?;
+    if centres.len() < spec.grains {
+        return Err(EngineError::InvalidParameter("repose: grains do not fit the pour column".into()));
+    }
+    let mut mats = MaterialTable::new();
+    let id = mats.add(spec.material.clone())?;
+    let mut ps = ParticleSet::new();
+    for c in centres {
+        ps.add(c, [0.0; 3], r, spec.material.density, id)?;
+    }
+    let mut bodies = BodySet::default();
+    bodies.add(Body::kinematic("floor", Shape::Plane, id, [0.0; 3]))?;
+    let tube_h = height + 4.0 * r;
+    let tube_id = bodies.add(Body::kinematic(
+        "tube",
+        Shape::Cylinder {
+            radius: tube,
+            half_height: 0.5 * tube_h,
+            wall: true,
+        },
+        id,
+        [0.0, 0.0, 0.5 * tube_h],
+    ))?;
+    let settings = WorldSettings {
+        gravity: [0.0, 0.0, -spec.gravity],
+        max_impact_speed: 2.0,
+        ledger: false,
+        ..Default::default()
+    };
+    let mut w = World::new(mats, ps, BondSet::new(), bodies, settings)?;
+    let fall = (2.0 * height / spec.gravity).sqrt();
+    settle(&mut w, 10.0 * fall, &mut |t, _| progress("pour", t));
+    // Lift until the tube's lower rim clears the top of the heap, then let it come to rest.
+    w.bodies_mut().bodies[tube_id].vel = [0.0, 0.0, spec.lift_speed];
+    let top = w.particles().pos.iter().map(|p| p[2]).fold(0.0, f64::max) + r;
+    let lift_time = top / spec.lift_speed;
+    let chunk = ((0.01 / w.dt()) as u64).max(1);
+    let t0 = w.time();
+    while w.time() - t0 < lift_time {
+        w.step_n(chunk);
+        progress("lift", w.time() - t0);
+    }
+    w.bodies_mut().bodies[tube_id].vel = [0.0; 3];
+    // Park the tube far above so it can touch nothing.
+    let mut b = w.bodies().bodies[tube_id].pos;
+    b[2] += 10.0 * tube_h;
+    let rot = w.bodies().bodies[tube_id].rot;
+    w.bodies_mut().bodies[tube_id].set_pose(b, rot);
+    settle(&mut w, 10.0 * fall, &mut |t, _| progress("rest", t));
+    let res = measure(&w, r);
+    Ok((
+        ReposeResult {
+            sim_time_s: w.time(),
+            grains: w.particles().len(),
+            ..res
+        },
+        w,
+    ))
+}
+
+/// Fits the heap's flank: the surface height in rings of one grain diameter, and a
+/// least-squares line through the rings outside the top whose surface lies between 20% and
+/// 80% of the heap's height (away from the flat top a short column leaves and the foot).
+pub fn measure(w: &World, r: f64) -> ReposeResult {
+    let p = w.particles();
+    let ring = 2.0 * r;
+    let mut top: Vec<f64> = Vec::new();
+    for i in 0..p.len() {
+        let rho = p.pos[i][0].hypot(p.pos[i][1]);
+        let k = (rho / ring) as usize;
+        if top.len() <= k {
+            top.resize(k + 1, 0.0);
+        }
+        top[k] = top[k].max(p.pos[i][2] + p.radius[i]);
+    }
+    // Base: the first ring whose surface is under two grain diameters.
+    let base = top.iter().position(|&h| h < 4.0 * r).unwrap_or(top.len());
+    let profile: Vec<(f64, f64)> = top.iter().enumerate().map(|(k, &h)| ((k as f64 + 0.5) * ring, h)).collect();
+    let base_radius = base as f64 * ring;
+    let h_max = top.iter().cloned().fold(0.0, f64::max);
+    let peak = top.iter().position(|&h| h == h_max).unwrap_or(0);
+    let pts: Vec<(f64, f64)> = profile[peak..base.max(peak)]
+        .iter()
+        .copied()
+        .filter(|&(_, h)| h > 0.2 * h_max && h < 0.8 * h_max)
+        .collect();
+    let angle = if pts.len() >= 2 {
+        let n = pts.len() as f64;
+        let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+        let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        (-sxy / sxx).atan().to_degrees()
+    } else {
+        f64::NAN
+    };
+    ReposeResult {
+        angle_deg: angle,
+        height_m: top.first().copied().unwrap_or(0.0),
+        base_radius_m: base_radius,
+        profile,
+        grains: p.len(),
+        sim_time_s: w.time(),
+    }
+}
