@@ -1,3 +1,283 @@
-fn main() {
-    println!("packager: not yet");
+//! The packager: builds the cdylib, writes modelDescription.xml from the variable table,
+//! settles the shipped beds and zips `target/fmu/Touchdown.fmu`.
+//!
+//! `cargo run --release -p fmu_build` packs; `-- --update-xml` also refreshes the checked-in
+//! `modelDescription/modelDescription.xml` (a test fails while the two differ).
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use touchdown::fmi2::variables::{
+    self as vars, guid, model_description_xml, Causality, Kind, Start, VARIABLES,
+};
+use touchdown::scene::footpad::{self, BedSize, FootpadParams};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+type Res<T = ()> = Result<T, String>;
+
+fn main() -> ExitCode {
+    let update_xml = std::env::args().any(|a| a == "--update-xml");
+    match run(update_xml) {
+        Ok(path) => {
+            println!("fmu_build: wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("fmu_build: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu_build lives in the workspace")
+        .to_path_buf()
+}
+
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map(|p| if p.is_absolute() { p } else { root.join(p) })
+        .unwrap_or_else(|| root.join("target"))
+}
+
+fn run(update_xml: bool) -> Res<PathBuf> {
+    let root = root();
+    let target = target_dir(&root);
+    build_library(&root)?;
+    let so = target.join("release").join("libtouchdown.so");
+    let so_bytes = stripped(&so, &target.join("fmu"))?;
+
+    let xml = model_description_xml(guid());
+    let checked_in = root.join("modelDescription").join("modelDescription.xml");
+    if update_xml {
+        fs::create_dir_all(checked_in.parent().unwrap()).map_err(|e| e.to_string())?;
+        fs::write(&checked_in, &xml).map_err(|e| format!("{}: {e}", checked_in.display()))?;
+        println!("fmu_build: updated {}", checked_in.display());
+    } else if fs::read_to_string(&checked_in).ok().as_deref() != Some(xml.as_str()) {
+        eprintln!(
+            "fmu_build: warning: {} differs from the variable table; run with --update-xml and commit it",
+            checked_in.display()
+        );
+    }
+
+    let out_dir = target.join("fmu");
+    let beds = settled_beds(&out_dir.join("beds"))?;
+    let fmu = out_dir.join("Touchdown.fmu");
+    let file = fs::File::create(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut z = ZipWriter::new(file);
+    let opts = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+    let mut add = |name: &str, bytes: &[u8], mode: u32| -> Res {
+        z.start_file(name, opts.unix_permissions(mode))
+            .map_err(|e| format!("zip {name}: {e}"))?;
+        z.write_all(bytes).map_err(|e| format!("zip {name}: {e}"))
+    };
+    add("modelDescription.xml", xml.as_bytes(), 0o644)?;
+    add(
+        &format!("binaries/linux64/{}.so", vars::MODEL_IDENTIFIER),
+        &so_bytes,
+        0o755,
+    )?;
+    for (name, bytes) in &beds {
+        add(&format!("resources/beds/{name}"), bytes, 0o644)?;
+    }
+    add(
+        "resources/README.txt",
+        resources_readme(&beds).as_bytes(),
+        0o644,
+    )?;
+    add(
+        "documentation/index.html",
+        documentation().as_bytes(),
+        0o644,
+    )?;
+    z.finish().map_err(|e| format!("zip: {e}"))?;
+    Ok(fmu)
+}
+
+/// Builds the cdylib with the same cargo, profile and target directory as this run.
+fn build_library(root: &Path) -> Res {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(root)
+        .args(["build", "--release", "--lib", "-p", "touchdown"])
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("cargo build of the library failed ({status})"))
+    }
+}
+
+/// The library without its debug sections (the release profile keeps line tables for
+/// profiling, which would triple the download); unstripped where `strip` is missing.
+fn stripped(so: &Path, dir: &Path) -> Res<Vec<u8>> {
+    fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let out = dir.join(format!("{}.so", vars::MODEL_IDENTIFIER));
+    let ok = Command::new("strip")
+        .arg("--strip-debug")
+        .arg("-o")
+        .arg(&out)
+        .arg(so)
+        .status()
+        .is_ok_and(|s| s.success());
+    let from = if ok { &out } else { so };
+    fs::read(from).map_err(|e| format!("reading {}: {e}", from.display()))
+}
+
+/// The beds the FMU ships: each built-in scene at its default parameters, so the default
+/// instantiation loads instead of settling. Kept in `cache` between runs.
+fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
+    fs::create_dir_all(cache).map_err(|e| format!("{}: {e}", cache.display()))?;
+    let mut out = Vec::new();
+    for size in [BedSize::Full, BedSize::Tiny] {
+        let p = FootpadParams {
+            size,
+            ..Default::default()
+        };
+        let name = p.file_name();
+        let path = cache.join(&name);
+        let bytes = match fs::read(&path) {
+            Ok(b) if footpad::load_bed(&b, &p).is_ok() => b,
+            _ => {
+                println!("fmu_build: settling {name} ...");
+                let (w, spec) = footpad::build(&p).map_err(|e| format!("{name}: {e}"))?;
+                let b = footpad::save_bed(&p, &w, &spec);
+                fs::write(&path, &b).map_err(|e| format!("{}: {e}", path.display()))?;
+                b
+            }
+        };
+        out.push((name, bytes));
+    }
+    Ok(out)
+}
+
+fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
+    let mut s = String::from(
+        "Touchdown FMU resources\n\n\
+         beds/  settled regolith beds (Touchdown world snapshots with a CRC-32), one per\n\
+         built-in scene at its default parameters (seed 1, slope 0, gravity 1.62 m/s2).\n\
+         Other parameters settle a new bed at initialization (seconds to a minute).\n\n",
+    );
+    for (n, b) in beds {
+        s.push_str(&format!("  beds/{n}  {} bytes\n", b.len()));
+    }
+    s
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// documentation/index.html: what the FMU computes, its variables (from the table), the
+/// coupling semantics and the system it needs.
+fn documentation() -> String {
+    let mut rows = String::new();
+    for v in VARIABLES {
+        let causality = match v.causality {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        };
+        let start = match v.start {
+            Start::Real(x) => format!("{x:?}"),
+            Start::Integer(i) => i.to_string(),
+            Start::String(s) => s.to_string(),
+            Start::None => "(calculated)".into(),
+        };
+        let kind = match v.kind {
+            Kind::Enumeration => "Enumeration (Fidelity)",
+            k => k.name(),
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{causality}</td><td>{kind}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(v.name),
+            v.vr,
+            v.unit.unwrap_or(""),
+            esc(&start),
+            esc(v.description)
+        ));
+    }
+    let scenes: Vec<String> = vars::SCENES
+        .iter()
+        .map(|s| format!("<code>{s}</code>"))
+        .collect();
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>Touchdown FMU</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:.2em .5em;vertical-align:top}}</style></head>
+<body>
+<h1>Touchdown {version}</h1>
+<p>A discrete element (DEM) model of a lunar lander's contact with the ground, as an FMI 2.0
+co-simulation FMU. The master owns the lander's rigid-body dynamics; at every communication
+step it gives Touchdown the lander's pose and twist, and Touchdown answers with the contact
+wrench that the ground (and, in scenes with one, the crushable honeycomb buffer) puts on the
+lander. Inside, the regolith is a bed of Hertz-Mindlin spheres with rolling friction.</p>
+
+<h2>Scenes</h2>
+<p>This version has the built-in scenes {scenes}: a rigid circular footpad (radius 0.1 m, or
+0.03 m in the tiny one), no buffer, over a settled bed of lunar regolith grains (radius 5 mm,
+density 3100 kg/m3, static friction 0.44, rolling friction 0.2, restitution 0.7; the Young's
+modulus is lowered to 50 MPa to keep the DEM step affordable) in a cylindrical container. The
+beds for the default parameters ship under <code>resources/beds</code>; other seeds, slopes or
+gravities settle a new bed at initialization. The input start values place the lander at rest
+with its footpad 0.5 mm above the highest grain under it, for every built-in scene and slope.
+The <code>fidelity</code> parameter runs <code>coarse</code> (DEM) only in this version.</p>
+
+<h2>Coupling semantics</h2>
+<ul>
+<li>All vectors are in the world frame, SI units, z up. The slope tilts the terrain about the
+world y axis; gravity always points down z.</li>
+<li>In <code>fmi2DoStep(t, h)</code> the lander is first placed at the input pose, then moves
+rigidly with the input twist (velocity and angular velocity, constant over the step, or
+changing linearly where first input derivatives of the velocity inputs are set with
+<code>fmi2SetRealInputDerivatives</code>). The engine takes n = ceil(h / dt) DEM steps of
+exactly h / n.</li>
+<li>The force and torque outputs are means over [t, t + h] (impulse / h), so the impulse
+handed back is exact whatever h is; the torque is about the lander frame's origin.</li>
+<li><b>One-step output delay.</b> The outputs read after the step to t + h describe the
+interval [t, t + h] that the inputs set at t produced. A master that applies them over the
+next interval [t + h, t + 2h] lags the contact by one step; keep h small against the contact
+time (0.1 ms to 1 ms for a landing), or iterate the step with
+<code>fmi2GetFMUstate</code>/<code>fmi2SetFMUstate</code>.</li>
+<li>The work done by placing the lander at a pose that differs from where the last step left
+it (a master integrating its own lander never lands exactly on the FMU's extrapolation) is
+booked into the energy ledger, so <code>energy.residual</code> stays small.</li>
+<li><code>soil.sinkage</code> is the deepest point so far of the pad's underside below the
+undisturbed surface (the plane parallel to the terrain through the highest grain under the
+start footprint); <code>soil.energy</code> is the energy dissipated in the bed since
+initialization; <code>buffer.*</code> are 0 in scenes without a buffer.</li>
+<li>Communication points are checked against the end of the last step with a relative
+tolerance of 1e-9; a step past the stop time, h &le; 0, non-finite inputs or a quaternion
+whose length differs from 1 by more than 1e-3 are refused with fmi2Error and a log line.</li>
+<li>The FMU supports variable communication steps, FMU state get/set and serialization
+(with a version and a CRC-32: a damaged state is refused), many instances per process
+(each with its own worker pool, the <code>threads</code> parameter; results do not depend
+on it), and <code>fmi2Reset</code>.</li>
+<li>Log categories: <code>logEvents</code>, <code>logStatusWarning</code>,
+<code>logStatusError</code> (errors are always logged), <code>logDem</code> (one line per
+step).</li>
+</ul>
+
+<h2>Variables</h2>
+<table><tr><th>name</th><th>vr</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
+{rows}</table>
+
+<h2>System requirements</h2>
+<p>Linux x86-64 with glibc 2.34 or newer (the binary is built on Debian 12 and needs
+GLIBC_2.34; older systems fail to load it).</p>
+</body></html>
+"#,
+        version = env!("CARGO_PKG_VERSION"),
+        scenes = scenes.join(", "),
+    )
 }

@@ -1,0 +1,214 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{c71bc587-2d88-67b8-19de-0781b224811f}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="deg">
+      <BaseUnit rad="1" factor="0.017453292519943295"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Fidelity">
+      <Enumeration>
+        <Item name="analytic" value="1" description="Calibrated crush and bearing laws (not built in this version)"/>
+        <Item name="coarse" value="2" description="DEM: bonded particles and a coarse regolith bed"/>
+        <Item name="fine" value="3" description="DEM at the study&apos;s resolution (not built in this version)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Lifecycle: instantiation, initialization, scene building, reset"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error or fmi2Fatal (always logged)"/>
+    <Category name="logDem" description="Per communication step: DEM sub-steps, wrench, energy residual"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="0.1" stepSize="0.001"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="lander.pos.x" valueReference="1" description="Position of the lander frame&apos;s origin, world frame" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="lander.pos.y" valueReference="2" description="Position of the lander frame&apos;s origin, world frame" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="lander.pos.z" valueReference="3" description="Position of the lander frame&apos;s origin, world frame (z up)" causality="input" variability="continuous">
+      <Real unit="m" start="0.0105"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="lander.rot.w" valueReference="4" description="Orientation: unit quaternion, lander to world, scalar part" causality="input" variability="continuous">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="lander.rot.x" valueReference="5" description="Orientation: unit quaternion, lander to world, vector part" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="lander.rot.y" valueReference="6" description="Orientation: unit quaternion, lander to world, vector part" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="lander.rot.z" valueReference="7" description="Orientation: unit quaternion, lander to world, vector part" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="lander.vel.x" valueReference="8" description="Velocity of the lander frame&apos;s origin, world frame" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="lander.vel.y" valueReference="9" description="Velocity of the lander frame&apos;s origin, world frame" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="lander.vel.z" valueReference="10" description="Velocity of the lander frame&apos;s origin, world frame" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="lander.omega.x" valueReference="11" description="Angular velocity of the lander, world frame" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="lander.omega.y" valueReference="12" description="Angular velocity of the lander, world frame" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="lander.omega.z" valueReference="13" description="Angular velocity of the lander, world frame" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="contact.force.x" valueReference="101" description="Force of buffer and ground on the lander, mean over the last step (impulse / h), world frame" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="contact.force.y" valueReference="102" description="Force of buffer and ground on the lander, mean over the last step (impulse / h), world frame" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="contact.force.z" valueReference="103" description="Force of buffer and ground on the lander, mean over the last step (impulse / h), world frame" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="contact.torque.x" valueReference="104" description="Torque about the lander frame&apos;s origin, mean over the last step, world frame" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="contact.torque.y" valueReference="105" description="Torque about the lander frame&apos;s origin, mean over the last step, world frame" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="contact.torque.z" valueReference="106" description="Torque about the lander frame&apos;s origin, mean over the last step, world frame" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="buffer.stroke" valueReference="107" description="Honeycomb crush (0 in a scene without a buffer)" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="buffer.energy" valueReference="108" description="Energy absorbed by the buffer (0 in a scene without a buffer)" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="soil.energy" valueReference="109" description="Energy dissipated in the regolith since initialization" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="soil.sinkage" valueReference="110" description="Deepest penetration so far of the lander below the undisturbed surface" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="energy.residual" valueReference="111" description="Energy-ledger residual since initialization (stored + dissipated - work put in)" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="bonds.broken" valueReference="201" description="Bonds broken so far" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="particles.active" valueReference="202" description="Particles the engine integrates" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="dem.substeps" valueReference="203" description="DEM steps taken in the last communication step" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="scene" valueReference="301" description="Built-in scene: footpad-regolith (a rigid footpad over a regolith bed) or footpad-regolith-tiny (the same, a few hundred grains)" causality="parameter" variability="fixed" initial="exact">
+      <String start="footpad-regolith"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="fidelity" valueReference="302" description="Model level; this version runs coarse (DEM) only" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="Fidelity" start="2"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="slope" valueReference="303" description="Terrain slope, tilting the terrain about the world y axis" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="deg" min="-30.0" max="30.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="gravity" valueReference="304" description="Gravity, pointing down the world z axis" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.01" max="30.0" start="1.62"/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="seed" valueReference="305" description="Random seed of the regolith bed" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" start="1"/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="threads" valueReference="306" description="Worker threads of this instance (0: all cores); results do not depend on it" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="256" start="0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="14" dependencies=""/>
+      <Unknown index="15" dependencies=""/>
+      <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies=""/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies=""/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds Touchdown.fmu and checks it with real importers from PyPI (fmpy, fmu-manipulation-
+# toolbox) in a local virtual environment: validation, simulation, states, exports.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+VENV="${TOUCHDOWN_VENV:-.venv}"
+if [ ! -x "$VENV/bin/python" ]; then
+  python3 -m venv "$VENV"
+fi
+"$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest
+cargo run --release -p fmu_build
+TARGET="${CARGO_TARGET_DIR:-target}"
+case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
+export TOUCHDOWN_FMU="$TARGET/fmu/Touchdown.fmu"
+# The shell step the issue asks for; the pytest suite checks its output again.
+"$VENV/bin/fmutool" -input "$TOUCHDOWN_FMU" -check
+"$VENV/bin/python" -m pytest -q tests/fmpy/test_fmu.py "$@"

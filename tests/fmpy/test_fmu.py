@@ -1,0 +1,217 @@
+"""Touchdown.fmu through real importers: fmpy validate and simulate, fmutool -check, and
+fmpy's FMU2Slave for states, reset and two instances. Run by tests/fmpy/run.sh."""
+
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "Touchdown.fmu"))
+BIN = pathlib.Path(sys.executable).parent
+SPEED = 0.4  # m/s, constant descent
+TINY = {"scene": "footpad-regolith-tiny"}
+
+# Every FMI 2.0 common and co-simulation function, and nothing else, is exported.
+EXPORTS = sorted(
+    """fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance
+    fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate
+    fmi2Reset fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal
+    fmi2SetInteger fmi2SetBoolean fmi2SetString fmi2GetFMUstate fmi2SetFMUstate
+    fmi2FreeFMUstate fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate
+    fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives
+    fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus
+    fmi2GetBooleanStatus fmi2GetStringStatus""".split()
+)
+
+
+def run(*args):
+    return subprocess.run([str(a) for a in args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def md():
+    assert FMU.exists(), f"{FMU} missing: run `cargo run --release -p fmu_build`"
+    return read_model_description(str(FMU))
+
+
+def start_z(md):
+    return next(float(v.start) for v in md.modelVariables if v.name == "lander.pos.z")
+
+
+def test_fmpy_validate():
+    r = run(BIN / "fmpy", "validate", FMU)
+    assert r.returncode == 0 and "No problems found" in r.stdout, r.stdout + r.stderr
+
+
+def test_fmutool_check():
+    r = run(BIN / "fmutool", "-input", FMU, "-check")
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert "compliant with FMI-2.0" in out and "No semantic error" in out, out
+    assert "ERROR" not in out, out
+
+
+def test_exports_exactly_the_fmi_functions(tmp_path):
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm (binutils) not installed")
+    with zipfile.ZipFile(FMU) as z:
+        so = tmp_path / "touchdown.so"
+        so.write_bytes(z.read("binaries/linux64/touchdown.so"))
+    r = run(nm, "-D", "--defined-only", so)
+    names = sorted(line.split()[-1] for line in r.stdout.splitlines() if line.strip())
+    assert names == EXPORTS
+
+
+INPUTS = [
+    "lander.pos.x", "lander.pos.y", "lander.pos.z",
+    "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
+    "lander.vel.x", "lander.vel.y", "lander.vel.z",
+    "lander.omega.x", "lander.omega.y", "lander.omega.z",
+]
+
+
+def descent_csv(path, z0, stop):
+    # Two rows: fmpy interpolates continuous inputs linearly, so pos.z = z0 - v t exactly.
+    def row(t):
+        return [t, 0.0, 0.0, z0 - SPEED * t, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -SPEED, 0.0, 0.0, 0.0]
+
+    lines = [",".join(["time"] + INPUTS)] + [",".join(repr(x) for x in row(t)) for t in (0.0, stop)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def check_descent(res, h):
+    t = res["time"]
+    fz = res["contact.force.z"]
+    # Touchdown after 0.5 mm at 0.4 m/s; the output at t is the mean over [t - h, t].
+    assert fz[0] == 0.0 and np.all(fz[t <= 1.2e-3] == 0.0), fz[:3]
+    assert fz[-1] > 10.0, f"no upward force at the end: {fz[-1]} N"
+    assert np.all(fz > -1e-6), "the ground only pushes"
+    late = t > 0.5 * t[-1]
+    assert np.all(np.abs(res["contact.force.x"][late]) < 0.3 * fz[late])
+    assert np.all(np.abs(res["contact.force.y"][late]) < 0.3 * fz[late])
+    work = np.sum(fz[1:] * SPEED * h)
+    assert abs(res["energy.residual"][-1]) < 0.05 * work, (res["energy.residual"][-1], work)
+    sink = res["soil.sinkage"][-1]
+    expect = SPEED * t[-1] - 0.0005
+    assert abs(sink - expect) < 1e-4, (sink, expect)
+    assert np.all(np.diff(res["soil.energy"]) >= -1e-12)
+    assert np.all(res["dem.substeps"][1:] >= 1)
+
+
+def test_simulate_constant_speed_descent_cli(md, tmp_path):
+    stop, h = 0.03, 1e-3
+    inp = tmp_path / "descent_in.csv"
+    descent_csv(inp, start_z(md), stop)
+    out = tmp_path / "descent_out.csv"
+    r = run(
+        BIN / "fmpy", "simulate", FMU,
+        "--stop-time", stop, "--step-size", h, "--output-interval", h,
+        "--input-file", inp, "--output-file", out,
+        "--start-values", "scene", "footpad-regolith-tiny",
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
+    assert abs(res["time"][-1] - stop) < 1e-9, "runs to the stop time"
+    check_descent(res, h)
+
+
+def test_default_scene_loads_its_shipped_bed(md, tmp_path):
+    logs = []
+
+    def logger(env, name, status, category, message):
+        logs.append(message.decode())
+
+    stop, h = 0.01, 1e-3
+    z0 = start_z(md)
+    inp = np.array(
+        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
+    )
+    res = simulate_fmu(
+        str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+        debug_logging=True, logger=logger,
+    )
+    ready = [m for m in logs if "scene 'footpad-regolith' ready" in m]
+    assert ready, logs
+    seconds = float(ready[0].split("ready in ")[1].split(" s")[0])
+    assert seconds < 5.0, f"the shipped bed should load, not settle: {ready[0]}"
+    assert res["particles.active"][-1] > 1000
+    assert res["contact.force.z"][-1] > 0.0
+
+
+def slave(md, name="a"):
+    s = FMU2Slave(
+        guid=md.guid, unzipDirectory=UNZIPPED, modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=name,
+    )
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.setString([vr(md, "scene")], ["footpad-regolith-tiny"])
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    return s
+
+
+def vr(md, name):
+    return next(v.valueReference for v in md.modelVariables if v.name == name)
+
+
+def steps(md, s, t0, n, h=1e-3):
+    z0, out = start_z(md), []
+    refs = [vr(md, n_) for n_ in ("contact.force.x", "contact.force.y", "contact.force.z", "energy.residual")]
+    for k in range(n):
+        t = t0 + k * h
+        s.setReal([vr(md, "lander.pos.z"), vr(md, "lander.vel.z")], [z0 - SPEED * t, -SPEED])
+        s.doStep(currentCommunicationPoint=t, communicationStepSize=h, noSetFMUStatePriorToCurrentPoint=False)
+        out.append(s.getReal(refs))
+    return out
+
+
+UNZIPPED = None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def unzipped(tmp_path_factory):
+    global UNZIPPED
+    from fmpy import extract
+
+    UNZIPPED = extract(str(FMU), str(tmp_path_factory.mktemp("fmu")))
+    yield
+
+
+def test_two_instances_states_reset(md):
+    a, b = slave(md, "a"), slave(md, "b")
+    steps(md, a, 0.0, 5)
+    ra = steps(md, b, 0.0, 5)
+    # Rollback: save, step, restore, step again: identical.
+    st = a.getFMUstate()
+    x = steps(md, a, 0.005, 3)
+    a.setFMUstate(st)
+    y = steps(md, a, 0.005, 3)
+    assert x == y
+    # Serialized into the other instance, which then continues the same way.
+    blob = a.serializeFMUstate(st)
+    a.freeFMUstate(st)
+    st_b = b.deSerializeFMUstate(blob)
+    b.setFMUstate(st_b)
+    b.freeFMUstate(st_b)
+    assert steps(md, b, 0.005, 3) == x
+    # Reset and rerun.
+    b.reset()
+    b.setupExperiment(startTime=0.0)
+    b.setString([vr(md, "scene")], ["footpad-regolith-tiny"])
+    b.enterInitializationMode()
+    b.exitInitializationMode()
+    assert steps(md, b, 0.0, 5) == ra
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()
