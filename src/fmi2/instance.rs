@@ -860,7 +860,7 @@ impl Instance {
         let x = &self.inputs;
         let q = Quaternion::new(x[3], x[4], x[5], x[6]);
         let len = q.norm();
-        if !((len - 1.0).abs() <= 1e-3) {
+        if len.is_nan() || (len - 1.0).abs() > 1e-3 {
             return Err(Fail::error(format!(
                 "lander.rot = ({}, {}, {}, {}) has length {len}, not 1: the orientation must be a unit quaternion (w = 1 for none)",
                 x[3], x[4], x[5], x[6]

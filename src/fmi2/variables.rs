@@ -181,6 +181,8 @@ pub struct Variable {
     pub slot: Slot,
 }
 
+// One row of the table, its fields in the order the table's columns read.
+#[allow(clippy::too_many_arguments)]
 const fn v(
     name: &'static str,
     vr: u32,
@@ -262,6 +264,7 @@ const fn iout(name: &'static str, vr: u32, d: &'static str, i: usize) -> Variabl
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 const fn par(
     name: &'static str,
     vr: u32,
