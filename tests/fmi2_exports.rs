@@ -518,3 +518,47 @@ fn two_instances_on_two_threads_agree() {
         "results must not depend on the thread count or on another instance"
     );
 }
+
+#[test]
+fn panics_are_caught_logged_and_recoverable() {
+    for in_pool in [false, true] {
+        let f = Fmu::ready(2);
+        let st = unsafe { touchdown::fmi2::exports::panic_inside_call(f.c, in_pool) };
+        assert_eq!(st, fmi2Error);
+        assert!(f.logged("caught panic"), "{:?}", f.messages());
+        assert!(f.logged("deliberate test panic"), "{:?}", f.messages());
+        // The instance is in the Error state; a reset brings it back.
+        assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, 1e-3, 1) }, fmi2Error);
+        assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+        f.init(2);
+        f.descend(0.0, 2, 1e-3);
+    }
+}
+
+#[test]
+fn input_derivatives_first_order_on_inputs_only() {
+    let f = Fmu::ready(1);
+    let (v, order, x) = (vr("lander.vel.z"), 1, 2.0);
+    assert_eq!(
+        unsafe { fmi2SetRealInputDerivatives(f.c, &v, 1, &order, &x) },
+        fmi2OK
+    );
+    f.descend(0.0, 2, 1e-3);
+    assert_eq!(
+        unsafe { fmi2SetRealInputDerivatives(f.c, &v, 1, &2, &x) },
+        fmi2Error
+    );
+    assert!(f.logged("only first derivatives"));
+    let f = Fmu::ready(1);
+    let out = vr("contact.force.z");
+    assert_eq!(
+        unsafe { fmi2SetRealInputDerivatives(f.c, &out, 1, &order, &x) },
+        fmi2Error
+    );
+    assert!(f.logged("not an input"));
+    let mut d = 0.0;
+    assert_eq!(
+        unsafe { fmi2GetRealOutputDerivatives(f.c, &out, 1, &order, &mut d) },
+        fmi2Error
+    );
+}

@@ -131,6 +131,19 @@ unsafe fn call(
     }
 }
 
+/// Panics inside an FMI call on the instance, on the calling thread or (with `in_pool`) on
+/// one of its worker threads, to test that the panic is caught, logged and turned into
+/// fmi2Error. Not an FMI function and not exported from the library.
+#[doc(hidden)]
+pub unsafe fn panic_inside_call(c: fmi2Component, in_pool: bool) -> fmi2Status {
+    call(c, "fmi2DoStep", |i| {
+        if in_pool {
+            i.panic_in_pool();
+        }
+        panic!("deliberate test panic");
+    })
+}
+
 unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     if n == 0 {
         return Ok(&[]);

@@ -933,6 +933,21 @@ impl Instance {
         }
     }
 
+    /// Panics on a worker thread of the instance's pool (for the panic test).
+    #[doc(hidden)]
+    pub fn panic_in_pool(&self) {
+        if let Some(p) = &self.pool {
+            p.arc().install(|| {
+                use rayon::prelude::*;
+                (0..64).into_par_iter().for_each(|k| {
+                    if k == 63 {
+                        panic!("deliberate test panic on a worker");
+                    }
+                })
+            });
+        }
+    }
+
     /// The complete state as bytes.
     pub fn snapshot(&self) -> Vec<u8> {
         state::encode(&Snapshot {

@@ -1,0 +1,76 @@
+//! fmi2FreeInstance joins the instance's worker threads: fmpy unloads the library right after,
+//! and a thread left running there would crash the importer. Alone in its binary, so no other
+//! test's instance is alive while it counts threads.
+
+use std::ffi::{c_char, c_int, c_void, CString};
+
+use touchdown::fmi2::ctypes::*;
+use touchdown::fmi2::exports::*;
+use touchdown::fmi2::variables::{by_name, guid};
+
+extern "C" fn quiet(
+    _: *mut c_void,
+    _: *const c_char,
+    _: c_int,
+    _: *const c_char,
+    _: *const c_char,
+) {
+}
+
+fn worker_threads() -> usize {
+    std::fs::read_dir("/proc/self/task")
+        .unwrap()
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+        .filter(|name| name.starts_with("touchdown-"))
+        .count()
+}
+
+#[test]
+fn free_instance_joins_its_workers() {
+    // SAFETY: the logger ignores its arguments, variadic or not.
+    let logger: fmi2CallbackLogger =
+        unsafe { std::mem::transmute(quiet as extern "C" fn(_, _, _, _, _)) };
+    let cb = fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let name = CString::new("threads").unwrap();
+    let g = CString::new(guid()).unwrap();
+    let scene = CString::new("footpad-regolith-tiny").unwrap();
+    let scene_vr = by_name("scene").unwrap().vr;
+    let threads_vr = by_name("threads").unwrap().vr;
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            g.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            fmi2SetString(c, &scene_vr, 1, &scene.as_ptr()),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(fmi2SetInteger(c, &threads_vr, 1, &3), fmi2Status::fmi2OK);
+        assert_eq!(
+            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), fmi2Status::fmi2OK);
+        assert_eq!(worker_threads(), 3, "the instance's own pool of 3");
+        fmi2FreeInstance(c);
+    }
+    assert_eq!(
+        worker_threads(),
+        0,
+        "workers must be joined by fmi2FreeInstance"
+    );
+}
