@@ -7,6 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use crate::engine::material::{RollingArm, RollingModel};
 use crate::scene::penetrate::{self, PenetrateSpec};
 use crate::scene::regolith::{regolith_material, BedSpec};
 use crate::scene::repose::{self, ReposeSpec};
@@ -32,6 +33,12 @@ pub struct ReposeArgs {
     /// Seed of the pour.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Rolling model between grains: sd (elastic-plastic spring-dashpot) or cdt (constant torque).
+    #[arg(long, default_value = "sd")]
+    rolling_model: String,
+    /// Lever arm of the rolling torque: radius (EDEM's standard model, as the study) or effective (R*, LIGGGHTS).
+    #[arg(long, default_value = "radius")]
+    rolling_arm: String,
     /// Folder for the profile CSV.
     #[arg(long, default_value = "results/repose")]
     out: PathBuf,
@@ -84,7 +91,11 @@ fn spinner(quiet: bool) -> ProgressBar {
     pb
 }
 
-fn write_csv(path: &std::path::Path, header: &str, rows: impl Iterator<Item = String>) -> Result<(), String> {
+fn write_csv(
+    path: &std::path::Path,
+    header: &str,
+    rows: impl Iterator<Item = String>,
+) -> Result<(), String> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
     }
@@ -100,8 +111,24 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
     if !(a.resolution.is_finite() && a.resolution > 0.0) {
         return Err("--resolution must be a positive grain radius in mm".into());
     }
+    let mut material = regolith_material();
+    material.rolling_model = match a.rolling_model.as_str() {
+        "sd" => RollingModel::SpringDashpot,
+        "cdt" => RollingModel::ConstantTorque,
+        other => return Err(format!("--rolling-model must be sd or cdt, got '{other}'")),
+    };
+    let arm = match a.rolling_arm.as_str() {
+        "radius" => RollingArm::Radius,
+        "effective" => RollingArm::Effective,
+        other => {
+            return Err(format!(
+                "--rolling-arm must be radius or effective, got '{other}'"
+            ))
+        }
+    };
     let spec = ReposeSpec {
-        material: regolith_material(),
+        material,
+        arm,
         radius: a.resolution * 1e-3,
         grains: a.grains,
         tube_radii: a.tube_radii,
@@ -111,11 +138,18 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
     };
     let pb = spinner(a.json);
     let t0 = std::time::Instant::now();
-    let (res, _) = repose::run(&spec, &mut |stage, t| pb.set_message(format!("{stage}: {t:.3} s simulated"))).map_err(|e| e.to_string())?;
+    let (res, _) = repose::run(&spec, &mut |stage, t| {
+        pb.set_message(format!("{stage}: {t:.3} s simulated"))
+    })
+    .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let csv = a.out.join("profile.csv");
-    write_csv(&csv, "radius_m,surface_m", res.profile.iter().map(|(r, h)| format!("{r},{h}")))?;
+    write_csv(
+        &csv,
+        "radius_m,surface_m",
+        res.profile.iter().map(|(r, h)| format!("{r},{h}")),
+    )?;
     if a.json {
         super::print_json(&json!({
             "angle_deg": res.angle_deg,
@@ -123,14 +157,25 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "base_radius_m": res.base_radius_m,
             "grains": res.grains,
             "grain_radius_m": spec.radius,
+            "rolling_model": a.rolling_model,
+            "rolling_arm": a.rolling_arm,
             "sim_time_s": res.sim_time_s,
             "wall_s": wall,
             "profile_csv": csv,
         }));
     } else {
-        println!("repose (lifting cylinder): {} grains of {} mm", res.grains, a.resolution);
-        println!("  angle of repose {:.1} deg (the study's regolith: 37 deg)", res.angle_deg);
-        println!("  heap height {:.4} m, base radius {:.4} m", res.height_m, res.base_radius_m);
+        println!(
+            "repose (lifting cylinder): {} grains of {} mm",
+            res.grains, a.resolution
+        );
+        println!(
+            "  angle of repose {:.1} deg (the study's regolith: 37 deg)",
+            res.angle_deg
+        );
+        println!(
+            "  heap height {:.4} m, base radius {:.4} m",
+            res.height_m, res.base_radius_m
+        );
         println!("  profile: {}; {wall:.1} s wall time", csv.display());
     }
     Ok(())
@@ -154,14 +199,20 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
     };
     let pb = spinner(a.json);
     let t0 = std::time::Instant::now();
-    let res = penetrate::run(&spec, &mut |stage, t| pb.set_message(format!("{stage}: {t:.3} s simulated"))).map_err(|e| e.to_string())?;
+    let res = penetrate::run(&spec, &mut |stage, t| {
+        pb.set_message(format!("{stage}: {t:.3} s simulated"))
+    })
+    .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let csv = a.out.join("pressure_sinkage.csv");
     write_csv(
         &csv,
         "sinkage_m,pressure_pa",
-        res.sinkage_m.iter().zip(&res.pressure_pa).map(|(s, p)| format!("{s},{p}")),
+        res.sinkage_m
+            .iter()
+            .zip(&res.pressure_pa)
+            .map(|(s, p)| format!("{s},{p}")),
     )?;
     let last = res.pressure_pa.last().copied().unwrap_or(0.0);
     if a.json {
@@ -176,8 +227,15 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             "curve_csv": csv,
         }));
     } else {
-        println!("penetrate: pad {:.3} m radius into {} grains at {} m/s", a.pad_radius, res.grains, a.speed);
-        println!("  pressure at {:.4} m sinkage: {:.2} kPa", a.max_sinkage, last / 1e3);
+        println!(
+            "penetrate: pad {:.3} m radius into {} grains at {} m/s",
+            a.pad_radius, res.grains, a.speed
+        );
+        println!(
+            "  pressure at {:.4} m sinkage: {:.2} kPa",
+            a.max_sinkage,
+            last / 1e3
+        );
         println!(
             "  Terzaghi (c = 0, phi = 37 deg, bulk {:.0} kg/m3): {:.2} kPa at the surface, {:.2} kPa at that depth",
             res.bulk_density,

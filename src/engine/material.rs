@@ -43,6 +43,20 @@ pub struct Material {
     pub rolling_model: RollingModel,
 }
 
+/// Which lever arm the rolling torque uses between two particles: `effective` (R*, as
+/// LIGGGHTS) or `radius` (the distance from the particle's centre to the contact, as EDEM's
+/// standard model: 2 R* for equal spheres). Against a wall both are R. The same mu_r gives
+/// twice the torque between particles under `radius`. Set per pair with [`PairOverride`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum RollingArm {
+    /// R* = r_i r_j / (r_i + r_j).
+    #[default]
+    Effective,
+    /// 2 R*, the harmonic mean of the radii: each sphere's own radius for equal spheres.
+    Radius,
+}
+
 impl Material {
     /// Checks that every property is finite and physically possible.
     pub fn validate(&self) -> Result<(), EngineError> {
@@ -90,6 +104,9 @@ pub struct PairOverride {
     pub rolling_friction: Option<f64>,
     /// Rolling model of the pair.
     pub rolling_model: Option<RollingModel>,
+    /// Lever arm of the pair's rolling torque (default: effective radius).
+    #[serde(default)]
+    pub rolling_arm: Option<RollingArm>,
 }
 
 /// Constants of the Hertz-Mindlin law for one pair of materials.
@@ -109,6 +126,8 @@ pub struct PairParams {
     pub rolling: RollingModel,
     /// Viscous damping ratio of the spring-dashpot rolling model, of critical.
     pub rolling_damping: f64,
+    /// Lever arm of the rolling torque between particles, in units of R* (1 or 2).
+    pub rolling_arm: f64,
 }
 
 /// Damping ratio from a restitution coefficient, as EDEM and LIGGGHTS define it.
@@ -254,6 +273,10 @@ impl MaterialTable {
                     mu_r,
                     rolling,
                     rolling_damping: 0.3,
+                    rolling_arm: match o.rolling_arm.unwrap_or_default() {
+                        RollingArm::Effective => 1.0,
+                        RollingArm::Radius => 2.0,
+                    },
                 });
             }
         }

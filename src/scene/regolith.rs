@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
-use crate::engine::material::{Material, MaterialTable, RollingModel};
+use crate::engine::material::{Material, MaterialTable, PairOverride, RollingArm, RollingModel};
 use crate::engine::particles::ParticleSet;
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
@@ -28,6 +28,22 @@ pub fn regolith_material() -> Material {
         rolling_friction: 0.2,
         rolling_model: RollingModel::SpringDashpot,
     }
+}
+
+/// A material table holding `mat` with the rolling lever arm of EDEM's standard model
+/// between grains (the study ran EDEM: its mu_r = 0.2 is meant with that arm).
+pub fn grain_table(mat: &Material, arm: RollingArm) -> Result<(MaterialTable, u16), EngineError> {
+    let mut mats = MaterialTable::new();
+    let id = mats.add(mat.clone())?;
+    mats.set_pair(
+        id,
+        id,
+        PairOverride {
+            rolling_arm: Some(arm),
+            ..Default::default()
+        },
+    )?;
+    Ok((mats, id))
 }
 
 /// What a bed is made of and how big it is. Lengths in m.
@@ -149,9 +165,8 @@ const POUR_FRACTION: f64 = 0.28;
 /// match), with the container and floor, ready to settle. Nothing is settled yet.
 pub fn pour(spec: &BedSpec, gravity: f64) -> Result<(World, Vec<usize>), EngineError> {
     spec.validate()?;
-    let mut mats = MaterialTable::new();
     let mat = regolith_material();
-    let id = mats.add(mat.clone())?;
+    let (mats, id) = grain_table(&mat, RollingArm::Radius)?;
     let column = POUR_EXPANSION * (spec.depth + spec.raised);
     // Count grains per zone from the zone's share of the column volume.
     let mut rng = rand_pcg::Pcg64::seed_from_u64(spec.seed);

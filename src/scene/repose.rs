@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
-use crate::engine::material::{Material, MaterialTable};
+use crate::engine::material::{Material, RollingArm};
 use crate::engine::particles::ParticleSet;
 use crate::engine::EngineError;
 use crate::scene::pack::random_pack;
@@ -29,6 +29,8 @@ pub struct ReposeSpec {
     pub gravity: f64,
     /// Seed of the pour.
     pub seed: u64,
+    /// Lever arm of the rolling torque between grains.
+    pub arm: RollingArm,
 }
 
 /// What the test measured.
@@ -49,15 +51,24 @@ pub struct ReposeResult {
 }
 
 /// Runs the test. `progress(stage, t)` reports the stage ("pour", "lift", "rest") and time.
-pub fn run(spec: &ReposeSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<(ReposeResult, World), EngineError> {
+pub fn run(
+    spec: &ReposeSpec,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<(ReposeResult, World), EngineError> {
     if !(spec.radius.is_finite() && spec.radius > 0.0) {
-        return Err(EngineError::InvalidParameter("repose radius must be positive".into()));
+        return Err(EngineError::InvalidParameter(
+            "repose radius must be positive".into(),
+        ));
     }
     if spec.grains < 50 {
-        return Err(EngineError::InvalidParameter("repose needs at least 50 grains to make a heap".into()));
+        return Err(EngineError::InvalidParameter(
+            "repose needs at least 50 grains to make a heap".into(),
+        ));
     }
     if !(spec.gravity.is_finite() && spec.gravity > 0.0) {
-        return Err(EngineError::InvalidParameter("repose needs gravity > 0".into()));
+        return Err(EngineError::InvalidParameter(
+            "repose needs gravity > 0".into(),
+        ));
     }
     let r = spec.radius;
     let tube = spec.tube_radii * r;
@@ -65,12 +76,20 @@ pub fn run(spec: &ReposeSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<(Re
     let side = tube * std::f64::consts::SQRT_2 * 0.98;
     let grain_volume = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let height = spec.grains as f64 * grain_volume / (0.25 * side * side) + 2.0 * r;
-    let centres = random_pack(spec.grains, r, [-0.5 * side, -0.5 * side, 0.0], [0.5 * side, 0.5 * side, height], spec.seed, 5000)?;
+    let centres = random_pack(
+        spec.grains,
+        r,
+        [-0.5 * side, -0.5 * side, 0.0],
+        [0.5 * side, 0.5 * side, height],
+        spec.seed,
+        5000,
+    )?;
     if centres.len() < spec.grains {
-        return Err(EngineError::InvalidParameter("repose: grains do not fit the pour column".into()));
+        return Err(EngineError::InvalidParameter(
+            "repose: grains do not fit the pour column".into(),
+        ));
     }
-    let mut mats = MaterialTable::new();
-    let id = mats.add(spec.material.clone())?;
+    let (mats, id) = crate::scene::regolith::grain_table(&spec.material, spec.arm)?;
     let mut ps = ParticleSet::new();
     for c in centres {
         ps.add(c, [0.0; 3], r, spec.material.density, id)?;
@@ -142,7 +161,11 @@ pub fn measure(w: &World, r: f64) -> ReposeResult {
     }
     // Base: the first ring whose surface is under two grain diameters.
     let base = top.iter().position(|&h| h < 4.0 * r).unwrap_or(top.len());
-    let profile: Vec<(f64, f64)> = top.iter().enumerate().map(|(k, &h)| ((k as f64 + 0.5) * ring, h)).collect();
+    let profile: Vec<(f64, f64)> = top
+        .iter()
+        .enumerate()
+        .map(|(k, &h)| ((k as f64 + 0.5) * ring, h))
+        .collect();
     let base_radius = base as f64 * ring;
     let h_max = top.iter().cloned().fold(0.0, f64::max);
     let peak = top.iter().position(|&h| h == h_max).unwrap_or(0);

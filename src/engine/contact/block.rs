@@ -117,10 +117,12 @@ impl Block {
         self.g_star = p.g_star;
         self.beta = p.beta;
         self.mu = p.mu;
+        // The lever arm's factor folds into mu_r: the cap is mu_r (arm R*) F_n and the
+        // spring-dashpot's stiffness 2.25 k_n mu_r^2 (arm R*)^2.
         self.mu_r = if p.rolling == RollingModel::None {
             0.0
         } else {
-            p.mu_r
+            p.mu_r * p.rolling_arm
         };
         self.eta_r = p.rolling_damping;
         self.sd = p.rolling == RollingModel::SpringDashpot;
@@ -323,5 +325,55 @@ fn compute_body<const SD: bool>(b: &mut Block, dt: f64) {
         b.ra[2][k] = raz;
         b.u_n[k] = 8.0 / 15.0 * e_star * sqrt_rd * delta * delta;
         b.u_t[k] = 0.5 * (tsx * tsx + tsy * tsy + tsz * tsz) * inv_st;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::material::{beta_from_restitution, PairParams};
+
+    fn one_lane(rolling: RollingModel, arm: f64) -> Box<Block> {
+        let mut b = Block::new();
+        let p = PairParams {
+            e_star: 1e8,
+            g_star: 4e7,
+            beta: beta_from_restitution(0.5),
+            mu: 0.5,
+            mu_r: 0.2,
+            rolling,
+            rolling_damping: 0.3,
+            rolling_arm: arm,
+        };
+        b.set_params(&p);
+        let side = |w: V3| (w, [0.0, 0.0, 0.0], 0.001, 1e-5, 4e-12);
+        let (vi, _, ri, mi, ii) = side([0.0; 3]);
+        // Equal spheres 1 um overlapped along z; i spins about y.
+        b.load(
+            0,
+            [0.0, 0.0, 0.002 - 1e-6],
+            (vi, [0.0, 5.0, 0.0], ri, mi, ii),
+            ([0.0; 3], [0.0; 3], 0.001, 1e-5, 4e-12),
+            &ContactHistory::default(),
+        );
+        b.compute(1e-7);
+        b
+    }
+
+    #[test]
+    fn constant_torque_cap_uses_the_chosen_arm() {
+        for arm in [1.0, 2.0] {
+            let b = one_lane(RollingModel::ConstantTorque, arm);
+            let delta = 1e-6;
+            let r_eff = 0.0005;
+            let f_el = 4.0 / 3.0 * 1e8 * (r_eff * delta as f64).sqrt() * delta;
+            let want = 0.2 * arm * r_eff * f_el;
+            let got = b.ra[1][0];
+            // Opposes i's spin about +y, magnitude mu_r (arm R*) F_el.
+            assert!(
+                (got + want).abs() < 1e-12 * want,
+                "arm {arm}: {got} vs {want}"
+            );
+        }
     }
 }

@@ -150,6 +150,7 @@ mod tests {
             mu_r: 0.0,
             rolling: RollingModel::None,
             rolling_damping: 0.3,
+            rolling_arm: 1.0,
         }
     }
 
