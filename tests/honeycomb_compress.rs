@@ -183,3 +183,53 @@ fn cli_writes_files_and_names_bad_fields() {
         assert!(err.contains(field), "'{err}' does not name {field}");
     }
 }
+
+/// Reference: a synthetic curve with a known shape: linear rise to 4 MPa at 1% strain, a
+/// plateau of 2.5 MPa, then densification 2.5 + 400 (eps - 0.6)^2 MPa. The peak is found
+/// within 2%, the plateau within 5% (it includes the drop from the peak), and the
+/// densification onset at the efficiency maximum, found here by brute force on the exact
+/// curve (0.605): within 0.01.
+#[test]
+fn analyse_finds_peak_plateau_and_densification() {
+    use touchdown::scene::compress::{analyse, CurvePoint};
+    let sigma = |e: f64| -> f64 {
+        if e < 0.01 {
+            400e6 * e
+        } else if e < 0.012 {
+            4e6 - (e - 0.01) / 0.002 * 1.5e6
+        } else if e < 0.6 {
+            2.5e6
+        } else {
+            2.5e6 + 400e6 * (e - 0.6) * (e - 0.6)
+        }
+    };
+    let n = 2000;
+    let mut curve = Vec::new();
+    let mut w = 0.0;
+    let mut best = (0.0, f64::NEG_INFINITY);
+    for k in 0..=n {
+        let e = 0.8 * k as f64 / n as f64;
+        if k > 0 {
+            let e0 = 0.8 * (k - 1) as f64 / n as f64;
+            w += 0.5 * (sigma(e) + sigma(e0)) * (e - e0);
+        }
+        if e > 0.012 && w / sigma(e) > best.1 {
+            best = (e, w / sigma(e));
+        }
+        curve.push(CurvePoint {
+            time: e,
+            displacement: e * 0.01,
+            force: sigma(e),
+            stress: sigma(e),
+            strain: e,
+            energy: w,
+            broken: 0,
+        });
+    }
+    let s = analyse(&curve);
+    println!("{s:?}, efficiency maximum at {}", best.0);
+    assert!((s.peak_stress_pa / 4e6 - 1.0).abs() < 0.02);
+    assert!((s.plateau_stress_pa.unwrap() / 2.5e6 - 1.0).abs() < 0.05);
+    assert!((s.densification_strain - best.0).abs() < 0.01);
+    assert!(s.densification_reached);
+}

@@ -68,6 +68,9 @@ pub struct CompressArgs {
     /// Bond shear strength as a foil stress, MPa (overrides the material).
     #[arg(long)]
     shear_mpa: Option<f64>,
+    /// Bond radius as a multiple of t_e/sqrt(3) (overrides the material; axial stiffness kept).
+    #[arg(long)]
+    radius_scale: Option<f64>,
     /// Random offset of the particles normal to their walls, fraction of r.
     #[arg(long, default_value_t = 0.0)]
     imperfection: f64,
@@ -296,6 +299,12 @@ fn spec_of(a: &CompressArgs) -> Result<(CompressSpec, Core), String> {
     let mut hs = HoneycombSpec::new(core.clone(), a.height_mm * 1e-3, fp, a.resolution);
     hs.double_walls = !a.single_walls;
     hs.material = material_of(&a.material, a.tensile_mpa, a.shear_mpa)?;
+    if let Some(k) = a.radius_scale {
+        if !(k.is_finite() && k > 0.0) {
+            return Err(format!("radius-scale must be positive, got {k}"));
+        }
+        hs.material.radius_scale = k;
+    }
     hs.imperfection = a.imperfection;
     let mut spec = CompressSpec::new(hs, a.speed, a.strain);
     spec.direction = direction;

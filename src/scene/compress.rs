@@ -27,10 +27,12 @@
 //!
 //! # Summary ([`analyse`])
 //! - peak: the first maximum of the (5-sample moving-average) stress that the stress then
-//!   falls below 85% of (the collapse peak); the global maximum if it never does.
+//!   falls below 85% of (the collapse peak), or the global maximum if it never does; its
+//!   value is the largest raw sample within two samples of it.
 //! - densification onset: where the energy-absorption efficiency
 //!   `eta = integral(sigma d eps) / sigma` is largest after the peak (Li, Magkiriadis &
-//!   Harrigan 2006, the usual criterion for cellular solids); also reported: the first
+//!   Harrigan 2006, the usual criterion for cellular solids), counting only samples whose
+//!   stress is above 10% of the peak (where it has collapsed eta means nothing); also reported: the first
 //!   strain after the collapse where the stress climbs back above the peak, if it does.
 //! - plateau: the mean stress between the peak and the densification onset.
 //!
@@ -227,7 +229,15 @@ pub fn analyse(curve: &[CurvePoint]) -> Summary {
             .max_by(|&a, &b| sm[a].partial_cmp(&sm[b]).unwrap())
             .unwrap_or(0);
     }
-    let peak = sm.get(ip).copied().unwrap_or(0.0);
+    // The smoothed curve finds the peak; its value is the raw maximum beside it (the
+    // moving average would shave a sharp peak).
+    if n > 0 {
+        let (a, b) = (ip.saturating_sub(w), (ip + w + 1).min(n));
+        ip = (a..b)
+            .max_by(|&x, &y| raw[x].partial_cmp(&raw[y]).unwrap())
+            .unwrap_or(ip);
+    }
+    let peak = raw.get(ip).copied().unwrap_or(0.0);
     // Energy per volume, cumulative (trapezoid on the raw stress), and efficiency.
     let mut wv = vec![0.0; n];
     for i in 1..n {
@@ -236,7 +246,8 @@ pub fn analyse(curve: &[CurvePoint]) -> Summary {
     let mut id = ip;
     let mut best = f64::NEG_INFINITY;
     for i in ip..n {
-        if sm[i] > 0.0 {
+        // Where the stress has collapsed to almost nothing eta = W / sigma is meaningless.
+        if sm[i] > 0.1 * peak {
             let eta = wv[i] / sm[i];
             if eta > best {
                 best = eta;
