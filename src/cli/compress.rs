@@ -71,8 +71,9 @@ pub struct CompressArgs {
     /// Bond radius as a multiple of t_e/sqrt(3) (overrides the material; axial stiffness kept).
     #[arg(long)]
     radius_scale: Option<f64>,
-    /// Random offset of the particles normal to their walls, fraction of r.
-    #[arg(long, default_value_t = 0.0)]
+    /// Random offset of the particles normal to their walls, fraction of r (a perfect
+    /// lattice never buckles: it stays elastic to tens of percent strain).
+    #[arg(long, default_value_t = 0.05)]
     imperfection: f64,
     /// Background viscous damping, 1/s.
     #[arg(long, default_value_t = 0.0)]
