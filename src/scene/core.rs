@@ -167,8 +167,7 @@ impl FromStr for Core {
         if let Some(rest) = body.strip_prefix('-') {
             return Err(CoreError::NotPositive {
                 field: "cell",
-                value: -number(text, "cell", rest.split('-').next().unwrap_or(""))
-                    .unwrap_or(0.0)
+                value: -number(text, "cell", rest.split('-').next().unwrap_or("")).unwrap_or(0.0)
                     * scale,
             });
         }
