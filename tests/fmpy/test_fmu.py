@@ -215,3 +215,23 @@ def test_two_instances_states_reset(md):
     for s in (a, b):
         s.terminate()
         s.freeInstance()
+
+
+@pytest.mark.parametrize("slope", [10.0, -10.0])
+def test_slope_settles_a_new_bed_and_pushes_up(md, slope):
+    # A slope other than the shipped beds' settles a bed under tilted gravity at
+    # initialization. The tiny bed has some six grains across the pad, too coarse for the
+    # sign of the lateral force to follow the slope; that check belongs to a full bed.
+    stop, h = 0.03, 1e-3
+    z0 = start_z(md)
+    inp = np.array(
+        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
+    )
+    res = simulate_fmu(
+        str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+        start_values={"scene": "footpad-regolith-tiny", "slope": slope},
+    )
+    fx, fz = res["contact.force.x"], res["contact.force.z"]
+    assert fz[0] == 0.0 and fz[-1] > 10.0
+    assert np.all(np.abs(fx[1:]) < 0.5 * fz[1:] + 1e-9), (fx, fz)
