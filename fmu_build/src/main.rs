@@ -256,8 +256,8 @@ booked into the energy ledger, so <code>energy.residual</code> stays small.</li>
 undisturbed surface (the plane parallel to the terrain through the highest grain under the
 start footprint); <code>soil.energy</code> is the energy dissipated in the bed since
 initialization; <code>buffer.*</code> are 0 in scenes without a buffer.</li>
-<li>Communication points are checked against the end of the last step with a relative
-tolerance of 1e-9; a step past the stop time, h &le; 0, non-finite inputs or a quaternion
+<li>Communication points are checked against the end of the last step with a tolerance
+of 1e-9 s (1e-9 relative beyond 1 s); a step past the stop time, h &le; 0, non-finite inputs or a quaternion
 whose length differs from 1 by more than 1e-3 are refused with fmi2Error and a log line.</li>
 <li>The FMU supports variable communication steps, FMU state get/set and serialization
 (with a version and a CRC-32: a damaged state is refused), many instances per process
