@@ -187,7 +187,8 @@ impl NeighborList {
 
     /// Rebuilds the list for the particles' current order and positions, keeping the
     /// history of every pair that was touching (looked up by stable id). Pairs in `bonded`
-    /// (lower id, higher id) are left out: their bond carries them.
+    /// (lower id, higher id, intact bonds) that bring no history get an infinite offset:
+    /// their contact is idle until the bond breaks.
     pub fn rebuild(
         &mut self,
         ps: &ParticleSet,
@@ -195,8 +196,7 @@ impl NeighborList {
         bonded: &HashSet<(u32, u32)>,
     ) {
         let n = ps.len();
-        let exclude = |a: u32, b: u32| !bonded.is_empty() && bonded.contains(&(a.min(b), a.max(b)));
-        let rows = pairs_within(ps, self.skin, &exclude);
+        let rows = pairs_within(ps, self.skin, &|_, _| false);
         self.start.clear();
         self.start.reserve(n + 1);
         self.start.push(0);
@@ -209,7 +209,7 @@ impl NeighborList {
             self.start.resize(n + 1, 0);
         }
         self.hist = vec![ContactHistory::default(); self.j.len()];
-        if !old.is_empty() {
+        if !old.is_empty() || !bonded.is_empty() {
             for i in 0..n {
                 for e in self.start[i] as usize..self.start[i + 1] as usize {
                     let (a, b) = (ps.id[i], ps.id[self.j[e] as usize]);
@@ -220,6 +220,9 @@ impl NeighborList {
                     };
                     if let Some(h) = h {
                         self.hist[e] = h;
+                    } else if bonded.contains(&(a.min(b), a.max(b))) {
+                        // The bond carries the pair; its contact waits for the bond to break.
+                        self.hist[e].offset = f64::INFINITY;
                     }
                 }
             }

@@ -265,8 +265,22 @@ impl Pipeline {
         l.bond_breakage += sums.released;
         if sums.broke > 0 {
             s.bonds.broken += sums.broke;
+            // The pair now meets by Hertz-Mindlin, from the overlap it has now: a compressed
+            // bond that breaks releases its own energy (booked) and no contact energy appears.
+            let ps = &*s.particles;
+            let list = &mut s.contacts.list;
+            for (b, o) in s.bonds.bonds.iter().zip(&self.bond_out) {
+                if !o.broke {
+                    continue;
+                }
+                let (i, j) = (b.i.min(b.j) as usize, b.i.max(b.j) as usize);
+                let row = list.start[i] as usize..list.start[i + 1] as usize;
+                if let Some(e) = row.into_iter().find(|&e| list.j[e] as usize == j) {
+                    let overlap = ps.radius[i] + ps.radius[j] - norm(sub(ps.pos[j], ps.pos[i]));
+                    list.hist[e].offset = overlap.max(0.0);
+                }
+            }
             s.bonds.rebuild_rows(s.particles.len());
-            s.contacts.stale = true;
         }
         if st.ledger {
             self.ledger(s, st);
@@ -292,6 +306,8 @@ impl Pipeline {
         s.contacts
             .body
             .sort_unstable_by_key(|c| (c.p, c.body, c.feature));
+        // Bonded pairs stay in the list, marked with an infinite offset so their contact is
+        // idle while the bond holds; when it breaks the entry is there already (no rebuild).
         let bonded = s.bonds.bonded_ids(ps);
         s.contacts.list.rebuild(ps, &old, &bonded);
         self.touch.clear();
@@ -417,11 +433,32 @@ impl Pipeline {
                             let d = sub(ps.pos[j], xi);
                             let rj = ps.radius[j];
                             let reach = ri + rj;
-                            if norm2(d) >= reach * reach {
-                                if touch[k] {
-                                    hist[k] = ContactHistory::default();
+                            let d2 = norm2(d);
+                            // Coincident centres have no normal: treat as apart (bonded
+                            // lattices can hold such pairs; their bond carries them).
+                            if d2 >= reach * reach || d2 == 0.0 {
+                                let h = &mut hist[k];
+                                if touch[k] || (h.offset != 0.0 && h.offset.is_finite()) {
+                                    // Apart: history ends; a broken pair meets afresh next time.
+                                    // A bonded pair (infinite offset) keeps its mark.
+                                    let offset = if h.offset.is_infinite() {
+                                        h.offset
+                                    } else {
+                                        0.0
+                                    };
+                                    *h = ContactHistory {
+                                        offset,
+                                        ..Default::default()
+                                    };
                                     touch[k] = false;
                                 }
+                                continue;
+                            }
+                            let off = hist[k].offset;
+                            if off > 0.0 && reach - d2.sqrt() <= off {
+                                // Bonded (infinite offset), or a broken pair still inside the
+                                // overlap it had when its bond broke: no contact force.
+                                touch[k] = false;
                                 continue;
                             }
                             touch[k] = true;

@@ -19,6 +19,8 @@ pub(crate) struct Block {
     pub wi: [[f64; B]; 3],
     pub wj: [[f64; B]; 3],
     pub ri: [f64; B],
+    /// Overlap below which the pair does not push (its bonding overlap), m.
+    pub off: [f64; B],
     pub rj: [f64; B],
     pub mi: [f64; B],
     pub mj: [f64; B],
@@ -56,6 +58,7 @@ impl Block {
             wi: [[0.0; B]; 3],
             wj: [[0.0; B]; 3],
             ri: [1.0; B],
+            off: [0.0; B],
             rj: [1.0; B],
             mi: [1.0; B],
             mj: [1.0; B],
@@ -104,6 +107,7 @@ impl Block {
             self.roll[c][k] = h.roll[c];
         }
         self.ri[k] = ri;
+        self.off[k] = h.offset;
         self.rj[k] = rj;
         self.mi[k] = mi;
         self.mj[k] = mj;
@@ -134,6 +138,7 @@ impl Block {
         ContactHistory {
             xi: [self.xi[0][k], self.xi[1][k], self.xi[2][k]],
             roll: [self.roll[0][k], self.roll[1][k], self.roll[2][k]],
+            offset: self.off[k],
         }
     }
 
@@ -191,7 +196,8 @@ fn compute_body<const SD: bool>(b: &mut Block, dt: f64) {
         let inv_reach = 1.0 / reach;
         let li = dist * ri * inv_reach;
         let lj = dist - li;
-        let delta = reach - dist;
+        // A pair the list calls touching can round to zero overlap; a floor keeps 0/0 out.
+        let delta = (reach - dist - b.off[k]).max(TINY);
         // Contact-point velocities: v + w x (l n) on i, v + w x (-l n) on j.
         let (wix, wiy, wiz) = (b.wi[0][k], b.wi[1][k], b.wi[2][k]);
         let (wjx, wjy, wjz) = (b.wj[0][k], b.wj[1][k], b.wj[2][k]);

@@ -14,6 +14,10 @@ pub struct ContactHistory {
     pub xi: V3,
     /// Rolling spring torque on side a (spring-dashpot model only), N m.
     pub roll: V3,
+    /// Overlap below which the contact does not push, m: infinite while a bond holds the
+    /// pair, then the overlap the pair had when its bond broke (so breaking a compressed
+    /// bond creates no contact energy); cleared when the pair separates.
+    pub offset: f64,
 }
 
 impl ContactHistory {
@@ -22,6 +26,7 @@ impl ContactHistory {
         Self {
             xi: scale(self.xi, -1.0),
             roll: scale(self.roll, -1.0),
+            offset: self.offset,
         }
     }
 }
