@@ -44,23 +44,34 @@ pub struct PenetrateResult {
 /// N_gamma = 2 (N_q + 1) tan phi.
 pub fn terzaghi(b: f64, phi_deg: f64, gamma: f64, depth: f64) -> f64 {
     let t = phi_deg.to_radians().tan();
-    let nq = (std::f64::consts::PI * t).exp() * (std::f64::consts::FRAC_PI_4 + 0.5 * phi_deg.to_radians()).tan().powi(2);
+    let nq = (std::f64::consts::PI * t).exp()
+        * (std::f64::consts::FRAC_PI_4 + 0.5 * phi_deg.to_radians())
+            .tan()
+            .powi(2);
     let ng = 2.0 * (nq + 1.0) * t;
     gamma * depth * nq + 0.3 * gamma * b * ng
 }
 
 /// Runs the test. `progress(stage, t)` reports the stage ("settle", "push") and time.
-pub fn run(spec: &PenetrateSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<PenetrateResult, EngineError> {
+pub fn run(
+    spec: &PenetrateSpec,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<PenetrateResult, EngineError> {
     if !(spec.pad_radius.is_finite() && spec.pad_radius > 0.0) {
-        return Err(EngineError::InvalidParameter("penetrate: pad radius must be positive".into()));
+        return Err(EngineError::InvalidParameter(
+            "penetrate: pad radius must be positive".into(),
+        ));
     }
     if spec.pad_radius > 0.6 * spec.bed.radius {
         return Err(EngineError::InvalidParameter(
             "penetrate: pad radius must be under 0.6 of the bed radius, or the wall carries the load".into(),
         ));
     }
-    if !(spec.speed.is_finite() && spec.speed > 0.0) || !(spec.max_sinkage.is_finite() && spec.max_sinkage > 0.0) {
-        return Err(EngineError::InvalidParameter("penetrate: speed and max sinkage must be positive".into()));
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(spec.speed) || !positive(spec.max_sinkage) {
+        return Err(EngineError::InvalidParameter(
+            "penetrate: speed and max sinkage must be positive".into(),
+        ));
     }
     let bed = build(&spec.bed, spec.gravity, &mut |t, _| progress("settle", t))?;
     let mut w = bed.world;
@@ -81,9 +92,14 @@ pub fn run(spec: &PenetrateSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<
     // Bulk density under the pad, before it arrives.
     let bulk = {
         let p = w.particles();
-        let (rs, zlo) = (spec.pad_radius, surface - 2.0 * spec.pad_radius.min(surface * 0.5));
+        let (rs, zlo) = (
+            spec.pad_radius,
+            surface - 2.0 * spec.pad_radius.min(surface * 0.5),
+        );
         let m: f64 = (0..p.len())
-            .filter(|&i| p.pos[i][0].hypot(p.pos[i][1]) < rs && p.pos[i][2] > zlo && p.pos[i][2] < surface)
+            .filter(|&i| {
+                p.pos[i][0].hypot(p.pos[i][1]) < rs && p.pos[i][2] > zlo && p.pos[i][2] < surface
+            })
             .map(|i| p.mass[i])
             .sum();
         m / (std::f64::consts::PI * rs * rs * (surface - zlo))
@@ -110,7 +126,10 @@ pub fn run(spec: &PenetrateSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<
     Ok(PenetrateResult {
         sinkage_m: s,
         pressure_pa: q,
-        terzaghi_pa: (terzaghi(b, 37.0, gamma, 0.0), terzaghi(b, 37.0, gamma, spec.max_sinkage)),
+        terzaghi_pa: (
+            terzaghi(b, 37.0, gamma, 0.0),
+            terzaghi(b, 37.0, gamma, spec.max_sinkage),
+        ),
         bulk_density: bulk,
         grains: w.particles().len(),
     })
@@ -124,7 +143,10 @@ mod tests {
     fn terzaghi_matches_tabulated_factors() {
         // Vesic's factors at phi = 30 deg: N_q = 18.40, N_gamma = 22.40.
         let t = 30f64.to_radians().tan();
-        let nq = (std::f64::consts::PI * t).exp() * (std::f64::consts::FRAC_PI_4 + 15f64.to_radians()).tan().powi(2);
+        let nq = (std::f64::consts::PI * t).exp()
+            * (std::f64::consts::FRAC_PI_4 + 15f64.to_radians())
+                .tan()
+                .powi(2);
         assert!((nq - 18.40).abs() < 0.01);
         assert!((2.0 * (nq + 1.0) * t - 22.40).abs() < 0.01);
         assert!((terzaghi(1.0, 30.0, 1.0, 0.0) - 0.3 * 22.40).abs() < 0.01);

@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
 use crate::engine::material::{Material, RollingArm};
-use crate::engine::particles::ParticleSet;
+use crate::engine::particles::{ParticleSet, FIXED};
 use crate::engine::EngineError;
 use crate::scene::pack::random_pack;
 use crate::scene::regolith::settle;
@@ -91,8 +91,29 @@ pub fn run(
     }
     let (mats, id) = crate::scene::regolith::grain_table(&spec.material, spec.arm)?;
     let mut ps = ParticleSet::new();
+    // A rough base: one layer of fixed grains on a square lattice, as heap tests glue grains
+    // to the base plate; on a bare plane the foot of the heap rolls away and the angle
+    // comes out low.
+    let base_radius = 5.0 * tube;
+    let pitch = 2.0 * r * 1.02;
+    let nb = (base_radius / pitch).ceil() as i64;
+    for a in -nb..=nb {
+        for b in -nb..=nb {
+            let (x, y) = (a as f64 * pitch, b as f64 * pitch);
+            if x.hypot(y) <= base_radius {
+                let k = ps.add([x, y, r], [0.0; 3], r, spec.material.density, id)?;
+                ps.flags[k] |= FIXED;
+            }
+        }
+    }
     for c in centres {
-        ps.add(c, [0.0; 3], r, spec.material.density, id)?;
+        ps.add(
+            [c[0], c[1], c[2] + 2.0 * r],
+            [0.0; 3],
+            r,
+            spec.material.density,
+            id,
+        )?;
     }
     let mut bodies = BodySet::default();
     bodies.add(Body::kinematic("floor", Shape::Plane, id, [0.0; 3]))?;
@@ -151,7 +172,7 @@ pub fn measure(w: &World, r: f64) -> ReposeResult {
     let p = w.particles();
     let ring = 2.0 * r;
     let mut top: Vec<f64> = Vec::new();
-    for i in 0..p.len() {
+    for i in (0..p.len()).filter(|&i| p.flags[i] & FIXED == 0) {
         let rho = p.pos[i][0].hypot(p.pos[i][1]);
         let k = (rho / ring) as usize;
         if top.len() <= k {
@@ -159,8 +180,8 @@ pub fn measure(w: &World, r: f64) -> ReposeResult {
         }
         top[k] = top[k].max(p.pos[i][2] + p.radius[i]);
     }
-    // Base: the first ring whose surface is under two grain diameters.
-    let base = top.iter().position(|&h| h < 4.0 * r).unwrap_or(top.len());
+    // Base: the first ring whose surface is under two grain diameters above the base layer.
+    let base = top.iter().position(|&h| h < 6.0 * r).unwrap_or(top.len());
     let profile: Vec<(f64, f64)> = top
         .iter()
         .enumerate()

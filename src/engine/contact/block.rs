@@ -370,9 +370,9 @@ mod tests {
     fn constant_torque_cap_uses_the_chosen_arm() {
         for arm in [1.0, 2.0] {
             let b = one_lane(RollingModel::ConstantTorque, arm);
-            let delta = 1e-6;
+            let delta: f64 = 1e-6;
             let r_eff = 0.0005;
-            let f_el = 4.0 / 3.0 * 1e8 * (r_eff * delta as f64).sqrt() * delta;
+            let f_el = 4.0 / 3.0 * 1e8 * (r_eff * delta).sqrt() * delta;
             let want = 0.2 * arm * r_eff * f_el;
             let got = b.ra[1][0];
             // Opposes i's spin about +y, magnitude mu_r (arm R*) F_el.
