@@ -44,7 +44,7 @@ pub struct ReposeResult {
     pub base_radius_m: f64,
     /// Surface profile: radial distance, m, and surface height, m.
     pub profile: Vec<(f64, f64)>,
-    /// Grains in the test.
+    /// Free grains in the heap (the fixed base layer not counted).
     pub grains: usize,
     /// Simulated time, s.
     pub sim_time_s: f64,
@@ -158,7 +158,6 @@ pub fn run(
     Ok((
         ReposeResult {
             sim_time_s: w.time(),
-            grains: w.particles().len(),
             ..res
         },
         w,
@@ -210,7 +209,7 @@ pub fn measure(w: &World, r: f64) -> ReposeResult {
         height_m: top.first().copied().unwrap_or(0.0),
         base_radius_m: base_radius,
         profile,
-        grains: p.len(),
+        grains: (0..p.len()).filter(|&i| p.flags[i] & FIXED == 0).count(),
         sim_time_s: w.time(),
     }
 }
