@@ -8,6 +8,7 @@ pub mod cli;
 pub mod coupling;
 pub mod engine;
 pub mod fmi2;
+pub mod landing;
 pub mod output;
 pub mod scene;
 pub mod world;

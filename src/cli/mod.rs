@@ -1,7 +1,9 @@
 //! The command line: every command prints a readable summary, or one JSON object with `--json`.
 
 mod bench;
+mod calibrate;
 mod compress;
+mod land;
 mod regolith;
 
 use clap::{Parser, Subcommand};
@@ -20,10 +22,14 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Crush a honeycomb block between platens (T, L or W) and write its curve.
     Compress(compress::CompressArgs),
+    /// Fit the honeycomb's bond strengths to measured crush stresses; write a material file.
+    Calibrate(calibrate::CalibrateArgs),
     /// Angle of repose of the regolith by the lifting-cylinder test.
     Repose(regolith::ReposeArgs),
     /// Push a flat footpad into a regolith bed: the pressure-sinkage curve.
     Penetrate(regolith::PenetrateArgs),
+    /// Land the lander through the FMU's code path with a 6-DOF rigid-body master.
+    Land(Box<land::LandArgs>),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -32,8 +38,10 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
         Command::Compress(a) => compress::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Repose(a) => regolith::run_repose(a),
         Command::Penetrate(a) => regolith::run_penetrate(a),
+        Command::Land(a) => land::run(*a),
     };
     match result {
         Ok(()) => 0,

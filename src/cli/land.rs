@@ -1,0 +1,154 @@
+//! `touchdown land`: a landing driven through the FMU's own code path ([`Coupling`], as
+//! `fmi2DoStep` drives it) by the Rust 6-DOF master of [`crate::landing`].
+//!
+//! [`Coupling`]: crate::coupling::Coupling
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::landing::{self, LandingConfig};
+
+/// Arguments of `touchdown land`.
+#[derive(Args, Debug)]
+pub struct LandArgs {
+    /// Terrain slope, deg, in [0, 30].
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    slope: f64,
+    /// Vertical touchdown speed, m/s (downwards).
+    #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
+    speed: f64,
+    /// Scene: footpad-regolith or footpad-regolith-tiny.
+    #[arg(long, default_value = "footpad-regolith")]
+    scene: String,
+    /// Lander mass, kg (default: the mass that bears 4 kPa on the pad under lunar gravity).
+    #[arg(long, allow_negative_numbers = true)]
+    mass: Option<f64>,
+    /// Communication step, s.
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+    h: f64,
+    /// Longest simulated time, s (the landing stops earlier on a rebound or at rest).
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
+    duration: f64,
+    /// Fidelity level (only coarse is built).
+    #[arg(long, default_value = "coarse")]
+    fidelity: String,
+    /// Seed of the bed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Folder of settled beds (the packager's cache); new beds are kept there.
+    #[arg(long, default_value = "target/fmu/beds")]
+    beds: PathBuf,
+    /// Output folder (default: results/land-<scene>-<slope>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(super) fn run(a: LandArgs) -> Result<(), String> {
+    if a.fidelity != "coarse" {
+        return Err(format!(
+            "--fidelity '{}' is not built in this version: only 'coarse' runs",
+            a.fidelity
+        ));
+    }
+    let cfg = LandingConfig {
+        scene: a.scene.clone(),
+        slope_deg: a.slope,
+        speed: a.speed,
+        mass: a.mass,
+        h: a.h,
+        duration: a.duration,
+        seed: a.seed,
+        threads: a.threads,
+        beds: Some(a.beds.clone()),
+        ..Default::default()
+    };
+    cfg.validate()?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/land-{}-{}", a.scene, a.slope)));
+    let t0 = Instant::now();
+    let c = landing::coupling(&cfg)?;
+    let setup = t0.elapsed().as_secs_f64();
+    let n = (cfg.duration / cfg.h).round().max(1.0) as u64;
+    let pb = if a.json {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::new(n);
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{msg:>12} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})",
+            )
+            .expect("template")
+            .progress_chars("=> "),
+        );
+        pb.set_message("landing");
+        pb
+    };
+    let t1 = Instant::now();
+    let l = landing::land(&cfg, c, |_| pb.inc(1))?;
+    let wall = t1.elapsed().as_secs_f64();
+    pb.finish_and_clear();
+    l.write(&out)?;
+    let s = l.summary();
+    if a.json {
+        let mut v = serde_json::to_value(s).map_err(|e| e.to_string())?;
+        v["wall_s"] = json!(wall);
+        v["setup_s"] = json!(setup);
+        v["scene"] = json!(cfg.scene);
+        v["slope_deg"] = json!(cfg.slope_deg);
+        v["speed_mps"] = json!(cfg.speed);
+        v["mass_kg"] = json!(l.mass);
+        v["h_s"] = json!(cfg.h);
+        v["steps"] = json!(l.samples.len());
+        v["ending"] = json!(l.ending);
+        v["dem_dt_s"] = json!(l.dem_dt);
+        v["particles"] = json!(l.particles);
+        v["csv"] = json!(out.join("landing.csv").display().to_string());
+        v["plot"] = json!(out.join("landing.png").display().to_string());
+        super::print_json(&v);
+    } else {
+        println!(
+            "land: {} at {} m/s on {} deg, {:.2} kg, h = {:e} s ({} particles, DEM step {:.3e} s)",
+            cfg.scene, cfg.speed, cfg.slope_deg, l.mass, cfg.h, l.particles, l.dem_dt
+        );
+        println!(
+            "  ended by {:?} at t = {:.4} s after {} steps",
+            l.ending,
+            s.time_s,
+            l.samples.len()
+        );
+        println!(
+            "  peak overload       {:.3} g at t = {:.4} s",
+            s.peak_overload_g, s.peak_overload_t
+        );
+        println!(
+            "  peak angular acc.   {:.3} rad/s2 at t = {:.4} s",
+            s.peak_angular_acc_radps2, s.peak_angular_acc_t
+        );
+        println!("  stroke              {:.4} m", s.stroke_m);
+        println!("  sinkage             {:.4} m", s.sinkage_m);
+        println!("  rebound speed       {:.4} m/s", s.rebound_speed_mps);
+        println!(
+            "  energy: impact {:.2} J, buffer {:.2} J, soil {:.2} J, residual {:.3} J",
+            s.impact_energy_j, s.buffer_energy_j, s.soil_energy_j, s.energy_residual_j
+        );
+        println!(
+            "  wall {:.2} s (+ {:.2} s scene setup); wrote {}/landing.csv and landing.png",
+            wall,
+            setup,
+            out.display()
+        );
+    }
+    Ok(())
+}

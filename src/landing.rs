@@ -1,0 +1,555 @@
+//! The landing master in Rust: a 6-DOF rigid lander driven through [`Coupling`], the code
+//! path of the FMU's `fmi2DoStep`.
+//!
+//! Each communication step [t, t + h] hands the coupling the lander's pose and twist at t;
+//! the coupling moves the lander rigidly with that twist, sub-steps the engine and returns
+//! the mean contact wrench over the step (impulse / h). The master then advances its rigid
+//! body: position and orientation by the twist it handed over (so the next step starts
+//! where the engine left the lander, with no jump), velocity and angular momentum by the
+//! impulse of contact and gravity. The impulse of the contact force therefore equals the
+//! change of momentum less the gravity impulse, to rounding.
+//!
+//! The lander's centre of mass is the lander frame's origin (the footpad's centre in the
+//! footpad scenes), so the coupling's torque about that origin is the torque about the
+//! centre of mass.
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::coupling::{Coupling, Outputs, Pose, Twist};
+use crate::engine::vec3::*;
+use crate::scene::footpad::{self, BedSize, FootpadParams, LanderSpec};
+use crate::world::World;
+
+/// Standard gravity, m/s2: overload is reported in units of it, as the study does.
+pub const G0: f64 = 9.80665;
+/// Static bearing pressure of the default lander mass on its pad, Pa: about that of the
+/// Apollo lunar module's footpads (roughly 1.75 t of lunar weight on each 0.94 m pad).
+pub const DEFAULT_BEARING_PRESSURE: f64 = 4000.0;
+/// The scenes a landing can run on.
+pub const SCENES: &[&str] = &["footpad-regolith", "footpad-regolith-tiny"];
+
+/// A rigid body: the lander, with its centre of mass at the lander frame's origin.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RigidBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia about the body axes, kg m2.
+    pub inertia: V3,
+    /// Position of the centre of mass, world frame, m.
+    pub pos: V3,
+    /// Orientation, body to world.
+    pub rot: UnitQuaternion<f64>,
+    /// Velocity, world frame, m/s.
+    pub vel: V3,
+    /// Angular velocity, world frame, rad/s.
+    pub omega: V3,
+}
+
+impl RigidBody {
+    fn inertia_world(&self) -> Matrix3<f64> {
+        let r = self.rot.to_rotation_matrix();
+        let d = Matrix3::from_diagonal(&Vector3::from(self.inertia));
+        r.matrix() * d * r.matrix().transpose()
+    }
+
+    /// Angular momentum about the centre of mass, world frame, kg m2/s.
+    pub fn angular_momentum(&self) -> V3 {
+        (self.inertia_world() * Vector3::from(self.omega)).into()
+    }
+
+    /// Kinetic energy, translation and rotation, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * norm2(self.vel) + 0.5 * dot(self.omega, self.angular_momentum())
+    }
+
+    /// Advances over h (s) under the mean `force` (N) and `torque` (N m, about the centre
+    /// of mass) and gravity `g` (m/s2): the pose moves with the twist at the start of the
+    /// step (as the coupling moved it), then the momenta take the step's impulse.
+    pub fn step(&mut self, h: f64, force: V3, torque: V3, g: V3) {
+        let l0 = self.angular_momentum();
+        self.pos = add(self.pos, scale(self.vel, h));
+        let turn = UnitQuaternion::from_scaled_axis(Vector3::from(scale(self.omega, h)));
+        self.rot = UnitQuaternion::new_normalize((turn * self.rot).into_inner());
+        self.vel = add(self.vel, scale(add(scale(force, 1.0 / self.mass), g), h));
+        let l1 = add(l0, scale(torque, h));
+        let iw = self.inertia_world();
+        let inv = iw.try_inverse().unwrap_or_else(Matrix3::zeros);
+        self.omega = (inv * Vector3::from(l1)).into();
+    }
+}
+
+/// What a landing is run from.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LandingConfig {
+    /// Scene name, one of [`SCENES`].
+    pub scene: String,
+    /// Terrain slope, deg, in [0, 30].
+    pub slope_deg: f64,
+    /// Vertical touchdown speed, m/s (downwards), >= 0.
+    pub speed: f64,
+    /// Lander mass, kg; `None`: [`default_mass`] of the scene.
+    pub mass: Option<f64>,
+    /// Communication step, s.
+    pub h: f64,
+    /// Longest simulated time, s.
+    pub duration: f64,
+    /// Gravity, m/s2.
+    pub gravity: f64,
+    /// Seed of the bed.
+    pub seed: u64,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Folder of settled beds to read (and to keep new ones in), if any.
+    pub beds: Option<std::path::PathBuf>,
+}
+
+impl Default for LandingConfig {
+    fn default() -> Self {
+        Self {
+            scene: "footpad-regolith".into(),
+            slope_deg: 0.0,
+            speed: 3.6,
+            mass: None,
+            h: 1e-4,
+            duration: 0.3,
+            gravity: 1.62,
+            seed: 1,
+            threads: 0,
+            beds: None,
+        }
+    }
+}
+
+impl LandingConfig {
+    /// Checks every field, naming the command-line flag in the message.
+    pub fn validate(&self) -> Result<(), String> {
+        if !SCENES.contains(&self.scene.as_str()) {
+            return Err(format!(
+                "--scene: unknown scene '{}'; the scenes are {}",
+                self.scene,
+                SCENES.join(", ")
+            ));
+        }
+        if !(self.slope_deg.is_finite() && (0.0..=30.0).contains(&self.slope_deg)) {
+            return Err(format!(
+                "--slope must lie in [0, 30] deg, got {}",
+                self.slope_deg
+            ));
+        }
+        if !(self.speed.is_finite() && self.speed >= 0.0 && self.speed <= footpad::IMPACT_SPEED) {
+            return Err(format!(
+                "--speed must lie in [0, {}] m/s (downwards), got {}",
+                footpad::IMPACT_SPEED,
+                self.speed
+            ));
+        }
+        if let Some(m) = self.mass {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(format!("--mass must be positive and finite, got {m}"));
+            }
+        }
+        if !(self.h.is_finite() && self.h > 0.0 && self.h <= 0.01) {
+            return Err(format!("--h must lie in (0, 0.01] s, got {}", self.h));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 60.0) {
+            return Err(format!(
+                "--duration must lie in (0, 60] s, got {}",
+                self.duration
+            ));
+        }
+        if !(self.gravity.is_finite() && self.gravity > 0.0 && self.gravity <= 30.0) {
+            return Err(format!(
+                "--gravity must lie in (0, 30] m/s2, got {}",
+                self.gravity
+            ));
+        }
+        Ok(())
+    }
+
+    /// The footpad scene parameters of this landing.
+    pub fn scene_params(&self) -> FootpadParams {
+        FootpadParams {
+            seed: self.seed,
+            slope_deg: self.slope_deg,
+            gravity: self.gravity,
+            size: if self.scene == "footpad-regolith-tiny" {
+                BedSize::Tiny
+            } else {
+                BedSize::Full
+            },
+        }
+    }
+}
+
+/// Radius of the lander's footprint, m: the farthest probe from the lander axis.
+pub fn pad_radius(spec: &LanderSpec) -> f64 {
+    spec.probes
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max)
+}
+
+/// The default mass for a scene, kg: the mass whose lunar weight bears on the pad at
+/// [`DEFAULT_BEARING_PRESSURE`] (about 78 kg on the 0.1 m pad, 7 kg on the tiny 0.03 m one).
+/// A quarter of a 1200 kg lander on the 0.1 m pad would bear at 15 kPa and carry 2 kJ into
+/// a bed only some eight grains deep: the pad would reach the container's floor.
+pub fn default_mass(spec: &LanderSpec, gravity: f64) -> f64 {
+    let r = pad_radius(spec);
+    DEFAULT_BEARING_PRESSURE * std::f64::consts::PI * r * r / gravity
+}
+
+/// Inertia of the lander, kg m2: a uniform solid cylinder of the pad's radius and of height
+/// twice that radius, body axes along the pad's.
+pub fn default_inertia(mass: f64, radius: f64) -> V3 {
+    let h = 2.0 * radius;
+    let ixx = mass * (3.0 * radius * radius + h * h) / 12.0;
+    [ixx, ixx, 0.5 * mass * radius * radius]
+}
+
+/// One communication step as the master saw it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    /// End of the step, s.
+    pub t: f64,
+    /// The lander at the end of the step.
+    pub body: RigidBody,
+    /// The coupling's outputs for the step (mean wrench over it, diagnostics at its end).
+    pub out: Outputs,
+    /// Overload: the contact force's magnitude over the lander's Earth weight, g.
+    pub overload_g: f64,
+    /// Magnitude of the angular acceleration over the step, rad/s2.
+    pub angular_acc: f64,
+    /// Kinetic energy, J.
+    pub kinetic: f64,
+    /// Gravitational energy relative to the start, J.
+    pub potential: f64,
+}
+
+/// How the landing ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Ending {
+    /// The lander left the ground moving up.
+    Rebound,
+    /// The lander came to rest on the ground.
+    Rest,
+    /// The duration passed first.
+    Duration,
+}
+
+/// A finished landing.
+#[derive(Clone, Debug, Serialize)]
+pub struct Landing {
+    /// The configuration, mass resolved.
+    pub config: LandingConfig,
+    /// Lander mass, kg.
+    pub mass: f64,
+    /// Principal inertia, kg m2.
+    pub inertia: V3,
+    /// One per communication step.
+    pub samples: Vec<Sample>,
+    /// How it ended.
+    pub ending: Ending,
+    /// DEM time step of the world, s.
+    pub dem_dt: f64,
+    /// Particles in the world.
+    pub particles: usize,
+    /// The lander at t = 0.
+    pub start: RigidBody,
+}
+
+/// Summary figures of a landing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Peak overload, g, and its time, s.
+    pub peak_overload_g: f64,
+    /// Time of the peak overload, s.
+    pub peak_overload_t: f64,
+    /// Peak angular acceleration, rad/s2.
+    pub peak_angular_acc_radps2: f64,
+    /// Time of the peak angular acceleration, s.
+    pub peak_angular_acc_t: f64,
+    /// buffer.stroke at the end, m.
+    pub stroke_m: f64,
+    /// soil.sinkage at the end, m.
+    pub sinkage_m: f64,
+    /// Largest upward speed along the surface normal after first contact, m/s.
+    pub rebound_speed_mps: f64,
+    /// buffer.energy at the end, J.
+    pub buffer_energy_j: f64,
+    /// soil.energy at the end, J.
+    pub soil_energy_j: f64,
+    /// energy.residual at the end, J.
+    pub energy_residual_j: f64,
+    /// Kinetic energy at the start, J.
+    pub impact_energy_j: f64,
+    /// Simulated time, s.
+    pub time_s: f64,
+}
+
+/// Builds the coupling of a configuration: the scene from the bed folder when it holds it,
+/// else settled (and kept there).
+pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
+    cfg.validate()?;
+    let params = cfg.scene_params();
+    let pool = World::make_pool(cfg.threads).map_err(|e| e.to_string())?;
+    let dir = cfg.beds.as_deref();
+    let (world, spec) = pool
+        .install(|| footpad::cached(&params, dir))
+        .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
+    if let Some(d) = dir {
+        let path = d.join(params.file_name());
+        if !path.exists() && std::fs::create_dir_all(d).is_ok() {
+            let _ = std::fs::write(&path, footpad::save_bed(&params, &world, &spec));
+        }
+    }
+    let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
+    c.set_pool(Some(pool));
+    Ok(c)
+}
+
+/// Runs a landing on `c` (fresh from [`coupling`]); `progress` sees each sample.
+pub fn land(
+    cfg: &LandingConfig,
+    mut c: Coupling,
+    mut progress: impl FnMut(&Sample),
+) -> Result<Landing, String> {
+    cfg.validate()?;
+    let spec = c.spec().clone();
+    let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
+    let inertia = default_inertia(mass, pad_radius(&spec));
+    let g = [0.0, 0.0, -cfg.gravity];
+    let up = spec.surface_normal;
+    let mut body = RigidBody {
+        mass,
+        inertia,
+        pos: spec.start_pos,
+        rot: spec.start_rot,
+        vel: [0.0, 0.0, -cfg.speed],
+        omega: [0.0; 3],
+    };
+    let start = body;
+    let z0 = body.pos[2];
+    let weight = mass * G0;
+    let n = (cfg.duration / cfg.h).round().max(1.0) as usize;
+    let mut samples = Vec::with_capacity(n);
+    let mut touched = false;
+    let mut still = 0.0;
+    let mut ending = Ending::Duration;
+    for k in 0..n {
+        let t = k as f64 * cfg.h;
+        let pose = Pose {
+            pos: body.pos,
+            rot: body.rot,
+        };
+        let twist = Twist {
+            vel: body.vel,
+            omega: body.omega,
+        };
+        let out = c
+            .do_step(t, cfg.h, &pose, &twist, None)
+            .map_err(|e| format!("step at t = {t} s: {e}"))?;
+        let w0 = body.omega;
+        body.step(cfg.h, out.force, out.torque, g);
+        let s = Sample {
+            t: (k + 1) as f64 * cfg.h,
+            body,
+            out,
+            overload_g: norm(out.force) / weight,
+            angular_acc: norm(sub(body.omega, w0)) / cfg.h,
+            kinetic: body.kinetic_energy(),
+            potential: mass * cfg.gravity * (body.pos[2] - z0),
+        };
+        progress(&s);
+        samples.push(s);
+        let free = norm(out.force) <= 1e-9 * weight;
+        touched |= !free;
+        if touched && free && dot(body.vel, up) > 0.0 {
+            ending = Ending::Rebound;
+            break;
+        }
+        // At rest: slower than 2 mm/s (and 0.01 rad/s) for 20 ms on end.
+        if touched && norm(body.vel) < 2e-3 && norm(body.omega) < 1e-2 {
+            still += cfg.h;
+            if still >= 0.02 {
+                ending = Ending::Rest;
+                break;
+            }
+        } else {
+            still = 0.0;
+        }
+    }
+    Ok(Landing {
+        config: LandingConfig {
+            mass: Some(mass),
+            ..cfg.clone()
+        },
+        mass,
+        inertia,
+        samples,
+        ending,
+        dem_dt: c.nominal_dt(),
+        particles: c.world().particles().len(),
+        start,
+    })
+}
+
+impl Landing {
+    /// The summary figures.
+    pub fn summary(&self) -> Summary {
+        let up = [
+            self.config.slope_deg.to_radians().sin(),
+            0.0,
+            self.config.slope_deg.to_radians().cos(),
+        ];
+        let mut s = Summary {
+            peak_overload_g: 0.0,
+            peak_overload_t: 0.0,
+            peak_angular_acc_radps2: 0.0,
+            peak_angular_acc_t: 0.0,
+            stroke_m: 0.0,
+            sinkage_m: 0.0,
+            rebound_speed_mps: 0.0,
+            buffer_energy_j: 0.0,
+            soil_energy_j: 0.0,
+            energy_residual_j: 0.0,
+            impact_energy_j: 0.5 * self.mass * self.config.speed * self.config.speed,
+            time_s: 0.0,
+        };
+        let mut touched = false;
+        for x in &self.samples {
+            if x.overload_g > s.peak_overload_g {
+                s.peak_overload_g = x.overload_g;
+                s.peak_overload_t = x.t;
+            }
+            if x.angular_acc > s.peak_angular_acc_radps2 {
+                s.peak_angular_acc_radps2 = x.angular_acc;
+                s.peak_angular_acc_t = x.t;
+            }
+            touched |= x.overload_g > 0.0;
+            if touched {
+                s.rebound_speed_mps = s.rebound_speed_mps.max(dot(x.body.vel, up));
+            }
+        }
+        if let Some(l) = self.samples.last() {
+            s.stroke_m = l.out.stroke;
+            s.sinkage_m = l.out.sinkage;
+            s.buffer_energy_j = l.out.buffer_energy;
+            s.soil_energy_j = l.out.soil_energy;
+            s.energy_residual_j = l.out.residual;
+            s.time_s = l.t;
+        }
+        s
+    }
+
+    /// Column names of [`Landing::rows`].
+    pub const HEADER: &'static [&'static str] = &[
+        "t",
+        "pos_x",
+        "pos_y",
+        "pos_z",
+        "rot_w",
+        "rot_x",
+        "rot_y",
+        "rot_z",
+        "vel_x",
+        "vel_y",
+        "vel_z",
+        "omega_x",
+        "omega_y",
+        "omega_z",
+        "force_x",
+        "force_y",
+        "force_z",
+        "torque_x",
+        "torque_y",
+        "torque_z",
+        "overload_g",
+        "angular_acc",
+        "stroke",
+        "sinkage",
+        "kinetic_energy",
+        "potential_energy",
+        "buffer_energy",
+        "soil_energy",
+        "energy_residual",
+    ];
+
+    /// One row per sample, in the order of [`Landing::HEADER`]; a first row at t = 0 holds
+    /// the start state.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        let mut rows = Vec::with_capacity(self.samples.len() + 1);
+        let b0 = self.start;
+        let mut r = vec![0.0; Self::HEADER.len()];
+        r[1..4].copy_from_slice(&b0.pos);
+        let q = b0.rot.coords;
+        r[4..8].copy_from_slice(&[q[3], q[0], q[1], q[2]]);
+        r[8..11].copy_from_slice(&b0.vel);
+        r[11..14].copy_from_slice(&b0.omega);
+        r[24] = b0.kinetic_energy();
+        rows.push(r);
+        for s in &self.samples {
+            let b = &s.body;
+            let q = b.rot.coords; // (x, y, z, w)
+            rows.push(vec![
+                s.t,
+                b.pos[0],
+                b.pos[1],
+                b.pos[2],
+                q[3],
+                q[0],
+                q[1],
+                q[2],
+                b.vel[0],
+                b.vel[1],
+                b.vel[2],
+                b.omega[0],
+                b.omega[1],
+                b.omega[2],
+                s.out.force[0],
+                s.out.force[1],
+                s.out.force[2],
+                s.out.torque[0],
+                s.out.torque[1],
+                s.out.torque[2],
+                s.overload_g,
+                s.angular_acc,
+                s.out.stroke,
+                s.out.sinkage,
+                s.kinetic,
+                s.potential,
+                s.out.buffer_energy,
+                s.out.soil_energy,
+                s.out.residual,
+            ]);
+        }
+        rows
+    }
+
+    /// Writes `landing.csv` and `landing.png` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let csv = dir.join("landing.csv");
+        crate::output::csv::write_table(&csv, Self::HEADER, self.rows())
+            .map_err(|e| format!("{}: {e}", csv.display()))?;
+        let t: Vec<f64> = self.samples.iter().map(|s| s.t).collect();
+        let g: Vec<f64> = self.samples.iter().map(|s| s.overload_g).collect();
+        let a: Vec<f64> = self.samples.iter().map(|s| s.angular_acc).collect();
+        crate::output::plot::two_axes(
+            &dir.join("landing.png"),
+            &format!(
+                "{} landing at {} m/s on a {} deg slope",
+                self.config.scene, self.config.speed, self.config.slope_deg
+            ),
+            &t,
+            "time (s)",
+            &g,
+            "overload (g)",
+            &a,
+            "angular acceleration (rad/s2)",
+        )
+    }
+}

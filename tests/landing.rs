@@ -1,0 +1,129 @@
+//! A short landing on the tiny footpad scene through the Rust 6-DOF master: momentum balance,
+//! direction of the force, the end of sinking, determinism.
+
+use touchdown::engine::vec3::*;
+use touchdown::landing::{self, Ending, Landing, LandingConfig};
+
+fn config(threads: usize) -> LandingConfig {
+    LandingConfig {
+        scene: "footpad-regolith-tiny".into(),
+        speed: 3.6,
+        h: 1e-4,
+        duration: 0.03,
+        threads,
+        ..Default::default()
+    }
+}
+
+fn run(threads: usize) -> Landing {
+    let cfg = config(threads);
+    let c = landing::coupling(&cfg).unwrap();
+    landing::land(&cfg, c, |_| {}).unwrap()
+}
+
+#[test]
+fn momentum_direction_and_end_of_sinking() {
+    let l = run(1);
+    let h = l.config.h;
+    let m = l.mass;
+    let g = [0.0, 0.0, -l.config.gravity];
+    let t_end = l.samples.last().unwrap().t;
+    // Impulse of the contact force = change of momentum - gravity impulse.
+    let mut impulse = [0.0; 3];
+    for s in &l.samples {
+        add_assign(&mut impulse, scale(s.out.force, h));
+    }
+    let dp = scale(sub(l.samples.last().unwrap().body.vel, l.start.vel), m);
+    let expect = sub(dp, scale(g, m * t_end));
+    assert!(impulse[2] > 0.5 * m * l.config.speed, "{impulse:?}");
+    assert!(
+        norm(sub(impulse, expect)) < 0.01 * norm(impulse),
+        "impulse {impulse:?} vs momentum change less gravity impulse {expect:?}"
+    );
+    // The ground pushes up; on flat ground mostly up. The contact damping may pull a
+    // little as the last grains let go (a fraction of a newton against kilonewtons).
+    let fmax = l.samples.iter().map(|s| s.out.force[2]).fold(0.0, f64::max);
+    for s in &l.samples {
+        let f = s.out.force;
+        assert!(f[2] >= -1e-3 * fmax, "downward force at t = {}: {f:?}", s.t);
+        if f[2] > 0.01 * fmax {
+            assert!(
+                f[0].hypot(f[1]) <= 0.5 * f[2],
+                "lateral force at t = {}: {f:?}",
+                s.t
+            );
+        }
+    }
+    let peak = l
+        .samples
+        .iter()
+        .max_by(|a, b| a.overload_g.total_cmp(&b.overload_g))
+        .unwrap();
+    assert!(peak.overload_g > 1.0, "{}", peak.overload_g);
+    // It stops sinking: it turns round (rebound or rest), and the sinkage is final.
+    assert!(
+        matches!(l.ending, Ending::Rebound | Ending::Rest),
+        "{:?}",
+        l.ending
+    );
+    let last = l.samples.last().unwrap();
+    assert!(
+        last.body.vel[2] >= -1e-3,
+        "still sinking: {:?}",
+        last.body.vel
+    );
+    let sink = last.out.sinkage;
+    assert!(sink > 0.001 && sink < 0.04, "sinkage {sink} m");
+    let deepest = l
+        .samples
+        .iter()
+        .map(|s| s.body.pos[2])
+        .fold(f64::INFINITY, f64::min);
+    assert!(last.body.pos[2] >= deepest);
+    // The energy the master lost is the soil's, up to the ledger's residual.
+    let lost = l.start.kinetic_energy() - last.kinetic - last.potential;
+    assert!(
+        (lost - last.out.soil_energy).abs() < 0.1 * l.start.kinetic_energy(),
+        "lost {lost} J, soil {} J",
+        last.out.soil_energy
+    );
+}
+
+#[test]
+fn two_runs_are_identical_whatever_the_threads() {
+    let a = run(1);
+    let b = run(1);
+    let c = run(2);
+    assert_eq!(a.rows(), b.rows());
+    assert_eq!(a.rows(), c.rows());
+    let dir = std::env::temp_dir().join(format!("td-landing-{}", std::process::id()));
+    a.write(&dir.join("a")).unwrap();
+    b.write(&dir.join("b")).unwrap();
+    let ca = std::fs::read(dir.join("a/landing.csv")).unwrap();
+    let cb = std::fs::read(dir.join("b/landing.csv")).unwrap();
+    assert_eq!(ca, cb);
+    assert!(dir.join("a/landing.png").exists());
+    let (header, rows) = touchdown::output::csv::read_table(&dir.join("a/landing.csv")).unwrap();
+    assert_eq!(header, Landing::HEADER);
+    assert_eq!(rows.len(), a.samples.len() + 1);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn bad_inputs_name_the_flag() {
+    let bad = |f: fn(&mut LandingConfig), flag: &str| {
+        let mut c = config(1);
+        f(&mut c);
+        let e = c.validate().unwrap_err();
+        assert!(e.contains(flag), "{e} should name {flag}");
+    };
+    bad(|c| c.slope_deg = f64::NAN, "--slope");
+    bad(|c| c.slope_deg = 31.0, "--slope");
+    bad(|c| c.slope_deg = -1.0, "--slope");
+    bad(|c| c.speed = -1.0, "--speed");
+    bad(|c| c.speed = f64::NAN, "--speed");
+    bad(|c| c.mass = Some(0.0), "--mass");
+    bad(|c| c.h = f64::INFINITY, "--h");
+    bad(|c| c.duration = -1.0, "--duration");
+    bad(|c| c.scene = "moon".into(), "--scene");
+}
