@@ -33,6 +33,9 @@ pub struct ReposeArgs {
     /// Seed of the pour.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Rolling friction coefficient (the study's 0.2; change it only to study sensitivity).
+    #[arg(long, default_value_t = 0.2)]
+    rolling_friction: f64,
     /// Rolling model between grains: sd (elastic-plastic spring-dashpot) or cdt (constant torque).
     #[arg(long, default_value = "sd")]
     rolling_model: String,
@@ -112,6 +115,7 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
         return Err("--resolution must be a positive grain radius in mm".into());
     }
     let mut material = regolith_material();
+    material.rolling_friction = a.rolling_friction;
     material.rolling_model = match a.rolling_model.as_str() {
         "sd" => RollingModel::SpringDashpot,
         "cdt" => RollingModel::ConstantTorque,
@@ -158,6 +162,7 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "grains": res.grains,
             "grain_radius_m": spec.radius,
             "rolling_model": a.rolling_model,
+            "rolling_friction": a.rolling_friction,
             "rolling_arm": a.rolling_arm,
             "sim_time_s": res.sim_time_s,
             "wall_s": wall,

@@ -1,6 +1,7 @@
 //! Scenes: builders that turn a description into a world.
 
 pub mod bench;
+pub mod calibrate;
 pub mod compress;
 pub mod core;
 pub mod footpad;
