@@ -69,7 +69,15 @@ fn run(update_xml: bool) -> Res<PathBuf> {
     let out_dir = target.join("fmu");
     let beds = settled_beds(&out_dir.join("beds"))?;
     let fmu = out_dir.join("Touchdown.fmu");
-    let file = fs::File::create(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    pack(&fmu, &xml, &so_bytes, &beds)?;
+    crosscheck::write(&out_dir, &fmu, &xml, &so_bytes, &beds)?;
+    Ok(fmu)
+}
+
+/// Zips an FMU: the model description, the library, the beds, the resources README and
+/// the documentation.
+fn pack(fmu: &Path, xml: &str, so_bytes: &[u8], beds: &[(String, Vec<u8>)]) -> Res {
+    let file = fs::File::create(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut z = ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
     let mut add = |name: &str, bytes: &[u8], mode: u32| -> Res {
@@ -80,15 +88,15 @@ fn run(update_xml: bool) -> Res<PathBuf> {
     add("modelDescription.xml", xml.as_bytes(), 0o644)?;
     add(
         &format!("binaries/linux64/{}.so", vars::MODEL_IDENTIFIER),
-        &so_bytes,
+        so_bytes,
         0o755,
     )?;
-    for (name, bytes) in &beds {
+    for (name, bytes) in beds {
         add(&format!("resources/beds/{name}"), bytes, 0o644)?;
     }
     add(
         "resources/README.txt",
-        resources_readme(&beds).as_bytes(),
+        resources_readme(beds).as_bytes(),
         0o644,
     )?;
     add(
@@ -97,7 +105,7 @@ fn run(update_xml: bool) -> Res<PathBuf> {
         0o644,
     )?;
     z.finish().map_err(|e| format!("zip: {e}"))?;
-    Ok(fmu)
+    Ok(())
 }
 
 /// Builds the cdylib with the same cargo, profile and target directory as this run.
@@ -280,4 +288,300 @@ GLIBC_2.34; older systems fail to load it).</p>
         version = env!("CARGO_PKG_VERSION"),
         scenes = scenes.join(", "),
     )
+}
+
+/// The FMI cross-check layout (github.com/modelica/fmi-cross-check, FMI-CROSS-CHECK-RULES):
+/// `crosscheck/fmus/2.0/cs/linux64/Touchdown/<version>/<Model>/` with `<Model>.fmu`,
+/// `<Model>_in.csv`, `<Model>_ref.csv`, `<Model>_ref.opt` and `ReadMe.txt`, one model per
+/// built-in scene, so users can check their importer against this build's own results.
+mod crosscheck {
+    use std::fmt::Write as _;
+    use std::fs;
+    use std::path::Path;
+
+    use touchdown::fmi2::ctypes::{fmi2CallbackFunctions, fmi2CoSimulation};
+    use touchdown::fmi2::variables::{self as vars, guid, Causality, Kind, VARIABLES};
+    use touchdown::scene::footpad::START_POS;
+
+    use super::{pack, Res};
+
+    /// Model directory name and the scene it runs.
+    pub const MODELS: &[(&str, &str)] = &[
+        ("FootpadRegolith", "footpad-regolith"),
+        ("FootpadRegolithTiny", "footpad-regolith-tiny"),
+    ];
+    /// The experiment: a constant-speed descent onto the bed from the start pose.
+    const SPEED: f64 = 0.4;
+    const STOP: f64 = 0.03;
+    const STEP: f64 = 1e-3;
+    const INPUTS: [&str; 13] = [
+        "lander.pos.x",
+        "lander.pos.y",
+        "lander.pos.z",
+        "lander.rot.w",
+        "lander.rot.x",
+        "lander.rot.y",
+        "lander.rot.z",
+        "lander.vel.x",
+        "lander.vel.y",
+        "lander.vel.z",
+        "lander.omega.x",
+        "lander.omega.y",
+        "lander.omega.z",
+    ];
+
+    /// The inputs at time t; linear in t, so importers that interpolate the two rows of
+    /// `_in.csv` linearly (fmpy, fmuCheck) set exactly these.
+    fn inputs(t: f64) -> [f64; 13] {
+        let mut u = [0.0; 13];
+        u[0] = START_POS[0];
+        u[1] = START_POS[1];
+        u[2] = START_POS[2] - SPEED * t;
+        u[3] = 1.0;
+        u[9] = -SPEED;
+        u
+    }
+
+    fn vr(name: &str) -> u32 {
+        VARIABLES
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{name} is not in the variable table"))
+            .vr
+    }
+
+    /// The model description with the `scene` parameter's start value set to `scene`.
+    fn xml_for(xml: &str, scene: &str) -> Res<String> {
+        let at = xml
+            .find("<ScalarVariable name=\"scene\"")
+            .ok_or("no scene variable in modelDescription.xml")?;
+        let old = format!("<String start=\"{}\"/>", vars::DEFAULT_SCENE);
+        let rel = xml[at..]
+            .find(&old)
+            .ok_or("scene variable has no String start")?;
+        let mut out = xml.to_string();
+        out.replace_range(
+            at + rel..at + rel + old.len(),
+            &format!("<String start=\"{scene}\"/>"),
+        );
+        Ok(out)
+    }
+
+    pub fn write(
+        out_dir: &Path,
+        fmu: &Path,
+        xml: &str,
+        so_bytes: &[u8],
+        beds: &[(String, Vec<u8>)],
+    ) -> Res {
+        let base = out_dir
+            .join("crosscheck")
+            .join("fmus/2.0/cs/linux64/Touchdown")
+            .join(env!("CARGO_PKG_VERSION"));
+        let _ = fs::remove_dir_all(out_dir.join("crosscheck"));
+        let outputs: Vec<_> = VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.kind == Kind::Real)
+            .collect();
+        for &(model, scene) in MODELS {
+            let dir = base.join(model);
+            fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            let put = |name: String, bytes: &[u8]| -> Res {
+                let p = dir.join(name);
+                fs::write(&p, bytes).map_err(|e| format!("{}: {e}", p.display()))
+            };
+            let target = dir.join(format!("{model}.fmu"));
+            if scene == vars::DEFAULT_SCENE {
+                fs::copy(fmu, &target).map_err(|e| format!("{}: {e}", target.display()))?;
+            } else {
+                pack(&target, &xml_for(xml, scene)?, so_bytes, beds)?;
+            }
+            put(
+                format!("{model}_ref.opt"),
+                format!("StartTime, 0.0\nStopTime, {STOP:?}\nStepSize, {STEP:?}\nRelTol, 0.0001\n")
+                    .as_bytes(),
+            )?;
+            let mut inp = String::from("\"time\"");
+            for n in INPUTS {
+                write!(inp, ",\"{n}\"").unwrap();
+            }
+            inp.push('\n');
+            for t in [0.0, STOP] {
+                write!(inp, "{t:?}").unwrap();
+                for u in inputs(t) {
+                    write!(inp, ",{u:?}").unwrap();
+                }
+                inp.push('\n');
+            }
+            put(format!("{model}_in.csv"), inp.as_bytes())?;
+            let rows = simulate(
+                out_dir,
+                scene,
+                &outputs.iter().map(|v| v.vr).collect::<Vec<_>>(),
+            )
+            .map_err(|e| format!("{model}: reference run: {e}"))?;
+            let mut csv = String::from("\"time\"");
+            for v in &outputs {
+                write!(csv, ",\"{}\"", v.name).unwrap();
+            }
+            csv.push('\n');
+            for (t, y) in rows {
+                write!(csv, "{t:?}").unwrap();
+                for x in y {
+                    write!(csv, ",{x:e}").unwrap();
+                }
+                csv.push('\n');
+            }
+            put(format!("{model}_ref.csv"), csv.as_bytes())?;
+            put("ReadMe.txt".into(), readme(model, scene).as_bytes())?;
+        }
+        println!(
+            "fmu_build: wrote the cross-check layout under {}",
+            base.display()
+        );
+        Ok(())
+    }
+
+    /// The reference run through the FMU's own code path, the exported fmi2 functions of
+    /// the library crate (the same code the packed .so runs): initialization with `scene`,
+    /// then the descent with communication step STEP, outputs at 0 and after each step.
+    fn simulate(out_dir: &Path, scene: &str, outs: &[u32]) -> Result<Vec<(f64, Vec<f64>)>, String> {
+        use std::ffi::CString;
+        use touchdown::fmi2::ctypes::fmi2Status;
+        use touchdown::fmi2::exports as x;
+
+        // SAFETY: the FMU calls its logger as the C variadic (env, name, status, category,
+        // "%s", msg); on x86-64 a non-variadic function with those arguments reads them.
+        let l: touchdown::fmi2::ctypes::fmi2CallbackLogger =
+            unsafe { std::mem::transmute(logger as extern "C" fn(_, _, _, _, _, _)) };
+        let callbacks = fmi2CallbackFunctions {
+            logger: Some(l),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        // The resources folder must hold beds/: out_dir does (the packed beds' cache).
+        let uri = CString::new(format!("file://{}/", out_dir.display())).unwrap();
+        let name = CString::new("reference").unwrap();
+        let g = CString::new(guid()).unwrap();
+        let sc = CString::new(scene).unwrap();
+        let ok = |what: &str, s: fmi2Status| -> Res {
+            if s == fmi2Status::fmi2OK {
+                Ok(())
+            } else {
+                Err(format!("{what} returned {s:?}"))
+            }
+        };
+        let ins: Vec<u32> = INPUTS.iter().map(|n| vr(n)).collect();
+        let n = (STOP / STEP).round() as usize;
+        let mut rows = Vec::with_capacity(n + 1);
+        let mut y = vec![0.0; outs.len()];
+        // SAFETY: the pointers passed live across each call; the component is freed once.
+        unsafe {
+            let c = x::fmi2Instantiate(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                g.as_ptr(),
+                uri.as_ptr(),
+                &callbacks,
+                0,
+                0,
+            );
+            if c.is_null() {
+                return Err("fmi2Instantiate returned null".into());
+            }
+            let mut run = || -> Res {
+                ok(
+                    "fmi2SetupExperiment",
+                    x::fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, STOP),
+                )?;
+                let vr_scene = vr("scene");
+                ok(
+                    "fmi2SetString",
+                    x::fmi2SetString(c, &vr_scene, 1, &sc.as_ptr()),
+                )?;
+                ok(
+                    "fmi2EnterInitializationMode",
+                    x::fmi2EnterInitializationMode(c),
+                )?;
+                ok(
+                    "fmi2ExitInitializationMode",
+                    x::fmi2ExitInitializationMode(c),
+                )?;
+                ok(
+                    "fmi2GetReal",
+                    x::fmi2GetReal(c, outs.as_ptr(), outs.len(), y.as_mut_ptr()),
+                )?;
+                rows.push((0.0, y.clone()));
+                for k in 0..n {
+                    let t = k as f64 * STEP;
+                    let u = inputs(t);
+                    ok(
+                        "fmi2SetReal",
+                        x::fmi2SetReal(c, ins.as_ptr(), ins.len(), u.as_ptr()),
+                    )?;
+                    ok("fmi2DoStep", x::fmi2DoStep(c, t, STEP, 1))?;
+                    ok(
+                        "fmi2GetReal",
+                        x::fmi2GetReal(c, outs.as_ptr(), outs.len(), y.as_mut_ptr()),
+                    )?;
+                    rows.push(((k + 1) as f64 * STEP, y.clone()));
+                }
+                ok("fmi2Terminate", x::fmi2Terminate(c))
+            };
+            let r = run();
+            x::fmi2FreeInstance(c);
+            r?;
+        }
+        Ok(rows)
+    }
+
+    /// Prints errors and warnings of the reference runs.
+    extern "C" fn logger(
+        _env: *mut std::ffi::c_void,
+        _name: *const std::ffi::c_char,
+        status: std::ffi::c_int,
+        _category: *const std::ffi::c_char,
+        _fmt: *const std::ffi::c_char,
+        msg: *const std::ffi::c_char,
+    ) {
+        if status >= 1 && !msg.is_null() {
+            // SAFETY: the FMU passes a NUL-terminated message.
+            let m = unsafe { std::ffi::CStr::from_ptr(msg) };
+            eprintln!("fmu_build: reference run: {}", m.to_string_lossy());
+        }
+    }
+
+    fn readme(model: &str, scene: &str) -> String {
+        format!(
+            "{model}: Touchdown {version}, FMI 2.0 co-simulation, linux64\n\n\
+             A DEM contact model of a lander footpad on lunar regolith. The master gives the\n\
+             lander's pose and twist each step; the FMU answers with the contact wrench (means\n\
+             over the step) and energy and soil diagnostics.\n\n\
+             Scene: {scene} (the start value of the `scene` parameter in this FMU's\n\
+             modelDescription.xml).\n\n\
+             Experiment ({model}_in.csv, {model}_ref.opt): a constant-speed descent at\n\
+             {SPEED} m/s from the start pose (footpad 0.5 mm above the bed), 0 to {STOP} s with a\n\
+             fixed communication step of {STEP} s. The two input rows are meant to be\n\
+             interpolated linearly. The outputs at t are means over [t - {STEP}, t].\n\n\
+             {model}_ref.csv was produced by Touchdown's packager (fmu_build) running the FMU's\n\
+             own code path with these inputs; fmpy reproduces it (tests/fmpy/test_crosscheck.py).\n\n\
+             {caveat}\
+             System: Linux x86-64 with glibc 2.34 or newer.\n",
+            version = env!("CARGO_PKG_VERSION"),
+            caveat = if scene == vars::DEFAULT_SCENE {
+                String::new()
+            } else {
+                format!(
+                    "Caveat: the library's built-in default scene is {}; this FMU differs from\n\
+                     Touchdown.fmu only in the start value of `scene` in modelDescription.xml.\n\
+                     Importers must set that start value (fmi2SetString before initialization) to\n\
+                     run {scene}; an importer that sets no start values runs the default scene and\n\
+                     will not match the reference.\n\n",
+                    vars::DEFAULT_SCENE
+                )
+            },
+        )
+    }
 }

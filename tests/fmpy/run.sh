@@ -7,7 +7,7 @@ VENV="${TOUCHDOWN_VENV:-.venv}"
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
-"$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest
+"$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest scipy
 cargo run --release -p fmu_build
 TARGET="${CARGO_TARGET_DIR:-target}"
 case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
