@@ -69,14 +69,20 @@ fn run(update_xml: bool) -> Res<PathBuf> {
     let out_dir = target.join("fmu");
     let beds = settled_beds(&out_dir.join("beds"))?;
     let fmu = out_dir.join("Touchdown.fmu");
-    pack(&fmu, &xml, &so_bytes, &beds)?;
+    pack(&fmu, &xml, &so_bytes, &beds, None)?;
     crosscheck::write(&out_dir, &fmu, &xml, &so_bytes, &beds)?;
     Ok(fmu)
 }
 
 /// Zips an FMU: the model description, the library, the beds, the resources README and
 /// the documentation.
-fn pack(fmu: &Path, xml: &str, so_bytes: &[u8], beds: &[(String, Vec<u8>)]) -> Res {
+fn pack(
+    fmu: &Path,
+    xml: &str,
+    so_bytes: &[u8],
+    beds: &[(String, Vec<u8>)],
+    default_scene: Option<&str>,
+) -> Res {
     let file = fs::File::create(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut z = ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
@@ -93,6 +99,10 @@ fn pack(fmu: &Path, xml: &str, so_bytes: &[u8], beds: &[(String, Vec<u8>)]) -> R
     )?;
     for (name, bytes) in beds {
         add(&format!("resources/beds/{name}"), bytes, 0o644)?;
+    }
+    if let Some(scene) = default_scene {
+        // The library reads it at instantiate, so its start value matches this XML's.
+        add("resources/default_scene.txt", scene.as_bytes(), 0o644)?;
     }
     add(
         "resources/README.txt",
@@ -394,7 +404,7 @@ mod crosscheck {
             if scene == vars::DEFAULT_SCENE {
                 fs::copy(fmu, &target).map_err(|e| format!("{}: {e}", target.display()))?;
             } else {
-                pack(&target, &xml_for(xml, scene)?, so_bytes, beds)?;
+                pack(&target, &xml_for(xml, scene)?, so_bytes, beds, Some(scene))?;
             }
             put(
                 format!("{model}_ref.opt"),
@@ -574,11 +584,10 @@ mod crosscheck {
                 String::new()
             } else {
                 format!(
-                    "Caveat: the library's built-in default scene is {}; this FMU differs from\n\
-                     Touchdown.fmu only in the start value of `scene` in modelDescription.xml.\n\
-                     Importers must set that start value (fmi2SetString before initialization) to\n\
-                     run {scene}; an importer that sets no start values runs the default scene and\n\
-                     will not match the reference.\n\n",
+                    "Note: this FMU differs from Touchdown.fmu (whose default scene is {}) only in\n\
+                     the start value of `scene` in modelDescription.xml and in\n\
+                     resources/default_scene.txt, from which the library takes the same start\n\
+                     value, so importers that set no start values also run {scene}.\n\n",
                     vars::DEFAULT_SCENE
                 )
             },

@@ -366,7 +366,7 @@ impl Instance {
             None | Some("") => None,
             Some(uri) => Some(resource_path(uri)?),
         };
-        let p = Params::default();
+        let p = Self::start_params(resources.as_deref())?;
         Ok(Box::new(Self {
             live: LIVE,
             name: CString::new(name).map_err(|_| "instanceName contains NUL")?,
@@ -529,12 +529,31 @@ impl Instance {
         Ok(())
     }
 
+    /// The parameters' start values: the variable table's, with the `scene` a packaged FMU
+    /// names in resources/default_scene.txt (the packager writes it where the FMU's
+    /// modelDescription.xml gives another scene, as the cross-check layout does).
+    fn start_params(resources: Option<&std::path::Path>) -> Result<Params, String> {
+        let mut p = Params::default();
+        if let Some(r) = resources {
+            if let Ok(text) = std::fs::read_to_string(r.join("default_scene.txt")) {
+                let scene = text.trim();
+                if !vars::SCENES.contains(&scene) {
+                    return Err(format!(
+                        "resources/default_scene.txt names '{scene}', which is not a built-in scene"
+                    ));
+                }
+                p.scene = scene.to_string();
+            }
+        }
+        Ok(p)
+    }
+
     /// fmi2Reset: back to the just-instantiated state (the logging settings and the thread
     /// pool are kept; the scene is built again at initialization).
     pub fn reset(&mut self) -> Res {
         self.coupling = None;
         self.built_for = None;
-        self.p = Params::default();
+        self.p = Self::start_params(self.resources.as_deref()).map_err(Fail::error)?;
         self.scene_c = CString::new(self.p.scene.clone()).unwrap();
         self.inputs = start_inputs();
         self.rates = [0.0; 13];

@@ -14,4 +14,8 @@ case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
 export TOUCHDOWN_FMU="$TARGET/fmu/Touchdown.fmu"
 # The shell step the issue asks for; the pytest suite checks its output again.
 "$VENV/bin/fmutool" -input "$TOUCHDOWN_FMU" -check
-"$VENV/bin/python" -m pytest -q tests/fmpy/test_fmu.py "$@"
+if [ "$#" -gt 0 ]; then
+  "$VENV/bin/python" -m pytest -q "$@"
+else
+  "$VENV/bin/python" -m pytest -q tests/fmpy
+fi
