@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
-use crate::engine::material::{Material, MaterialTable, RollingModel};
+use crate::engine::material::{Material, MaterialTable};
 use crate::engine::particles::ParticleSet;
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
@@ -156,18 +156,10 @@ impl FootpadParams {
     }
 }
 
-/// Lunar regolith grains, with the stiffness lowered to keep the time step affordable.
+/// Lunar regolith grains, with the stiffness lowered to keep the time step affordable: the
+/// study's regolith of [`crate::scene::regolith::regolith_material`].
 pub fn regolith() -> Material {
-    Material {
-        name: "regolith".into(),
-        young: 5e7,
-        poisson: 0.3,
-        density: 3100.0,
-        restitution: 0.7,
-        friction: 0.44,
-        rolling_friction: 0.2,
-        rolling_model: RollingModel::SpringDashpot,
-    }
+    crate::scene::regolith::regolith_material()
 }
 
 /// The default scene with this seed: full bed, flat, lunar gravity.
