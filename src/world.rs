@@ -225,8 +225,9 @@ impl World {
         self.step_n(1);
     }
 
-    /// Evaluates the forces and starts the ledger without stepping (done by the first step
-    /// otherwise). Call after changing the state from outside to refresh the forces.
+    /// Evaluates the forces and starts the ledger without stepping (the first step does it
+    /// otherwise). Only the first call does anything: later changes made from outside are
+    /// seen by the next step's force evaluation.
     pub fn prime(&mut self) {
         self.step_n(0);
     }
