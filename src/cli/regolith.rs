@@ -147,6 +147,12 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
     })
     .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
+    if !res.angle_deg.is_finite() {
+        return Err(format!(
+            "repose: the heap of {} grains is too small to fit its flank (fewer than two rings); use more --grains",
+            res.grains
+        ));
+    }
     let wall = t0.elapsed().as_secs_f64();
     let csv = a.out.join("profile.csv");
     write_csv(
