@@ -9,6 +9,8 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest scipy
 cargo run --release -p fmu_build
+# test_land.py compares the fmpy master with `touchdown land`.
+cargo build --release --bin touchdown
 TARGET="${CARGO_TARGET_DIR:-target}"
 case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
 export TOUCHDOWN_FMU="$TARGET/fmu/Touchdown.fmu"
