@@ -25,6 +25,10 @@ fn crushing_a_bonded_lattice_creates_no_energy() {
         o.ledger_residual_j,
         100.0 * rel
     );
-    assert!(o.bonds_broken > 100, "the crush should break bonds: {}", o.bonds_broken);
+    assert!(
+        o.bonds_broken > 100,
+        "the crush should break bonds: {}",
+        o.bonds_broken
+    );
     assert!(rel < 0.01, "ledger residual {rel:e} of the work");
 }
