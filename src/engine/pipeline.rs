@@ -422,6 +422,21 @@ impl Pipeline {
                     let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
                     let mut used = 0;
                     let mut key = (u16::MAX, u16::MAX);
+                    // Computes the gathered lanes and writes their results back.
+                    macro_rules! flush {
+                        () => {
+                            flush_block(
+                                blk,
+                                &lanes[..used],
+                                hist,
+                                &mut out,
+                                led,
+                                keep_ledger,
+                                dt,
+                                &mut sums,
+                            )
+                        };
+                    }
                     for i in lo..hi {
                         let xi = ps.pos[i];
                         let ri = ps.radius[i];
@@ -466,16 +481,7 @@ impl Pipeline {
                             let pair_key = (mat_i, ps.material[j]);
                             if pair_key != key {
                                 if used > 0 {
-                                    flush_block(
-                                        blk,
-                                        &lanes[..used],
-                                        hist,
-                                        &mut out,
-                                        led,
-                                        keep_ledger,
-                                        dt,
-                                        &mut sums,
-                                    );
+                                    flush!();
                                     used = 0;
                                 }
                                 blk.set_params(mats.pair(pair_key.0, pair_key.1));
@@ -487,31 +493,13 @@ impl Pipeline {
                             if used == BLOCK {
                                 // The history of a lane is read before its block computes, and
                                 // each entry belongs to one lane, so deferring the write is safe.
-                                flush_block(
-                                    blk,
-                                    &lanes[..used],
-                                    hist,
-                                    &mut out,
-                                    led,
-                                    keep_ledger,
-                                    dt,
-                                    &mut sums,
-                                );
+                                flush!();
                                 used = 0;
                             }
                         }
                     }
                     if used > 0 {
-                        flush_block(
-                            blk,
-                            &lanes[..used],
-                            hist,
-                            &mut out,
-                            led,
-                            keep_ledger,
-                            dt,
-                            &mut sums,
-                        );
+                        flush!();
                     }
                     (sums, out.spill)
                 })
