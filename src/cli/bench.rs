@@ -290,47 +290,21 @@ fn liggghts(anchors: &Path, steps: u64, ranks: usize, quiet: bool) -> Result<f64
             ));
         }
     }
+    // The timed part: in.bed on one core, in.bed2 (processors 2 1 1) on MPI ranks.
     let steps_s = steps.to_string();
-    let out = if ranks > 1 {
-        Command::new("mpirun")
-            .current_dir(&dir)
-            .args([
-                "--allow-run-as-root",
-                "-np",
-                &ranks.to_string(),
-                "liggghts",
-                "-in",
-                &abs("in.bed2")?,
-            ])
-            .args([
-                "-var",
-                "roll",
-                "rolling_friction cdt",
-                "-var",
-                "nbed",
-                &steps_s,
-                "-log",
-                "none",
-            ])
-            .output()
+    let (deck, mut cmd) = if ranks > 1 {
+        let mut c = Command::new("mpirun");
+        c.args(["--allow-run-as-root", "-np", &ranks.to_string(), "liggghts"]);
+        ("in.bed2", c)
     } else {
-        Command::new("liggghts")
-            .current_dir(&dir)
-            .args([
-                "-in",
-                &abs("in.bed")?,
-                "-var",
-                "roll",
-                "rolling_friction cdt",
-                "-var",
-                "nbed",
-                &steps_s,
-                "-log",
-                "none",
-            ])
-            .output()
-    }
-    .map_err(|e| e.to_string())?;
+        ("in.bed", Command::new("liggghts"))
+    };
+    let out = cmd
+        .current_dir(&dir)
+        .args(["-in", &abs(deck)?, "-var", "roll", "rolling_friction cdt"])
+        .args(["-var", "nbed", &steps_s, "-log", "none"])
+        .output()
+        .map_err(|e| e.to_string())?;
     let text = String::from_utf8_lossy(&out.stdout);
     // "Loop time of 10.9 on 1 procs for 3000 steps with 10000 atoms[, finish time ...]"
     let line = text
