@@ -68,9 +68,17 @@ fn free_instance_joins_its_workers() {
         assert_eq!(worker_threads(), 3, "the instance's own pool of 3");
         fmi2FreeInstance(c);
     }
-    assert_eq!(
-        worker_threads(),
-        0,
-        "workers must be joined by fmi2FreeInstance"
-    );
+    // pthread_join returns once a thread has left, but the kernel can still list it under
+    // /proc/self/task for a moment while it reaps it (seen: 1 of 3 listed, about 1 run in
+    // 20), so allow it 100 ms. This checks that no worker outlives the instance; that they
+    // are joined rather than left to exit on their own is JoinedPool's code, not timing.
+    let mut left = worker_threads();
+    for _ in 0..10 {
+        if left == 0 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        left = worker_threads();
+    }
+    assert_eq!(left, 0, "workers must be joined by fmi2FreeInstance");
 }
