@@ -10,7 +10,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::engine::body::Motion;
-use crate::engine::particles::FIXED;
+use crate::engine::particles::{ParticleSet, FIXED};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::scene::footpad::LanderSpec;
@@ -85,6 +85,10 @@ struct Books {
     dissipated0: f64,
     residual0: f64,
     max_sinkage: f64,
+    /// Crush work done on the buffer so far, J.
+    buffer_energy: f64,
+    /// Current crush of the buffer, m.
+    stroke: f64,
     /// Outputs of the last step.
     last: Outputs,
     /// End of the last step, s.
@@ -107,6 +111,28 @@ pub struct Coupling {
 
 fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
+}
+
+/// The force the rest of the world puts on particle `i`: its total less its weight and any
+/// external load.
+fn interaction(ps: &ParticleSet, i: usize, g: V3) -> V3 {
+    sub(sub(ps.force[i], scale(g, ps.mass[i])), ps.ext_force[i])
+}
+
+/// Indices of the particles with these stable ids, in the ids' order (missing ones skipped).
+fn indices_of(ps: &ParticleSet, ids: impl Iterator<Item = u32>) -> Vec<usize> {
+    let at: std::collections::HashMap<u32, usize> =
+        ps.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    ids.filter_map(|id| at.get(&id).copied()).collect()
+}
+
+/// The lander's orientation in the engine frame now: its first body's, or `fallback` in a
+/// scene whose lander has no body.
+fn rot_now(w: &World, spec: &LanderSpec, fallback: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    match spec.bodies.first() {
+        Some(lb) => w.bodies().bodies[lb.id].rot * lb.offset_rot.inverse(),
+        None => *fallback,
+    }
 }
 
 impl Coupling {
@@ -140,6 +166,8 @@ impl Coupling {
             dissipated0: l.dissipated(),
             residual0: l.residual(),
             max_sinkage: 0.0,
+            buffer_energy: 0.0,
+            stroke: 0.0,
             last: Outputs::default(),
             time: 0.0,
         };
@@ -249,8 +277,25 @@ impl Coupling {
             b.take_impulse();
         }
 
+        // The buffer's glued face jumps with the lander, as the bodies do.
+        let g = self.world.world_settings().gravity;
+        let mut clamp = self.clamped_indices();
+        let mut clamp_jumps = Vec::with_capacity(clamp.len());
+        if let Some(buf) = &self.spec.buffer {
+            let ps = self.world.particles_mut();
+            for (c, &i) in buf.clamped.iter().zip(&clamp) {
+                let x = add(o0, rotate(&rot, c.offset));
+                clamp_jumps.push((sub(x, ps.pos[i]), interaction(ps, i, g)));
+                ps.pos[i] = x;
+            }
+        }
+        let mut rebuilds = self.world.contacts().list.rebuilds;
+        let mut bottom = self.bottom_indices();
+
         let mut o = o0;
         let mut arm_impulse = [0.0; 3];
+        let mut clamp_impulse = [0.0; 3];
+        let mut clamp_angular = [0.0; 3];
         let mut deepest = self.books.max_sinkage;
         for k in 0..n {
             // The twist at mid-step, so that a linearly changing one is integrated exactly.
@@ -262,8 +307,44 @@ impl Coupling {
                 b.vel = add(v, cross(w, sub(b.pos, o)));
                 b.omega = w;
             }
+            {
+                let ps = self.world.particles_mut();
+                for &i in &clamp {
+                    ps.vel[i] = add(v, cross(w, sub(ps.pos[i], o)));
+                    ps.omega[i] = w;
+                }
+            }
             self.world.step();
             o = add(o, scale(v, dt));
+            let l = self.world.contacts().list.rebuilds;
+            if l != rebuilds {
+                // A rebuild may have re-sorted the particles.
+                rebuilds = l;
+                clamp = self.clamped_indices();
+                bottom = self.bottom_indices();
+            }
+            if !clamp.is_empty() {
+                let ps = self.world.particles();
+                let mut f_sum = [0.0; 3];
+                for (n_c, &i) in clamp.iter().enumerate() {
+                    let f = interaction(ps, i, g);
+                    add_assign(&mut f_sum, f);
+                    add_assign(
+                        &mut clamp_angular,
+                        scale(add(cross(sub(ps.pos[i], o), f), ps.torque[i]), dt),
+                    );
+                    if k == 0 {
+                        let (dx, f0) = clamp_jumps[n_c];
+                        self.books.jump_work -= 0.5 * dot(add(f0, f), dx);
+                    }
+                }
+                add_assign(&mut clamp_impulse, scale(f_sum, dt));
+                // Crush work: the face's push along the lander's axis times the crush.
+                let axis = rotate(&rot_now(&self.world, &self.spec, &rot), [0.0, 0.0, 1.0]);
+                let stroke = self.stroke_now(&bottom, o, &axis);
+                self.books.buffer_energy += dot(f_sum, axis) * (stroke - self.books.stroke);
+                self.books.stroke = stroke;
+            }
             let bodies = &self.world.bodies().bodies;
             if k == 0 {
                 // Trapezoid rule over the jump; the force acts on the body, so the work
@@ -282,11 +363,12 @@ impl Coupling {
             }
             let lander_rot =
                 bodies[self.spec.bodies[0].id].rot * self.spec.bodies[0].offset_rot.inverse();
-            deepest = deepest.max(self.depth(o, &lander_rot));
+            // The buffer's bottom is as deep as the probes under it less the crush.
+            deepest = deepest.max(self.depth(o, &lander_rot) - self.books.stroke);
         }
 
-        let mut impulse = [0.0; 3];
-        let mut angular = arm_impulse;
+        let mut impulse = clamp_impulse;
+        let mut angular = add(arm_impulse, clamp_angular);
         for lb in &self.spec.bodies {
             let (j, l) = self.world.bodies_mut().bodies[lb.id].take_impulse();
             add_assign(&mut impulse, j);
@@ -304,6 +386,40 @@ impl Coupling {
         let torque = rotate(&self.spec.frame_rot, scale(angular, 1.0 / h));
         self.books.last = self.diagnostics(force, torque, n);
         Ok(self.books.last)
+    }
+
+    /// Indices of the buffer's glued particles, in the order of the spec's list.
+    fn clamped_indices(&self) -> Vec<usize> {
+        match &self.spec.buffer {
+            Some(b) => indices_of(self.world.particles(), b.clamped.iter().map(|c| c.id)),
+            None => Vec::new(),
+        }
+    }
+
+    fn bottom_indices(&self) -> Vec<usize> {
+        match &self.spec.buffer {
+            Some(b) => indices_of(self.world.particles(), b.bottom.iter().copied()),
+            None => Vec::new(),
+        }
+    }
+
+    /// The buffer's crush, m: how far the median of its bottom layer has risen along the
+    /// lander's `axis` (engine frame) towards the origin `o`, from where it started.
+    fn stroke_now(&self, bottom: &[usize], o: V3, axis: &V3) -> f64 {
+        let Some(buf) = &self.spec.buffer else {
+            return 0.0;
+        };
+        if bottom.is_empty() {
+            return 0.0;
+        }
+        let ps = self.world.particles();
+        let mut z: Vec<f64> = bottom
+            .iter()
+            .map(|&i| dot(sub(ps.pos[i], o), *axis))
+            .collect();
+        let mid = z.len() / 2;
+        let (_, m, _) = z.select_nth_unstable_by(mid, f64::total_cmp);
+        (*m - buf.bottom_z0).clamp(0.0, buf.height)
     }
 
     /// Depth of the deepest probe below the undisturbed surface, m (negative: above), with
@@ -324,9 +440,11 @@ impl Coupling {
         Outputs {
             force,
             torque,
-            stroke: 0.0,
-            buffer_energy: 0.0,
-            soil_energy: l.dissipated() - self.books.dissipated0,
+            stroke: self.books.stroke,
+            buffer_energy: self.books.buffer_energy,
+            // What the engine dissipated that the buffer's crush work does not account for.
+            soil_energy: (l.dissipated() - self.books.dissipated0 - self.books.buffer_energy)
+                .max(0.0),
             sinkage: self.books.max_sinkage.max(0.0),
             bonds_broken: self.world.bonds().broken,
             particles_active: self

@@ -20,7 +20,9 @@ use serde::Serialize;
 
 use crate::coupling::{Coupling, Outputs, Pose, Twist};
 use crate::engine::vec3::*;
-use crate::scene::footpad::{self, BedSize, FootpadParams, LanderSpec};
+use crate::engine::EngineError;
+use crate::scene::catalog::{self, SceneParams};
+use crate::scene::footpad::{self, LanderSpec};
 use crate::world::World;
 
 /// Standard gravity, m/s2: overload is reported in units of it, as the study does.
@@ -29,7 +31,7 @@ pub const G0: f64 = 9.80665;
 /// Apollo lunar module's footpads (roughly 1.75 t of lunar weight on each 0.94 m pad).
 pub const DEFAULT_BEARING_PRESSURE: f64 = 4000.0;
 /// The scenes a landing can run on.
-pub const SCENES: &[&str] = &["footpad-regolith", "footpad-regolith-tiny"];
+pub const SCENES: &[&str] = catalog::SCENES;
 
 /// A rigid body: the lander, with its centre of mass at the lander frame's origin.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -109,7 +111,7 @@ pub struct LandingConfig {
 impl Default for LandingConfig {
     fn default() -> Self {
         Self {
-            scene: "footpad-regolith".into(),
+            scene: catalog::DEFAULT_SCENE.into(),
             slope_deg: 0.0,
             speed: 3.6,
             mass: None,
@@ -169,17 +171,12 @@ impl LandingConfig {
         Ok(())
     }
 
-    /// The footpad scene parameters of this landing.
-    pub fn scene_params(&self) -> FootpadParams {
-        FootpadParams {
+    /// The scene parameters of this landing.
+    pub fn scene_params(&self) -> SceneParams {
+        SceneParams {
             seed: self.seed,
             slope_deg: self.slope_deg,
             gravity: self.gravity,
-            size: if self.scene == "footpad-regolith-tiny" {
-                BedSize::Tiny
-            } else {
-                BedSize::Full
-            },
         }
     }
 }
@@ -298,14 +295,18 @@ pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     let pool = World::make_pool(cfg.threads).map_err(|e| e.to_string())?;
     let dir = cfg.beds.as_deref();
     let (world, spec) = pool
-        .install(|| footpad::cached(&params, dir))
+        .install(|| -> Result<_, EngineError> {
+            // Keep a newly settled bed in the folder for the next run.
+            if let (Some(d), Some(bp)) = (dir, catalog::bed(&cfg.scene, &params)?) {
+                let path = d.join(bp.file_name());
+                if !path.exists() && std::fs::create_dir_all(d).is_ok() {
+                    let (w, s) = footpad::cached(&bp, dir)?;
+                    let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));
+                }
+            }
+            catalog::build(&cfg.scene, &params, dir)
+        })
         .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
-    if let Some(d) = dir {
-        let path = d.join(params.file_name());
-        if !path.exists() && std::fs::create_dir_all(d).is_ok() {
-            let _ = std::fs::write(&path, footpad::save_bed(&params, &world, &spec));
-        }
-    }
     let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     c.set_pool(Some(pool));
     Ok(c)

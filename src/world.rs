@@ -267,6 +267,92 @@ impl World {
         Ok(())
     }
 
+    /// Adds materials, particles (their material ids counted from the first added
+    /// material), the bonds among them (indices into `particles`) and bodies to a world,
+    /// keeping what it holds as it is, contact histories included: a settled bed stays
+    /// settled when a buffer is put above it. The time step is chosen again for what the
+    /// world now holds and the ledger restarts. Returns the index of the first added
+    /// particle and the ids of the added bodies.
+    pub fn extend(
+        &mut self,
+        materials: &[crate::engine::material::Material],
+        particles: &ParticleSet,
+        bonds: &BondSet,
+        bodies: Vec<crate::engine::body::Body>,
+    ) -> Result<(usize, Vec<usize>), EngineError> {
+        particles.validate()?;
+        let st = &mut self.st;
+        let mat0 = st.materials.len();
+        if particles
+            .material
+            .iter()
+            .any(|&m| m as usize >= materials.len())
+            || bodies
+                .iter()
+                .any(|b| b.material as usize >= mat0 + materials.len())
+        {
+            return Err(EngineError::InvalidParameter(
+                "extend: a particle or body names an unknown material".into(),
+            ));
+        }
+        let mut mats = st.materials.clone();
+        for m in materials {
+            mats.add(m.clone())?;
+        }
+        let off = st.particles.len();
+        let mut ps = st.particles.clone();
+        for k in 0..particles.len() {
+            let i = ps.add(
+                particles.pos[k],
+                particles.vel[k],
+                particles.radius[k],
+                1.0,
+                particles.material[k] + mat0 as u16,
+            )?;
+            ps.mass[i] = particles.mass[k];
+            ps.inertia[i] = particles.inertia[k];
+            ps.omega[i] = particles.omega[k];
+            ps.flags[i] = particles.flags[k];
+            ps.ext_force[i] = particles.ext_force[k];
+        }
+        let mut bs = st.bonds.clone();
+        for b in &bonds.bonds {
+            if b.i as usize >= particles.len() || b.j as usize >= particles.len() {
+                return Err(EngineError::InvalidParameter(format!(
+                    "extend: bond between particles {} and {} of {}",
+                    b.i,
+                    b.j,
+                    particles.len()
+                )));
+            }
+            let mut b = b.clone();
+            b.i += off as u32;
+            b.j += off as u32;
+            bs.bonds.push(b);
+        }
+        let limits = StepLimits::compute(&ps, &mats, &bs, st.settings.max_impact_speed);
+        let (dt, warning) = limits.choose(st.settings.safety, st.settings.dt)?;
+        if let Some(w) = &warning {
+            log::warn!("{w}");
+        }
+        bs.rebuild_rows(ps.len());
+        let mut ids = Vec::with_capacity(bodies.len());
+        for mut b in bodies {
+            b.refresh_frame();
+            ids.push(st.bodies.add(b)?);
+        }
+        st.materials = mats;
+        st.particles = ps;
+        st.bonds = bs;
+        st.dt = dt;
+        st.contacts.stale = true;
+        st.ledger = EnergyLedger::default();
+        st.primed = false;
+        self.limits = limits;
+        self.warning = warning;
+        Ok((off, ids))
+    }
+
     /// Changes gravity (m/s2), e.g. to tilt it for a sloped terrain; the ledger restarts
     /// because potential energy is measured against gravity.
     pub fn set_gravity(&mut self, g: V3) -> Result<(), EngineError> {

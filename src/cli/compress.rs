@@ -18,6 +18,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::output::{csv, plot, vtk};
+use crate::scene::cobweb::{Die, WebDie};
 use crate::scene::compress::{CompressSpec, CompressTest, Direction, Outcome};
 use crate::scene::core::Core;
 use crate::scene::honeycomb::{FoilMaterial, HoneycombSpec};
@@ -35,6 +36,25 @@ pub struct CompressArgs {
     /// Foil thickness, mm (with --cell-mm).
     #[arg(long, allow_hyphen_values = true)]
     foil_mm: Option<f64>,
+    /// What to crush: `block` (a rectangular specimen, --footprint-mm) or `cobweb` (the
+    /// panel stamped by a spider-web die, --web-radius-mm etc., or by --die-outline).
+    #[arg(long, default_value = "block", value_parser = ["block", "cobweb"])]
+    buffer: String,
+    /// Cobweb: outer radius of the web, mm.
+    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
+    web_radius_mm: f64,
+    /// Cobweb: radial spokes.
+    #[arg(long, default_value_t = 8)]
+    spokes: usize,
+    /// Cobweb: concentric rings.
+    #[arg(long, default_value_t = 3)]
+    rings: usize,
+    /// Cobweb: strand width, mm.
+    #[arg(long, default_value_t = 12.0, allow_hyphen_values = true)]
+    strand_mm: f64,
+    /// Cobweb: a die outline file instead of the web (`x y` in metres per line).
+    #[arg(long)]
+    die_outline: Option<PathBuf>,
     /// Loading direction: T (out of plane), L (ribbon, x) or W (y).
     #[arg(long, default_value = "T")]
     direction: String,
@@ -296,8 +316,26 @@ fn spec_of(a: &CompressArgs) -> Result<(CompressSpec, Core), String> {
     if a.resolution == 0 {
         return Err("resolution must be at least 1 particle per cell side: zero particles".into());
     }
-    let fp = footprint(&a.footprint_mm)?;
-    let mut hs = HoneycombSpec::new(core.clone(), a.height_mm * 1e-3, fp, a.resolution);
+    let mut hs = if a.buffer == "cobweb" {
+        if direction != Direction::T {
+            return Err(format!(
+                "--buffer cobweb is crushed through its height (T), not {direction}"
+            ));
+        }
+        let die = match &a.die_outline {
+            Some(p) => Die::outline_from_file(p).map_err(|e| e.to_string())?,
+            None => Die::Web(WebDie {
+                outer_radius: a.web_radius_mm * 1e-3,
+                spokes: a.spokes,
+                rings: a.rings,
+                strand_width: a.strand_mm * 1e-3,
+            }),
+        };
+        HoneycombSpec::cobweb(core.clone(), a.height_mm * 1e-3, die, a.resolution)
+    } else {
+        let fp = footprint(&a.footprint_mm)?;
+        HoneycombSpec::new(core.clone(), a.height_mm * 1e-3, fp, a.resolution)
+    };
     hs.double_walls = !a.single_walls;
     hs.material = material_of(&a.material, a.tensile_mpa, a.shear_mpa)?;
     if let Some(k) = a.radius_scale {

@@ -21,8 +21,8 @@ pub struct LandArgs {
     /// Vertical touchdown speed, m/s (downwards).
     #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
     speed: f64,
-    /// Scene: footpad-regolith or footpad-regolith-tiny.
-    #[arg(long, default_value = "footpad-regolith")]
+    /// Scene: cobweb-lander (default), cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny.
+    #[arg(long, default_value = crate::scene::catalog::DEFAULT_SCENE)]
     scene: String,
     /// Lander mass, kg (default: the mass that bears 4 kPa on the pad under lunar gravity).
     #[arg(long, allow_negative_numbers = true)]

@@ -13,7 +13,7 @@ use super::ctypes::*;
 use super::state::{self, Snapshot};
 use super::variables::{self as vars, Causality, Kind, Slot, Start, Variable};
 use crate::coupling::{Coupling, Outputs, Pose, Twist, TwistRate};
-use crate::scene::footpad::{self, BedSize, FootpadParams};
+use crate::scene::catalog::{self, SceneParams};
 
 /// State bits, one per state of the FMI 2.0 co-simulation state machine.
 pub mod bits {
@@ -566,18 +566,13 @@ impl Instance {
         Ok(())
     }
 
-    fn scene_params(&self) -> Res<FootpadParams> {
-        let size = match self.p.scene.as_str() {
-            "footpad-regolith" => BedSize::Full,
-            "footpad-regolith-tiny" => BedSize::Tiny,
-            other => return Err(Fail::error(unknown_scene(other))),
-        };
+    fn scene_params(&self) -> Res<SceneParams> {
+        catalog::kind(&self.p.scene).map_err(|_| Fail::error(unknown_scene(&self.p.scene)))?;
         check_fidelity(self.p.fidelity).map_err(Fail::error)?;
-        Ok(FootpadParams {
+        Ok(SceneParams {
             seed: self.p.seed as u64,
             slope_deg: self.p.slope,
             gravity: self.p.gravity,
-            size,
         })
     }
 
@@ -597,7 +592,8 @@ impl Instance {
         let t0 = Instant::now();
         // Settling runs rayon loops: inside our pool, never rayon's global one, whose threads
         // would outlive the library.
-        let built = pool.install(|| footpad::cached(&params, dir.as_deref()));
+        let scene = self.p.scene.clone();
+        let built = pool.install(|| catalog::build(&scene, &params, dir.as_deref()));
         let (world, spec) =
             built.map_err(|e| Fail::error(format!("scene '{}': {e}", self.p.scene)))?;
         let mut c = Coupling::new(world, spec)

@@ -124,6 +124,15 @@ pub fn write_bonds(path: &Path, world: &World) -> std::io::Result<()> {
             out.push('\n');
         }
     }
+    out.push_str(
+        "\n</DataArray>\n<DataArray type=\"Float64\" Name=\"load_ratio\" format=\"ascii\">\n",
+    );
+    for (k, b) in bonds.iter().enumerate() {
+        let _ = write!(out, "{:.4} ", b.load_ratio());
+        if k % 16 == 15 {
+            out.push('\n');
+        }
+    }
     out.push_str("\n</DataArray>\n</CellData>\n</Piece>\n</PolyData>\n</VTKFile>\n");
     write(path, &out)
 }

@@ -30,7 +30,7 @@ pub const GRAIN_RADIUS: f64 = 0.005;
 pub const IMPACT_SPEED: f64 = 5.0;
 /// Version of the settled-bed file layout and of the recipe: bump it when either changes,
 /// so a stale cached bed is rebuilt rather than used.
-const BED_VERSION: u32 = 1;
+const BED_VERSION: u32 = 2;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 /// One rigid body that moves with the lander frame.
@@ -69,6 +69,33 @@ pub struct LanderSpec {
     /// Points of the lander's underside in the lander frame, m: the sinkage is the deepest
     /// of them below the undisturbed surface.
     pub probes: Vec<V3>,
+    /// The buffer, in a scene that has one.
+    pub buffer: Option<BufferSpec>,
+}
+
+/// A particle held rigidly in the lander frame (a buffer's face glued to the lander).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Clamped {
+    /// Stable particle id.
+    pub id: u32,
+    /// Position of the particle's centre in the lander frame, m.
+    pub offset: V3,
+}
+
+/// A bonded-particle buffer under the lander: its top face is glued to the lander (those
+/// particles are held [`crate::engine::particles::FIXED`] and moved with the lander frame,
+/// and their interaction forces are the lander's), the rest hangs from it by its bonds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BufferSpec {
+    /// The glued face.
+    pub clamped: Vec<Clamped>,
+    /// Stable ids of the particles of the buffer's lowest layer: the stroke is how far
+    /// their median has risen towards the lander, along the lander's z axis.
+    pub bottom: Vec<u32>,
+    /// Median lander-frame z of the bottom layer when uncrushed, m.
+    pub bottom_z0: f64,
+    /// Modelled height of the buffer, m (the stroke cannot reach it).
+    pub height: f64,
 }
 
 /// Bed size.
@@ -309,6 +336,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         surface_point: [0.0; 3],
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
+        buffer: None,
     };
     Ok((w, spec))
 }

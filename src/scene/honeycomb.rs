@@ -55,6 +55,7 @@ use std::collections::HashMap;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::cobweb::Die;
 use super::core::Core;
 use crate::engine::bond::{BondParams, BondSet};
 use crate::engine::material::{Material, RollingModel};
@@ -175,6 +176,10 @@ pub struct HoneycombSpec {
     pub imperfection: f64,
     /// Seed of the imperfection.
     pub seed: u64,
+    /// A die that stamps the panel (a cobweb): only walls inside its shape are kept. The
+    /// footprint should cover the die ([`Die::panel`]).
+    #[serde(default)]
+    pub die: Option<Die>,
 }
 
 impl HoneycombSpec {
@@ -190,6 +195,16 @@ impl HoneycombSpec {
             material: FoilMaterial::al5052(),
             imperfection: 0.0,
             seed: 1,
+            die: None,
+        }
+    }
+
+    /// A cobweb buffer: the panel of `core` stamped by `die`, stacked to `height`.
+    pub fn cobweb(core: Core, height: f64, die: Die, per_side: usize) -> Self {
+        let side = die.panel();
+        Self {
+            die: Some(die),
+            ..Self::new(core, height, [side, side], per_side)
         }
     }
 
@@ -232,6 +247,9 @@ impl HoneycombSpec {
             ));
         }
         let r = self.radius();
+        if let Some(d) = &self.die {
+            d.validate(&self.core)?;
+        }
         if self.height < 2.0 * r {
             return bad(format!(
                 "height {} m is less than one particle layer (2r = {} m)",
@@ -291,7 +309,7 @@ pub struct HoneycombInfo {
     pub foil_area: f64,
     /// Mass of the lattice, kg.
     pub mass: f64,
-    /// Foil volume over footprint times modelled height.
+    /// Foil volume over footprint (a die's shape, for a cobweb) times modelled height.
     pub relative_density: f64,
     /// The whole-cell value 1.5396 t/s (single walls: 1.1547 t/s).
     pub nominal_relative_density: f64,
@@ -346,7 +364,10 @@ pub fn plan_lattice(spec: &HoneycombSpec) -> (Vec<Column>, Vec<Segment>) {
             (p[1] / q + 0.613_7).round() as i64,
         )
     };
-    let inside = |p: [f64; 2]| p[0].abs() <= hx + tol && p[1].abs() <= hy + tol;
+    let die = spec.die.as_ref();
+    let inside = |p: [f64; 2]| {
+        p[0].abs() <= hx + tol && p[1].abs() <= hy + tol && die.map_or(true, |d| d.contains(p))
+    };
     let dy = 3f64.sqrt() * s;
     let imax = (hx / (1.5 * s)).ceil() as i64 + 1;
     let jmax = (hy / dy).ceil() as i64 + 1;
@@ -575,7 +596,11 @@ pub fn build(spec: &HoneycombSpec) -> Result<Honeycomb, EngineError> {
         extent,
         foil_area,
         mass,
-        relative_density: foil_area / (spec.footprint[0] * spec.footprint[1]),
+        relative_density: foil_area
+            / spec
+                .die
+                .as_ref()
+                .map_or(spec.footprint[0] * spec.footprint[1], |d| d.area()),
         nominal_relative_density: nominal,
         particle_density: density,
         bond_radius_single: rb1,

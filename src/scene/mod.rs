@@ -2,6 +2,9 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod catalog;
+pub mod cobweb;
+pub mod cobweb_lander;
 pub mod compress;
 pub mod core;
 pub mod footpad;

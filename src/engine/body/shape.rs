@@ -18,8 +18,9 @@ pub enum Shape {
         /// Half extents along x, y, z, m.
         half: V3,
     },
-    /// A cylinder of `radius` and `half_height` about z, m. With `wall`, a container's side:
-    /// particles are kept inside and the ends are open; otherwise a solid with flat caps.
+    /// A cylinder of `radius` and `half_height` about z, m. With `wall`, a thin shell with
+    /// open ends (a container's side, a housing), met from either side and at its rims;
+    /// otherwise a solid with flat caps.
     Cylinder {
         /// Radius, m.
         radius: f64,
@@ -160,9 +161,21 @@ impl Shape {
             } => {
                 let rho = (q[0] * q[0] + q[1] * q[1]).sqrt();
                 if *wall {
-                    if q[2].abs() <= *half_height && rho > 0.0 && rho > radius - r {
+                    // A thin shell, met from either side and at its rims: the contact is
+                    // with the nearest point of the generating segment (rho = R, |z| <= h),
+                    // so the force is continuous wherever a particle is (a housing's rim
+                    // sweeps past grains outside it).
+                    if rho > 0.0 {
                         let u = [q[0] / rho, q[1] / rho, 0.0];
-                        push([u[0] * radius, u[1] * radius, q[2]], u, r + rho - radius, 0);
+                        let cz = q[2].clamp(-half_height, *half_height);
+                        let c = [u[0] * radius, u[1] * radius, cz];
+                        let d = sub(c, q);
+                        let dist = norm(d);
+                        if dist > 0.0 {
+                            push(c, scale(d, 1.0 / dist), r - dist, 0);
+                        } else {
+                            push(c, u, r, 0);
+                        }
                     }
                 } else {
                     let cz = q[2].clamp(-half_height, *half_height);
@@ -264,6 +277,17 @@ mod tests {
         let c = contacts(&w, [0.95, 0.0, 0.0], 0.1);
         assert!((c[0].delta - 0.05).abs() < 1e-12);
         assert_eq!(c[0].n, [1.0, 0.0, 0.0]);
+        // From outside it pushes outwards; far outside, nothing (a housing sweeping past
+        // grains must not reach them).
+        let c = contacts(&w, [1.05, 0.0, 0.0], 0.1);
+        assert!((c[0].delta - 0.05).abs() < 1e-12);
+        assert_eq!(c[0].n, [-1.0, 0.0, 0.0]);
+        assert!(contacts(&w, [1.5, 0.0, 0.0], 0.1).is_empty());
+        // Below the rim, the rim's edge: overlap r - distance to the edge circle.
+        let c = contacts(&w, [1.0, 0.0, -1.06], 0.1);
+        assert!((c[0].delta - 0.04).abs() < 1e-12);
+        assert_eq!(c[0].n, [0.0, 0.0, 1.0]);
+        assert!(contacts(&w, [1.0, 0.0, -1.2], 0.1).is_empty());
     }
 
     #[test]

@@ -86,6 +86,20 @@ impl Bond {
     pub fn polar_moment(&self) -> f64 {
         0.5 * std::f64::consts::PI * self.radius.powi(4)
     }
+
+    /// How near the bond is to breaking: the larger of sigma / sigma_c and tau / tau_c with
+    /// the stresses of the breakage rule (0 for a broken bond). Where it is near 1 the
+    /// stress concentrates.
+    pub fn load_ratio(&self) -> f64 {
+        if !self.intact {
+            return 0.0;
+        }
+        let a = self.area();
+        let jp = self.polar_moment();
+        let sigma = -self.f_n / a + 2.0 * crate::engine::vec3::norm(self.m_t) * self.radius / jp;
+        let tau = crate::engine::vec3::norm(self.f_t) / a + self.m_n.abs() * self.radius / jp;
+        (sigma / self.sigma_c).max(tau / self.tau_c).max(0.0)
+    }
 }
 
 /// All bonds, and for each particle the bonds it belongs to.

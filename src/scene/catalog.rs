@@ -1,0 +1,94 @@
+//! The built-in scenes by name: what the FMU's `scene` parameter and `touchdown land
+//! --scene` accept, and how each is built.
+
+use std::path::Path;
+
+use super::cobweb_lander;
+use super::footpad::{self, BedSize, FootpadParams, LanderSpec};
+use crate::engine::EngineError;
+use crate::world::World;
+
+/// The scene a plain run lands on.
+pub const DEFAULT_SCENE: &str = "cobweb-lander";
+
+/// Every built-in scene, the default first.
+pub const SCENES: &[&str] = &[
+    "cobweb-lander",
+    "cobweb-lander-tiny",
+    "footpad-regolith",
+    "footpad-regolith-tiny",
+];
+
+/// What a scene is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneKind {
+    /// A rigid footpad, no buffer, on a settled bed.
+    Footpad(BedSize),
+    /// The cobweb-buffered lander on a settled bed.
+    Cobweb(BedSize),
+}
+
+/// The kind of a scene name, or an error listing the scenes.
+pub fn kind(name: &str) -> Result<SceneKind, EngineError> {
+    Ok(match name {
+        "cobweb-lander" => SceneKind::Cobweb(BedSize::Full),
+        "cobweb-lander-tiny" => SceneKind::Cobweb(BedSize::Tiny),
+        "footpad-regolith" => SceneKind::Footpad(BedSize::Full),
+        "footpad-regolith-tiny" => SceneKind::Footpad(BedSize::Tiny),
+        other => {
+            return Err(EngineError::InvalidParameter(format!(
+                "unknown scene '{other}'; the built-in scenes are {}",
+                SCENES.join(", ")
+            )))
+        }
+    })
+}
+
+/// The parameters every scene is built from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneParams {
+    /// Random seed of the bed.
+    pub seed: u64,
+    /// Terrain slope, deg.
+    pub slope_deg: f64,
+    /// Gravity, m/s2.
+    pub gravity: f64,
+}
+
+impl Default for SceneParams {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            slope_deg: 0.0,
+            gravity: 1.62,
+        }
+    }
+}
+
+/// The settled bed a scene stands on, if it has one (the FMU ships these; see
+/// [`footpad::cached`]).
+pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineError> {
+    let size = match kind(name)? {
+        SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
+    };
+    Ok(Some(FootpadParams {
+        seed: p.seed,
+        slope_deg: p.slope_deg,
+        gravity: p.gravity,
+        size,
+    }))
+}
+
+/// Builds scene `name`, settling its bed or reading it from `beds` (and keeping it in
+/// memory for the process).
+pub fn build(
+    name: &str,
+    p: &SceneParams,
+    beds: Option<&Path>,
+) -> Result<(World, LanderSpec), EngineError> {
+    let bed = bed(name, p)?;
+    match kind(name)? {
+        SceneKind::Footpad(_) => footpad::cached(&bed.expect("footpad has a bed"), beds),
+        SceneKind::Cobweb(_) => cobweb_lander::build(&bed.expect("cobweb has a bed"), beds),
+    }
+}

@@ -1,0 +1,227 @@
+//! The cobweb-lander scene: the study's lander, a cobweb honeycomb buffer glued under its
+//! bottom plate, over a settled regolith bed.
+//!
+//! # What it holds
+//! - The bed of the footpad scene of the same size, seed, slope and gravity (settled once
+//!   and cached, [`footpad::cached`]); its rigid pad becomes the lander's bottom plate.
+//! - A cobweb buffer (8 spokes, 3 rings, 15 mm strands, 0.1 m radius; 6 spokes and one
+//!   ring in the tiny scene) stamped from a 3/8-.002 core, 30 mm tall, one particle per
+//!   cell side. 3/8-.002 has the t/D of 3/16-.001, so by Wierzbicki's (t/D)^(5/3) law the
+//!   same plateau (1.47 MPa measured, physics.md section 1) with a quarter of the cells.
+//! - The buffer's top layer is glued to the plate ([`BufferSpec::clamped`]); a housing wall
+//!   round its upper half moves with the lander and keeps the crushed foil in.
+//!
+//! # The lander frame
+//! As in every built-in scene, the origin lies on the lander's axis [`PAD_HALF_HEIGHT`]
+//! above its lowest point (here the buffer's bottom face), z up the axis, so that one
+//! start pose, [`footpad::START_POS`], puts the lowest point [`footpad::START_CLEARANCE`] above the
+//! highest grain under the footprint in every scene. The plate's lower face is
+//! `height + 0.1 r - PAD_HALF_HEIGHT` above the origin.
+//!
+//! # Time scaling of the foil (a documented approximation)
+//! Real foil's bonds need a DEM step near 1e-7 s (`0.2 r sqrt(2 rho / E)`), a hundred times
+//! the regolith's, and a landing of 30 ms would take hours. The buffer's foil therefore has
+//! its Young's modulus divided by [`TIME_SCALE`] and its density multiplied by it, which
+//! lengthens the step by that factor while keeping the bond strengths (which set the crush
+//! stresses) and the wave speed far above the impact speed (5100 / 25 = 204 m/s against
+//! 3.6 m/s). The cost: a 25x softer elastic rise before the peak, and a buffer 25x
+//! heavier than its foil (about 0.4 kg against the lander's 78 kg). `touchdown compress
+//! --buffer cobweb` with this material measures what the buffer does.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::cobweb::{Die, WebDie};
+use super::core::Core;
+use super::footpad::{
+    self, BedSize, BufferSpec, Clamped, FootpadParams, LanderSpec, PAD_HALF_HEIGHT,
+};
+use super::honeycomb::{self, FoilMaterial, HoneycombSpec};
+use crate::engine::body::{Body, Shape};
+use crate::engine::particles::FIXED;
+use crate::engine::vec3::*;
+use crate::engine::EngineError;
+use crate::world::World;
+
+/// Factor by which the buffer foil's modulus is lowered and its density raised.
+pub const TIME_SCALE: f64 = 25.0;
+/// Buffer height, m.
+pub const BUFFER_HEIGHT: f64 = 0.03;
+/// Gap between the plate's face and the top of the glued layer, as a fraction of r.
+const PLATE_GAP: f64 = 0.1;
+
+/// The buffer's foil: 5052 with the strength scale `touchdown calibrate` found at two
+/// particles per side (0.894 of 240 / 138.6 MPa), time-scaled by [`TIME_SCALE`].
+pub fn lander_foil() -> FoilMaterial {
+    let base = FoilMaterial::al5052();
+    let k = 0.894;
+    FoilMaterial {
+        name: "al5052-lander".into(),
+        young: base.young / TIME_SCALE,
+        density: base.density * TIME_SCALE,
+        tensile_strength: k * base.tensile_strength,
+        shear_strength: k * base.shear_strength,
+        ..base
+    }
+}
+
+/// The buffer's core: 3/8 in cells of 0.002 in foil.
+pub fn lander_core() -> Core {
+    Core::from_mm(9.525, 0.0508).expect("valid core")
+}
+
+/// The web the scene's die stamps, for a bed size.
+pub fn lander_die(size: BedSize) -> Die {
+    let core = lander_core();
+    match size {
+        BedSize::Full => Die::Web(WebDie::lander(0.1, 0.015)),
+        BedSize::Tiny => Die::Web(WebDie {
+            outer_radius: 0.03,
+            spokes: 6,
+            rings: 1,
+            strand_width: 1.5 * core.cell,
+        }),
+    }
+}
+
+/// The buffer as a honeycomb spec (what `touchdown compress --buffer cobweb` crushes).
+pub fn buffer_spec(size: BedSize) -> HoneycombSpec {
+    let mut hs = HoneycombSpec::cobweb(lander_core(), BUFFER_HEIGHT, lander_die(size), 1);
+    hs.material = lander_foil();
+    hs.imperfection = 0.05;
+    hs
+}
+
+fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
+    (q * Vector3::from(v)).into()
+}
+
+/// Builds the scene: the cached bed, the buffer placed above it, ready to land.
+pub fn build(
+    p: &FootpadParams,
+    beds: Option<&std::path::Path>,
+) -> Result<(World, LanderSpec), EngineError> {
+    let (mut world, mut spec) = footpad::cached(p, beds)?;
+    let hc = honeycomb::build(&buffer_spec(p.size))?;
+    let info = &hc.info;
+    let r = info.radius;
+    let nc = info.columns;
+    let top = info.layers - 1;
+    // Lander-frame z of a honeycomb particle (whose block's bottom face is at z = 0).
+    let z_shift = -PAD_HALF_HEIGHT;
+    let reach = PAD_HALF_HEIGHT;
+    let plate_face = info.height + PLATE_GAP * r - PAD_HALF_HEIGHT;
+    let start_pos = footpad::START_POS;
+    let start_rot = UnitQuaternion::identity();
+    let to_engine = |x_l: V3| {
+        let xw = add(start_pos, rotate(&start_rot, x_l));
+        rotate(&spec.frame_rot.inverse(), sub(xw, spec.frame_pos))
+    };
+    let mut ps = hc.particles.clone();
+    let mut offsets = Vec::with_capacity(ps.len());
+    for k in 0..ps.len() {
+        let x_l = [ps.pos[k][0], ps.pos[k][1], ps.pos[k][2] + z_shift];
+        offsets.push(x_l);
+        ps.pos[k] = to_engine(x_l);
+        if k / nc == top {
+            ps.flags[k] |= FIXED;
+        }
+    }
+    let die_r = match lander_die(p.size) {
+        Die::Web(w) => w.outer_radius,
+        Die::Outline(_) => unreachable!("the scene's die is a web"),
+    };
+    let housing_r = die_r + 1.1 * r;
+    let housing_h = 0.25 * info.height;
+    let pad_mat = spec_material(&world, "pad")?;
+    let housing = Body::kinematic(
+        "housing",
+        Shape::Cylinder {
+            radius: housing_r,
+            half_height: housing_h,
+            wall: true,
+        },
+        pad_mat,
+        to_engine([0.0, 0.0, plate_face - housing_h]),
+    )
+    .with_rotation(spec.frame_rot.inverse() * start_rot);
+    let (off, ids) = world.extend(&[hc.material.clone()], &ps, &hc.bonds, vec![housing])?;
+    let id_of = |k: usize| world.particles().id[off + k];
+    let clamped = (0..nc)
+        .map(|c| {
+            let k = top * nc + c;
+            Clamped {
+                id: id_of(k),
+                offset: offsets[k],
+            }
+        })
+        .collect();
+    let bottom: Vec<u32> = (0..nc).map(id_of).collect();
+    // The plate: the footpad, its lower face PLATE_GAP r above the glued layer.
+    let plate = &mut spec.bodies[0];
+    plate.offset_pos = [0.0, 0.0, plate_face + PAD_HALF_HEIGHT];
+    let plate_id = plate.id;
+    world.bodies_mut().bodies[plate_id].set_pose(
+        to_engine(plate.offset_pos),
+        spec.frame_rot.inverse() * start_rot,
+    );
+    spec.bodies.push(footpad::LanderBody {
+        id: ids[0],
+        offset_pos: [0.0, 0.0, plate_face - housing_h],
+        offset_rot: UnitQuaternion::identity(),
+    });
+    spec.start_pos = start_pos;
+    spec.start_rot = start_rot;
+    let mut probes = vec![[0.0, 0.0, -reach]];
+    for k in 0..32 {
+        let phi = k as f64 * std::f64::consts::TAU / 32.0;
+        probes.push([die_r * phi.cos(), die_r * phi.sin(), -reach]);
+    }
+    spec.probes = probes;
+    spec.buffer = Some(BufferSpec {
+        clamped,
+        bottom,
+        bottom_z0: r + z_shift,
+        height: info.height,
+    });
+    world.prime();
+    Ok((world, spec))
+}
+
+fn spec_material(w: &World, name: &str) -> Result<u16, EngineError> {
+    w.materials()
+        .id(name)
+        .ok_or_else(|| EngineError::InvalidParameter(format!("scene has no material '{name}'")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiny_buffer_hangs_clear_of_the_bed() {
+        let (w, spec) = build(&FootpadParams::tiny(2), None).unwrap();
+        let buf = spec.buffer.as_ref().unwrap();
+        assert!(!buf.clamped.is_empty() && !buf.bottom.is_empty());
+        // Lowest buffer point at the start pose, world frame: START_CLEARANCE above the
+        // highest grain under the web (which the bed placement puts at z = 0).
+        let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
+        let ps = w.particles();
+        let foil = w.materials().id("al5052-lander").unwrap();
+        let lowest = (0..ps.len())
+            .filter(|&i| ps.material[i] == foil)
+            .map(|i| to_world(ps.pos[i])[2] - ps.radius[i])
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (lowest - footpad::START_CLEARANCE).abs() < 1e-9,
+            "lowest buffer point at {lowest} m"
+        );
+        assert!(lowest > 0.0 && lowest < 1e-3);
+        for b in &spec.bodies {
+            assert_eq!(
+                w.bodies().bodies[b.id].force,
+                [0.0; 3],
+                "starts out of contact"
+            );
+        }
+    }
+}
