@@ -9,12 +9,13 @@ same step). The pose then moves with the twist it handed over (where the FMU lef
 lander), the momenta take the step's contact and gravity impulse. This is the same scheme
 as `touchdown land` in Rust, so the two give the same landing.
 
-    python examples/land.py                     # slopes 0 5 10 15, full footpad scene
+    python examples/land.py                     # slopes 0 5 10 15, the cobweb-buffered lander
     python examples/land.py --slopes 0 10 --scene footpad-regolith-tiny --duration 0.02
 
 Writes results/land-py-<scene>-<slope>.csv per run, PNG plots of overload (g) and angular
 acceleration against time when matplotlib is installed, and prints a summary table. The
-centre of mass is the lander frame's origin (the pad's centre); the default mass bears
+centre of mass is the lander frame's origin (10 mm above the lowest point: the pad's centre,
+or inside the cobweb buffer near its bottom); the default mass bears
 4 kPa on the pad under lunar gravity (as `touchdown land` chooses it), the inertia is a
 solid cylinder of the pad's radius and twice its radius high.
 """
@@ -34,7 +35,9 @@ from fmpy.fmi2 import FMU2Slave
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 G0 = 9.80665
 BEARING_PRESSURE = 4000.0  # Pa
-PAD_RADIUS = {"footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03}
+# Footprint radius of each scene, m (the cobweb's outer radius, the footpad's radius).
+PAD_RADIUS = {"cobweb-lander": 0.1, "cobweb-lander-tiny": 0.03,
+              "footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03}
 INPUTS = [
     "lander.pos.x", "lander.pos.y", "lander.pos.z",
     "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
@@ -156,6 +159,24 @@ def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity):
     return mass, np.array(rows), ending, wall
 
 
+def overload_peaks(t, ov):
+    """The distinct overload peaks, in time order: local maxima of the overload above 30% of
+    its largest that are separated from the previous peak by a dip below 70% of the smaller
+    of the two (the study reads one peak on flat ground, two on a slope)."""
+    top = float(ov.max()) if len(ov) else 0.0
+    peaks, dip = [], math.inf
+    for k in range(1, len(ov) - 1):
+        dip = min(dip, ov[k])
+        if ov[k] >= ov[k - 1] and ov[k] > ov[k + 1] and ov[k] >= 0.3 * top:
+            if not peaks or dip < 0.7 * min(peaks[-1][1], ov[k]):
+                peaks.append((float(t[k]), float(ov[k])))
+                dip = math.inf
+            elif ov[k] > peaks[-1][1]:
+                peaks[-1] = (float(t[k]), float(ov[k]))
+                dip = math.inf
+    return peaks
+
+
 def summary(rows, mass, speed, slope):
     col = {n: i for i, n in enumerate(HEADER)}
     t, ov, aa = rows[:, 0], rows[:, col["overload_g"]], rows[:, col["angular_acc"]]
@@ -166,6 +187,7 @@ def summary(rows, mass, speed, slope):
     last = rows[-1]
     return {
         "peak_overload_g": ov[i], "peak_overload_t": t[i],
+        "peaks": overload_peaks(t, ov),
         "peak_angular_acc_radps2": aa[j], "peak_angular_acc_t": t[j],
         "stroke_m": last[col["stroke"]], "sinkage_m": last[col["sinkage"]],
         "rebound_speed_mps": max(0.0, float(vup[touched].max())) if touched.any() else 0.0,
@@ -203,7 +225,7 @@ def main(argv=None):
     p.add_argument("--fmu", default=os.environ.get("TOUCHDOWN_FMU", ROOT / "target/fmu/Touchdown.fmu"))
     p.add_argument("--slopes", type=float, nargs="+", default=[0.0, 5.0, 10.0, 15.0])
     p.add_argument("--speed", type=float, default=3.6, help="vertical touchdown speed, m/s")
-    p.add_argument("--scene", default="footpad-regolith", choices=sorted(PAD_RADIUS))
+    p.add_argument("--scene", default="cobweb-lander", choices=sorted(PAD_RADIUS))
     p.add_argument("--mass", type=float, default=None, help="lander mass, kg")
     p.add_argument("--h", type=float, default=1e-4, help="communication step, s")
     p.add_argument("--duration", type=float, default=0.3, help="longest simulated time, s")
@@ -248,6 +270,9 @@ def main(argv=None):
               f"{s['sinkage_m']:7.4f} {s['rebound_speed_mps']:7.3f} {s['impact_energy_j']:8.2f} "
               f"{s['buffer_energy_j']:6.2f} {s['soil_energy_j']:7.2f} {s['energy_residual_j']:7.3f} "
               f"{s['ending']:>8} {s['wall_s']:6.2f}")
+    for s in table:
+        peaks = ", ".join(f"{g:.1f} g at {tp:.4f} s" for tp, g in s["peaks"])
+        print(f"  slope {s['slope']:g}: {len(s['peaks'])} overload peak(s): {peaks}")
     if not any(s["png"] for s in table):
         print("(matplotlib not installed: CSVs only, no plots)")
     return table

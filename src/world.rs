@@ -325,7 +325,7 @@ impl World {
                     particles.len()
                 )));
             }
-            let mut b = b.clone();
+            let mut b = *b;
             b.i += off as u32;
             b.j += off as u32;
             bs.bonds.push(b);

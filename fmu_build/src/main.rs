@@ -242,13 +242,25 @@ wrench that the ground (and, in scenes with one, the crushable honeycomb buffer)
 lander. Inside, the regolith is a bed of Hertz-Mindlin spheres with rolling friction.</p>
 
 <h2>Scenes</h2>
-<p>This version has the built-in scenes {scenes}: a rigid circular footpad (radius 0.1 m, or
-0.03 m in the tiny one), no buffer, over a settled bed of lunar regolith grains (radius 5 mm,
-density 3100 kg/m3, static friction 0.44, rolling friction 0.2, restitution 0.7; the Young's
-modulus is lowered to 50 MPa to keep the DEM step affordable) in a cylindrical container. The
-beds for the default parameters ship under <code>resources/beds</code>; other seeds, slopes or
-gravities settle a new bed at initialization. The input start values place the lander at rest
-with its footpad 0.5 mm above the highest grain under it, for every built-in scene and slope.
+<p>This version has the built-in scenes {scenes}. <code>cobweb-lander</code> (the default) is
+the study's lander: a cobweb ("spider web") honeycomb buffer, stamped by a web-shaped die
+(8 spokes, 3 rings, 15 mm strands, 0.1 m radius) out of a 3/8-.002 aluminium honeycomb panel
+and stacked 30 mm high as bonded spheres, glued under the lander's rigid bottom plate inside
+a housing, over a settled bed of lunar regolith grains (radius 5 mm, density 3100 kg/m3,
+static friction 0.44, rolling friction 0.2, restitution 0.7; the Young's modulus is lowered
+to 50 MPa to keep the DEM step affordable) in a cylindrical container. The buffer's foil is
+time-scaled (modulus / 25, density x 25, strengths kept) for the same reason.
+<code>footpad-regolith</code> is a rigid circular footpad (radius 0.1 m), no buffer, on the
+same bed; the <code>-tiny</code> variants have a 0.03 m footprint over a few hundred grains,
+for tests. The beds for the default parameters ship under <code>resources/beds</code>; other
+seeds, slopes or gravities settle a new bed at initialization. In every scene the lander
+frame's origin lies on its axis 10 mm above its lowest point, and the input start values
+place the lander at rest with that point 0.5 mm above the highest grain under the footprint,
+for every slope. <code>buffer.stroke</code> is how far the median of the buffer's bottom layer
+has risen towards the plate; <code>buffer.energy</code> the crush work (the face's push along
+the lander axis times the crush, as a compression test measures it); <code>soil.energy</code>
+the rest of what the engine dissipated; <code>soil.sinkage</code> the depth of the
+footprint below the undisturbed surface, less the crush.
 The <code>fidelity</code> parameter runs <code>coarse</code> (DEM) only in this version.</p>
 
 <h2>Coupling semantics</h2>
@@ -566,13 +578,13 @@ mod crosscheck {
     fn readme(model: &str, scene: &str) -> String {
         format!(
             "{model}: Touchdown {version}, FMI 2.0 co-simulation, linux64\n\n\
-             A DEM contact model of a lander footpad on lunar regolith. The master gives the\n\
+             A DEM contact model of a lunar lander (buffer or footpad) on regolith. The master gives the\n\
              lander's pose and twist each step; the FMU answers with the contact wrench (means\n\
              over the step) and energy and soil diagnostics.\n\n\
              Scene: {scene} (the start value of the `scene` parameter in this FMU's\n\
              modelDescription.xml).\n\n\
              Experiment ({model}_in.csv, {model}_ref.opt): a constant-speed descent at\n\
-             {SPEED} m/s from the start pose (footpad 0.5 mm above the bed), 0 to {STOP} s with a\n\
+             {SPEED} m/s from the start pose (lowest point 0.5 mm above the bed), 0 to {STOP} s with a\n\
              fixed communication step of {STEP} s. The two input rows are meant to be\n\
              interpolated linearly. The outputs at t are means over [t - {STEP}, t].\n\n\
              {model}_ref.csv was produced by Touchdown's packager (fmu_build) running the FMU's\n\

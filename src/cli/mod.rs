@@ -21,7 +21,7 @@ enum Command {
     /// Throughput benchmarks.
     Bench(bench::BenchArgs),
     /// Crush a honeycomb block between platens (T, L or W) and write its curve.
-    Compress(compress::CompressArgs),
+    Compress(Box<compress::CompressArgs>),
     /// Fit the honeycomb's bond strengths to measured crush stresses; write a material file.
     Calibrate(calibrate::CalibrateArgs),
     /// Angle of repose of the regolith by the lifting-cylinder test.
@@ -37,7 +37,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
-        Command::Compress(a) => compress::run(a),
+        Command::Compress(a) => compress::run(*a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Repose(a) => regolith::run_repose(a),
         Command::Penetrate(a) => regolith::run_penetrate(a),

@@ -144,7 +144,7 @@ pub fn build(
         to_engine([0.0, 0.0, plate_face - housing_h]),
     )
     .with_rotation(spec.frame_rot.inverse() * start_rot);
-    let (off, ids) = world.extend(&[hc.material.clone()], &ps, &hc.bonds, vec![housing])?;
+    let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &hc.bonds, vec![housing])?;
     let id_of = |k: usize| world.particles().id[off + k];
     let clamped = (0..nc)
         .map(|c| {

@@ -366,7 +366,7 @@ pub fn plan_lattice(spec: &HoneycombSpec) -> (Vec<Column>, Vec<Segment>) {
     };
     let die = spec.die.as_ref();
     let inside = |p: [f64; 2]| {
-        p[0].abs() <= hx + tol && p[1].abs() <= hy + tol && die.map_or(true, |d| d.contains(p))
+        p[0].abs() <= hx + tol && p[1].abs() <= hy + tol && die.is_none_or(|d| d.contains(p))
     };
     let dy = 3f64.sqrt() * s;
     let imax = (hx / (1.5 * s)).ceil() as i64 + 1;

@@ -27,9 +27,9 @@ FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "To
 SPEED = 0.4  # m/s, constant descent
 STOP = 0.03  # s: 28.75 ms of contact after touchdown at 1.25 ms
 STEPS = (1e-4, 1e-3, 1e-2)
-# Both built-in scenes: the tiny one (a few hundred grains) and the shipped default bed;
+# The tiny footpad (a few hundred grains), the shipped full bed, and the small cobweb buffer;
 # each run of the three step sizes takes a few seconds.
-SCENES = ("footpad-regolith-tiny", "footpad-regolith")
+SCENES = ("footpad-regolith-tiny", "footpad-regolith", "cobweb-lander-tiny")
 INPUTS = [
     "lander.pos.x", "lander.pos.y", "lander.pos.z",
     "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
