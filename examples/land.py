@@ -17,6 +17,11 @@ acceleration against time when matplotlib is installed, and prints a summary tab
 centre of mass is the lander frame's origin (the pad's centre); the default mass bears
 4 kPa on the pad under lunar gravity (as `touchdown land` chooses it), the inertia is a
 solid cylinder of the pad's radius and twice its radius high.
+
+As a module (examples/sweep.py imports it): `fly(slave, md, ...)` runs one landing on an
+instantiated FMU2Slave, with a horizontal velocity and an initial pitch and roll, and leaves
+the instance terminated, ready for fmi2Reset and the next landing; `land(...)` is `fly` on a
+fresh instance.
 """
 
 import argparse
@@ -35,6 +40,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 G0 = 9.80665
 BEARING_PRESSURE = 4000.0  # Pa
 PAD_RADIUS = {"footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03}
+PAD_HALF_HEIGHT = 0.01  # m, both scenes (src/scene/footpad.rs)
 INPUTS = [
     "lander.pos.x", "lander.pos.y", "lander.pos.z",
     "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
@@ -107,23 +113,61 @@ class Body:
 
 
 def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity):
+    """One landing on a fresh instance of the FMU (instantiated here, freed at the end)."""
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"land-{slope}")
+    s.instantiate()
+    try:
+        return fly(s, md, scene, slope, speed, mass, h, duration, gravity)
+    finally:
+        s.freeInstance()
+
+
+def tilt_pose(pos, rot, pitch, roll, radius):
+    """The start pose pitched (about y) and rolled (about x), in deg, and raised so the pad's
+    lowest point is no lower than the upright pad's face: the same clearance to the bed."""
+    if pitch == 0.0 and roll == 0.0:
+        return np.array(pos, float), np.array(rot, float)
+    qp = np.array([math.cos(math.radians(pitch) / 2), 0.0, math.sin(math.radians(pitch) / 2), 0.0])
+    qr = np.array([math.cos(math.radians(roll) / 2), math.sin(math.radians(roll) / 2), 0.0, 0.0])
+    q = qmul(qmul(qp, qr), np.array(rot, float))
+    q = q / np.linalg.norm(q)
+    cos_t = min(1.0, max(-1.0, qrot(q)[2, 2]))
+    sin_t = math.sqrt(max(0.0, 1.0 - cos_t * cos_t))
+    lift = PAD_HALF_HEIGHT * (cos_t - 1.0) + radius * sin_t
+    return np.array(pos, float) + np.array([0.0, 0.0, max(0.0, lift)]), q
+
+
+def tilt_deg(rot):
+    """Angle between the lander's axis (body z) and the world vertical, deg."""
+    return math.degrees(math.acos(min(1.0, max(-1.0, qrot(rot)[2, 2]))))
+
+
+def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0), pitch=0.0,
+        roll=0.0, params=None, stop_tilt_deg=None):
+    """One landing on an instantiated FMU2Slave `s` (fresh, or after fmi2Reset), which it
+    sets up, initializes and terminates. `vel_h` is the horizontal velocity (x, y) at
+    touchdown, m/s; `pitch` and `roll` the initial attitude, deg; `params` more parameters
+    by name ({"fidelity": 2, "seed": 1, "threads": 1}, Integer-valued); `stop_tilt_deg` ends
+    the landing ("tipped-over") once the lander's axis leans further than that from the
+    vertical. Returns (mass, rows, ending, wall_s)."""
     vr = {v.name: v.valueReference for v in md.modelVariables}
     start = {v.name: float(v.start) for v in md.modelVariables if v.name in INPUTS}
     radius = PAD_RADIUS[scene]
     mass = mass or BEARING_PRESSURE * math.pi * radius ** 2 / gravity
     hgt = 2 * radius
     ixx = mass * (3 * radius ** 2 + hgt ** 2) / 12
-    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"land-{slope}")
-    s.instantiate()
     s.setupExperiment(startTime=0.0)
     s.setString([vr["scene"]], [scene])
     s.setReal([vr["slope"], vr["gravity"]], [slope, gravity])
+    for name, x in (params or {}).items():
+        s.setInteger([vr[name]], [int(x)])
     s.enterInitializationMode()
     s.exitInitializationMode()
-    body = Body(mass, [ixx, ixx, 0.5 * mass * radius ** 2],
-                [start[f"lander.pos.{c}"] for c in "xyz"],
-                [start[f"lander.rot.{c}"] for c in "wxyz"], [0.0, 0.0, -speed])
+    pos, rot = tilt_pose([start[f"lander.pos.{c}"] for c in "xyz"],
+                         [start[f"lander.rot.{c}"] for c in "wxyz"], pitch, roll, radius)
+    vel = [0.0, 0.0, -speed] if tuple(vel_h) == (0.0, 0.0) else [vel_h[0], vel_h[1], -speed]
+    body = Body(mass, [ixx, ixx, 0.5 * mass * radius ** 2], pos, rot, vel)
     z0, g = body.pos[2], np.array([0.0, 0.0, -gravity])
     up = np.array([math.sin(math.radians(slope)), 0.0, math.cos(math.radians(slope))])
     in_refs = [vr[n] for n in INPUTS]
@@ -147,12 +191,14 @@ def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity):
                      o[8], o[9], o[10]])
         free = np.linalg.norm(f) <= 1e-9 * mass * G0
         touched |= not free
+        if stop_tilt_deg is not None and tilt_deg(body.rot) > stop_tilt_deg:
+            ending = "tipped-over"
+            break
         if touched and free and body.vel @ up > 0.0:
             ending = "rebound"
             break
     wall = time.perf_counter() - t0
     s.terminate()
-    s.freeInstance()
     return mass, np.array(rows), ending, wall
 
 
