@@ -5,6 +5,7 @@ mod calibrate;
 mod compress;
 mod land;
 mod regolith;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,8 @@ enum Command {
     Penetrate(regolith::PenetrateArgs),
     /// Land the lander through the FMU's code path with a 6-DOF rigid-body master.
     Land(Box<land::LandArgs>),
+    /// Landing-envelope sweep through the packed FMU on Dask (runs examples/sweep.py).
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -42,6 +45,7 @@ pub fn main() -> i32 {
         Command::Repose(a) => regolith::run_repose(a),
         Command::Penetrate(a) => regolith::run_penetrate(a),
         Command::Land(a) => land::run(*a),
+        Command::Sweep(a) => sweep::run(a),
     };
     match result {
         Ok(()) => 0,
