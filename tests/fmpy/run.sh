@@ -7,7 +7,8 @@ VENV="${TOUCHDOWN_VENV:-.venv}"
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
-"$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest scipy
+"$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest scipy \
+  "dask[distributed]" pyarrow matplotlib tqdm
 cargo run --release -p fmu_build
 # test_land.py compares the fmpy master with `touchdown land`.
 cargo build --release --bin touchdown
