@@ -499,6 +499,7 @@ def main(argv=None):
     quiet = a.quiet
 
     if a.bench:
+        load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
         serial = run_serial(cases, cfg, quiet)
         t_serial = time.perf_counter() - t0
@@ -515,13 +516,15 @@ def main(argv=None):
         res = {"cases": len(cases), "workers": a.workers, "serial_wall_s": t_serial,
                "dask_wall_s": t_dask, "cluster_start_s": t_start, "speedup": t_serial / t_dask,
                "speedup_with_start": t_serial / (t_dask + t_start), "identical_rows": same,
-               "cpus": os.cpu_count()}
+               "cpus": os.cpu_count(), "load_avg_1min": [load0, os.getloadavg()[0]]}
         if a.json:
             print(json.dumps(res))
         else:
             print(f"{len(cases)} cases on {a.scene}: serial {t_serial:.2f} s, dask ({a.workers} workers) "
                   f"{t_dask:.2f} s (+ {t_start:.2f} s to start the cluster): speedup {res['speedup']:.2f}x "
-                  f"({res['speedup_with_start']:.2f}x with the start); rows identical: {same}")
+                  f"({res['speedup_with_start']:.2f}x with the start); rows identical: {same}; "
+                  f"{os.cpu_count()} CPUs, 1-min load average {load0:.2f} before, "
+                  f"{res['load_avg_1min'][1]:.2f} after")
         return 0 if same else 1
 
     t0 = time.perf_counter()
