@@ -13,7 +13,7 @@ use crate::engine::body::Motion;
 use crate::engine::particles::{ParticleSet, FIXED};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
-use crate::scene::footpad::LanderSpec;
+use crate::scene::footpad::{LanderSpec, StrokeFrame};
 use crate::world::World;
 
 /// Most DEM sub-steps one communication step may take; a longer step is refused rather than
@@ -323,7 +323,7 @@ impl Coupling {
                 clamp = self.clamped_indices();
                 bottom = self.bottom_indices();
             }
-            if !clamp.is_empty() {
+            if let Some(buf) = &self.spec.buffer {
                 let ps = self.world.particles();
                 let mut f_sum = [0.0; 3];
                 for (n_c, &i) in clamp.iter().enumerate() {
@@ -339,10 +339,18 @@ impl Coupling {
                     }
                 }
                 add_assign(&mut clamp_impulse, scale(f_sum, dt));
-                // Crush work: the face's push along the lander's axis times the crush.
-                let axis = rotate(&rot_now(&self.world, &self.spec, &rot), [0.0, 0.0, 1.0]);
-                let stroke = self.stroke_now(&bottom, o, &axis);
-                self.books.buffer_energy += dot(f_sum, axis) * (stroke - self.books.stroke);
+                // Crush work: the push of what crushes it along the lander's axis times the
+                // crush: its glued face's, or the lander's bodies' on a specimen.
+                let lander_rot = rot_now(&self.world, &self.spec, &rot);
+                let axis = rotate(&lander_rot, [0.0, 0.0, 1.0]);
+                let push = match buf.frame {
+                    StrokeFrame::Lander => f_sum,
+                    StrokeFrame::Ground => self.spec.bodies.iter().fold([0.0; 3], |a, lb| {
+                        add(a, self.world.bodies().bodies[lb.id].force)
+                    }),
+                };
+                let stroke = self.stroke_now(&bottom, o, &lander_rot);
+                self.books.buffer_energy += dot(push, axis) * (stroke - self.books.stroke);
                 self.books.stroke = stroke;
             }
             let bodies = &self.world.bodies().bodies;
@@ -403,23 +411,32 @@ impl Coupling {
         }
     }
 
-    /// The buffer's crush, m: how far the median of its bottom layer has risen along the
-    /// lander's `axis` (engine frame) towards the origin `o`, from where it started.
-    fn stroke_now(&self, bottom: &[usize], o: V3, axis: &V3) -> f64 {
+    /// The buffer's crush, m, with the lander origin at `o` and orientation `rot` (engine
+    /// frame): under a lander, how far the median of its bottom layer has risen along the
+    /// lander's axis from where it started; a specimen on the ground, how far the lander's
+    /// face has gone below the specimen's top (its probes below the spec's surface).
+    fn stroke_now(&self, bottom: &[usize], o: V3, rot: &UnitQuaternion<f64>) -> f64 {
         let Some(buf) = &self.spec.buffer else {
             return 0.0;
         };
-        if bottom.is_empty() {
-            return 0.0;
-        }
-        let ps = self.world.particles();
-        let mut z: Vec<f64> = bottom
-            .iter()
-            .map(|&i| dot(sub(ps.pos[i], o), *axis))
-            .collect();
-        let mid = z.len() / 2;
-        let (_, m, _) = z.select_nth_unstable_by(mid, f64::total_cmp);
-        (*m - buf.bottom_z0).clamp(0.0, buf.height)
+        let moved = match buf.frame {
+            StrokeFrame::Lander => {
+                if bottom.is_empty() {
+                    return 0.0;
+                }
+                let ps = self.world.particles();
+                let axis = rotate(rot, [0.0, 0.0, 1.0]);
+                let mut z: Vec<f64> = bottom
+                    .iter()
+                    .map(|&i| dot(sub(ps.pos[i], o), axis))
+                    .collect();
+                let mid = z.len() / 2;
+                let (_, m, _) = z.select_nth_unstable_by(mid, f64::total_cmp);
+                *m - buf.bottom_z0
+            }
+            StrokeFrame::Ground => self.depth(o, rot),
+        };
+        moved.clamp(0.0, buf.height)
     }
 
     /// Depth of the deepest probe below the undisturbed surface, m (negative: above), with

@@ -194,8 +194,7 @@ pub fn pad_radius(spec: &LanderSpec) -> f64 {
 /// A quarter of a 1200 kg lander on the 0.1 m pad would bear at 15 kPa and carry 2 kJ into
 /// a bed only some eight grains deep: the pad would reach the container's floor.
 pub fn default_mass(spec: &LanderSpec, gravity: f64) -> f64 {
-    let r = pad_radius(spec);
-    DEFAULT_BEARING_PRESSURE * std::f64::consts::PI * r * r / gravity
+    DEFAULT_BEARING_PRESSURE * spec.bearing_area / gravity
 }
 
 /// Inertia of the lander, kg m2: a uniform solid cylinder of the pad's radius and of height

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use super::cobweb_lander;
 use super::footpad::{self, BedSize, FootpadParams, LanderSpec};
+use super::{cobweb_lander, hex_block};
 use crate::engine::EngineError;
 use crate::world::World;
 
@@ -17,6 +17,7 @@ pub const SCENES: &[&str] = &[
     "cobweb-lander-tiny",
     "footpad-regolith",
     "footpad-regolith-tiny",
+    "hex-block",
 ];
 
 /// What a scene is made of.
@@ -26,6 +27,8 @@ pub enum SceneKind {
     Footpad(BedSize),
     /// The cobweb-buffered lander on a settled bed.
     Cobweb(BedSize),
+    /// A honeycomb specimen on a rigid floor, the lander as its platen.
+    HexBlock,
 }
 
 /// The kind of a scene name, or an error listing the scenes.
@@ -35,6 +38,7 @@ pub fn kind(name: &str) -> Result<SceneKind, EngineError> {
         "cobweb-lander-tiny" => SceneKind::Cobweb(BedSize::Tiny),
         "footpad-regolith" => SceneKind::Footpad(BedSize::Full),
         "footpad-regolith-tiny" => SceneKind::Footpad(BedSize::Tiny),
+        "hex-block" => SceneKind::HexBlock,
         other => {
             return Err(EngineError::InvalidParameter(format!(
                 "unknown scene '{other}'; the built-in scenes are {}",
@@ -70,6 +74,7 @@ impl Default for SceneParams {
 pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineError> {
     let size = match kind(name)? {
         SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
+        SceneKind::HexBlock => return Ok(None),
     };
     Ok(Some(FootpadParams {
         seed: p.seed,
@@ -90,5 +95,6 @@ pub fn build(
     match kind(name)? {
         SceneKind::Footpad(_) => footpad::cached(&bed.expect("footpad has a bed"), beds),
         SceneKind::Cobweb(_) => cobweb_lander::build(&bed.expect("cobweb has a bed"), beds),
+        SceneKind::HexBlock => hex_block::build(p.slope_deg, p.gravity),
     }
 }

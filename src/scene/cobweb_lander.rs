@@ -33,7 +33,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::cobweb::{Die, WebDie};
 use super::core::Core;
 use super::footpad::{
-    self, BedSize, BufferSpec, Clamped, FootpadParams, LanderSpec, PAD_HALF_HEIGHT,
+    self, BedSize, BufferSpec, Clamped, FootpadParams, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT,
 };
 use super::honeycomb::{self, FoilMaterial, HoneycombSpec};
 use crate::engine::body::{Body, Shape};
@@ -144,7 +144,12 @@ pub fn build(
         to_engine([0.0, 0.0, plate_face - housing_h]),
     )
     .with_rotation(spec.frame_rot.inverse() * start_rot);
-    let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &hc.bonds, vec![housing])?;
+    let (off, ids) = world.extend(
+        std::slice::from_ref(&hc.material),
+        &ps,
+        &hc.bonds,
+        vec![housing],
+    )?;
     let id_of = |k: usize| world.particles().id[off + k];
     let clamped = (0..nc)
         .map(|c| {
@@ -181,6 +186,7 @@ pub fn build(
         clamped,
         bottom,
         bottom_z0: r + z_shift,
+        frame: StrokeFrame::Lander,
         height: info.height,
     });
     world.prime();

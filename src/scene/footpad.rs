@@ -71,6 +71,19 @@ pub struct LanderSpec {
     pub probes: Vec<V3>,
     /// The buffer, in a scene that has one.
     pub buffer: Option<BufferSpec>,
+    /// Area the lander's weight bears on, m2 (the footprint: the default mass of a landing
+    /// bears on it at a set pressure).
+    pub bearing_area: f64,
+}
+
+/// What a buffer's stroke is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StrokeFrame {
+    /// The tracked layer (the buffer's bottom) rises towards the lander: a buffer under it.
+    Lander,
+    /// A specimen on a rigid floor crushed by the lander: the stroke is the depth of the
+    /// lander's probes below the specimen's top (the spec's surface).
+    Ground,
 }
 
 /// A particle held rigidly in the lander frame (a buffer's face glued to the lander).
@@ -89,11 +102,13 @@ pub struct Clamped {
 pub struct BufferSpec {
     /// The glued face.
     pub clamped: Vec<Clamped>,
-    /// Stable ids of the particles of the buffer's lowest layer: the stroke is how far
-    /// their median has risen towards the lander, along the lander's z axis.
+    /// Stable ids of the particles of the buffer's bottom layer (`Lander`): the stroke is
+    /// how far their median has risen along the lander's z axis.
     pub bottom: Vec<u32>,
-    /// Median lander-frame z of the bottom layer when uncrushed, m.
+    /// Median lander-frame z of the bottom layer when uncrushed, m (`Lander`).
     pub bottom_z0: f64,
+    /// What the stroke is measured against.
+    pub frame: StrokeFrame,
     /// Modelled height of the buffer, m (the stroke cannot reach it).
     pub height: f64,
 }
@@ -337,12 +352,13 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
         buffer: None,
+        bearing_area: std::f64::consts::PI * pad_r * pad_r,
     };
     Ok((w, spec))
 }
 
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
-fn settle(w: &mut World, t_max: f64, v_tol: f64) {
+pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) {
     let chunk = ((0.01 / w.dt()).ceil() as u64).max(1);
     let mut t = 0.0;
     while t < t_max {
@@ -362,7 +378,7 @@ fn settle(w: &mut World, t_max: f64, v_tol: f64) {
 /// Where the engine frame goes in the world: returns `frame_pos` such that the highest point
 /// a vertically descending pad of radius `pad_r` would meet first lies at the world origin,
 /// with the pad's axis over the container's axis.
-fn place_terrain(ps: &ParticleSet, frame_rot: &UnitQuaternion<f64>, pad_r: f64) -> V3 {
+pub(crate) fn place_terrain(ps: &ParticleSet, frame_rot: &UnitQuaternion<f64>, pad_r: f64) -> V3 {
     let top_e = ps
         .pos
         .iter()

@@ -1,0 +1,153 @@
+//! The hex-block scene: a honeycomb specimen on a rigid floor, crushed by the lander body
+//! acting as a platen, so that a compression test can be run through the FMU.
+//!
+//! The specimen is the cobweb lander's core and foil ([`cobweb_lander::lander_core`],
+//! [`cobweb_lander::lander_foil`]): a 60 x 60 mm block, 30 mm tall, one particle per cell
+//! side, its bottom layer glued to the floor (held fixed), its top face free. The lander
+//! is a rigid square platen (100 x 100 x 20 mm) whose lower face is the lowest point of the
+//! lander; as in every scene the lander frame's origin lies [`PAD_HALF_HEIGHT`] above it, at
+//! the platen's centre, and the start pose [`START_POS`] leaves [`super::footpad::START_CLEARANCE`] between
+//! the platen and the block's highest particle. No regolith: a rigid ground builds no bed,
+//! and `soil.sinkage` stays 0. `buffer.stroke` is how far the platen's face has gone below
+//! the block's top; `buffer.energy` the platen's work on it. Drive the lander down at a constant speed and the wrench is the block's
+//! compression curve (stress = force / the block's whole-cell area, as `touchdown compress`
+//! reports it).
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::cobweb_lander::{lander_core, lander_foil};
+#[cfg(test)]
+use super::footpad::START_CLEARANCE;
+use super::footpad::{BufferSpec, LanderBody, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT, START_POS};
+use super::honeycomb::{self, HoneycombSpec};
+use crate::engine::body::{Body, BodySet, Shape};
+use crate::engine::material::MaterialTable;
+use crate::engine::particles::FIXED;
+use crate::engine::vec3::*;
+use crate::engine::EngineError;
+use crate::world::{World, WorldSettings};
+
+/// Footprint of the block, m.
+pub const BLOCK: f64 = 0.06;
+/// Height of the block, m.
+pub const HEIGHT: f64 = 0.03;
+/// Half extents of the platen, m.
+const PLATEN_HALF: V3 = [0.05, 0.05, PAD_HALF_HEIGHT];
+
+/// The specimen.
+pub fn block_spec() -> HoneycombSpec {
+    let mut hs = HoneycombSpec::new(lander_core(), HEIGHT, [BLOCK, BLOCK], 1);
+    hs.material = lander_foil();
+    hs.imperfection = 0.05;
+    hs
+}
+
+fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
+    (q * Vector3::from(v)).into()
+}
+
+/// Builds the scene on a floor tilted by `slope_deg` under `gravity` (m/s2, down world z).
+pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), EngineError> {
+    if !(slope_deg.is_finite() && slope_deg.abs() <= 30.0) {
+        return Err(EngineError::InvalidParameter(format!(
+            "slope must lie in [-30, 30] deg, got {slope_deg}"
+        )));
+    }
+    if !(gravity.is_finite() && (0.0..=30.0).contains(&gravity)) {
+        return Err(EngineError::InvalidParameter(format!(
+            "gravity must lie in [0, 30] m/s2, got {gravity}"
+        )));
+    }
+    let hc = honeycomb::build(&block_spec())?;
+    let info = &hc.info;
+    let nc = info.columns;
+    let frame_rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), slope_deg.to_radians());
+    let g = rotate(&frame_rot.inverse(), [0.0, 0.0, -gravity]);
+    let mut ps = hc.particles.clone();
+    for c in 0..nc {
+        ps.flags[c] |= FIXED;
+    }
+    // The highest point of the block, in the world with the engine origin at the world's:
+    // the terrain goes where that point is at z = 0 under the platen's centre.
+    let top_w = (0..ps.len())
+        .map(|k| rotate(&frame_rot, ps.pos[k])[2] + ps.radius[k])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let frame_pos = [0.0, 0.0, -top_w];
+    let to_engine = |xw: V3| rotate(&frame_rot.inverse(), sub(xw, frame_pos));
+    let mut mats = MaterialTable::new();
+    mats.add(hc.material.clone())?;
+    let mut bodies = BodySet::default();
+    bodies.add(Body::kinematic("floor", Shape::Plane, 0, [0.0; 3]))?;
+    let start_rot = UnitQuaternion::identity();
+    let platen = bodies.add(
+        Body::kinematic(
+            "platen",
+            Shape::Box { half: PLATEN_HALF },
+            0,
+            to_engine(START_POS),
+        )
+        .with_rotation(frame_rot.inverse() * start_rot),
+    )?;
+    // The platen's face: its depth below the block's top is the stroke (and, less that,
+    // the sinkage into the rigid floor: zero).
+    let [hx, hy, _] = PLATEN_HALF;
+    let probes = vec![
+        [0.0, 0.0, -PAD_HALF_HEIGHT],
+        [hx, hy, -PAD_HALF_HEIGHT],
+        [-hx, hy, -PAD_HALF_HEIGHT],
+        [hx, -hy, -PAD_HALF_HEIGHT],
+        [-hx, -hy, -PAD_HALF_HEIGHT],
+    ];
+    let settings = WorldSettings {
+        gravity: g,
+        max_impact_speed: 5.0,
+        ..Default::default()
+    };
+    let mut world = World::new(mats, ps, hc.bonds.clone(), bodies, settings)?;
+    world.prime();
+    let spec = LanderSpec {
+        bodies: vec![LanderBody {
+            id: platen,
+            offset_pos: [0.0; 3],
+            offset_rot: UnitQuaternion::identity(),
+        }],
+        start_pos: START_POS,
+        start_rot,
+        frame_rot,
+        frame_pos,
+        surface_point: [0.0; 3],
+        surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
+        probes,
+        buffer: Some(BufferSpec {
+            clamped: Vec::new(),
+            bottom: Vec::new(),
+            bottom_z0: 0.0,
+            frame: StrokeFrame::Ground,
+            height: info.height,
+        }),
+        bearing_area: info.foil_area / info.nominal_relative_density,
+    };
+    Ok((world, spec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn platen_starts_just_clear_of_the_block() {
+        for slope in [0.0, 10.0] {
+            let (w, spec) = build(slope, 1.62).unwrap();
+            let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
+            let ps = w.particles();
+            let highest = (0..ps.len())
+                .map(|i| to_world(ps.pos[i])[2] + ps.radius[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let face = START_POS[2] - PAD_HALF_HEIGHT;
+            assert!(highest.abs() < 1e-12, "{highest}");
+            assert!((face - highest - START_CLEARANCE).abs() < 1e-12);
+            assert_eq!(w.bodies().bodies[spec.bodies[0].id].force, [0.0; 3]);
+        }
+        assert!(build(40.0, 1.62).is_err());
+    }
+}
