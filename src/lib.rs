@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod coupling;
 pub mod engine;
+pub mod fidelity;
 pub mod fmi2;
 pub mod landing;
 pub mod output;
