@@ -20,10 +20,9 @@ fn main() -> Result<(), String> {
     match args.first().map(String::as_str) {
         Some("penetrate") => {
             let p = args.get(1).ok_or("penetrate: give the JSON file")?;
-            let v: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}"))?,
-            )
-            .map_err(|e| format!("{p}: {e}"))?;
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}"))?)
+                    .map_err(|e| format!("{p}: {e}"))?;
             let vec = |k: &str| -> Vec<f64> {
                 v[k].as_array()
                     .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
@@ -31,7 +30,10 @@ fn main() -> Result<(), String> {
             };
             let f = BearingLaw::fit_line(&vec("sinkage_m"), &vec("pressure_pa"))
                 .map_err(|e| e.to_string())?;
-            println!("bearing fit: p0 = {:e} Pa, k = {:e} Pa/m, rms {:.0} Pa", f.p0, f.k, f.rms);
+            println!(
+                "bearing fit: p0 = {:e} Pa, k = {:e} Pa/m, rms {:.0} Pa",
+                f.p0, f.k, f.rms
+            );
         }
         Some("compress") => {
             let d = Path::new(args.get(1).ok_or("compress: give the output folder")?);
@@ -69,7 +71,8 @@ fn main() -> Result<(), String> {
             let mut m = AnalyticModel::new(params).map_err(|e| e.to_string())?;
             let body = master::lander(mass, default_inertia(mass, r), START_POS, speed);
             let t0 = Instant::now();
-            let steps = master::land(&mut m, body, [0.0, 0.0, -g], h, 0.5).map_err(|e| e.to_string())?;
+            let steps =
+                master::land(&mut m, body, [0.0, 0.0, -g], h, 0.5).map_err(|e| e.to_string())?;
             let wall = t0.elapsed().as_secs_f64();
             let (peak, tp, sink) = master::summary(&steps);
             let sim = steps.last().map(|s| s.t).unwrap_or(0.0);
@@ -80,9 +83,18 @@ fn main() -> Result<(), String> {
                 steps.last().map(|s| s.out.residual).unwrap_or(0.0),
                 0.5 * mass * speed * speed
             );
-            println!("  wall {:.4} s for {sim:.4} s simulated: {:.4} s per simulated second", wall, wall / sim);
+            println!(
+                "  wall {:.4} s for {sim:.4} s simulated: {:.4} s per simulated second",
+                wall,
+                wall / sim
+            );
         }
-        _ => return Err("usage: analytic_fit penetrate FILE | compress DIR | land [SPEED] [SLOPE] [H]".into()),
+        _ => {
+            return Err(
+                "usage: analytic_fit penetrate FILE | compress DIR | land [SPEED] [SLOPE] [H]"
+                    .into(),
+            )
+        }
     }
     Ok(())
 }

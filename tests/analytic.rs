@@ -150,13 +150,13 @@ fn impulse_does_not_depend_on_the_communication_step() {
 /// the soil's work and friction. Rigid pad and a buffer whose peak is its plateau: the
 /// trapezoids' error only, 1e-4 of the work. A buffer with a collapse peak snaps (it
 /// softens faster than the soil unloads), and the snap's loss, which the massless
-/// interface cannot hold, shows in the residual: a few percent at most.
+/// interface cannot hold, shows in the residual: 0.4% here, 1% allowed.
 #[test]
 fn energy_books_close() {
     for (params, tol) in [
         (footpad_p0(), 1e-4),
         (buffered(1.47e6), 1e-4),
-        (buffered(2.19e6), 0.03),
+        (buffered(2.19e6), 0.01),
     ] {
         let start = add(scale(params.pad_offset, -1.0), [0.0, 0.0, -0.001]);
         let mut m = AnalyticModel::new(params).unwrap();
@@ -168,7 +168,11 @@ fn energy_books_close() {
             last.stroke, last.buffer_energy, last.soil_energy, last.residual
         );
         assert!(work > 100.0, "{work}");
-        assert!(last.residual.abs() < tol * work, "{} of {work}", last.residual);
+        assert!(
+            last.residual.abs() < tol * work,
+            "{} of {work}",
+            last.residual
+        );
         if params.buffer.is_some() {
             assert!(last.stroke > 0.01 && last.buffer_energy > 0.0);
         }
@@ -176,8 +180,8 @@ fn energy_books_close() {
 }
 
 /// On a 10 deg slope an upright pad falling straight down meets the ground with its edge:
-/// the normal force tilts the force down-slope (+x here), friction opposes the slip, a
-/// torque turns the lander; both within Coulomb's cap. Tilted to lie flat on the slope and
+/// the force has a normal part along the tilted normal and a friction part against the
+/// down-slope slip, within Coulomb's cap, and a torque turns the lander. Tilted to lie flat on the slope and
 /// moving along its normal, the force is along the normal with no friction and no torque.
 #[test]
 fn a_slope_tilts_the_force_and_gives_friction() {
@@ -191,7 +195,13 @@ fn a_slope_tilts_the_force_and_gives_friction() {
     let f_t = norm(sub(o.force, scale(n, f_n)));
     println!("force {:?}, torque {:?}", o.force, o.torque);
     assert!(f_n > 100.0);
-    assert!(o.force[0] > 0.0, "normal force leans down-slope");
+    // The normal leans down-slope (+x); the pad slips down-slope, so friction points up.
+    assert!(n[0] > 0.17);
+    let down = [slope.to_radians().cos(), 0.0, -slope.to_radians().sin()];
+    assert!(
+        dot(o.force, down) < 0.0,
+        "friction opposes the down-slope slip"
+    );
     assert!(f_t > 0.1 * f_n && f_t <= 0.44 * f_n * (1.0 + 1e-9));
     assert!(o.torque[1].abs() > 1.0, "the edge contact turns the lander");
 
@@ -276,13 +286,19 @@ fn bad_inputs_are_named_and_change_nothing() {
         pos: [0.0, f64::NAN, 0.0],
         ..ok
     };
-    let e = m.do_step(0.0, 1e-3, &nan, &tw, None).unwrap_err().to_string();
+    let e = m
+        .do_step(0.0, 1e-3, &nan, &tw, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("lander position"), "{e}");
     let skew = Pose {
         rot: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.5, 0.0, 0.0)),
         ..ok
     };
-    let e = m.do_step(0.0, 1e-3, &skew, &tw, None).unwrap_err().to_string();
+    let e = m
+        .do_step(0.0, 1e-3, &skew, &tw, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("unit quaternion"), "{e}");
     for h in [0.0, -1e-3, f64::NAN] {
         let e = m.do_step(0.0, h, &ok, &tw, None).unwrap_err().to_string();

@@ -24,7 +24,8 @@
 //!   h, trapezoid over the sub-steps). The model has no mass and no stiffness limit: the
 //!   sub-steps only resolve the path of the hysteretic states.
 //! - Energy book: the work done by the lander on the contact, integrated from its own
-//!   velocity and the wrench (power, trapezoid in time), against the buffer's crush
+//!   velocity and the wrench (power, trapezoid in time; plus the work of any jump between
+//!   where the last step left the pad and the new input pose), against the buffer's crush
 //!   energy (closed form from its state), the soil's work (trapezoid in sinkage) and the
 //!   friction's dissipation. The residual is their difference: the sub-stepping's
 //!   integration error plus what the 1D split misses when the pad turns.
@@ -88,7 +89,8 @@ impl AnalyticParams {
         if !finite(self.pad_offset) || !finite(self.surface_point) {
             return bad("pad offset and surface point must be finite".into());
         }
-        if !((norm(self.surface_normal) - 1.0).abs() < 1e-9) {
+        let unit = (norm(self.surface_normal) - 1.0).abs() < 1e-9;
+        if !unit {
             return bad(format!(
                 "surface normal must be a unit vector, got {:?}",
                 self.surface_normal
@@ -408,6 +410,12 @@ impl AnalyticModel {
         // coupling places it), so the states see any jump from where the last step left.
         let (o, rot, v, w) = at(0.0);
         let mut prev = self.eval(o, &rot, v, w);
+        {
+            // The work of that jump, as the DEM coupling books it (trapezoid over the jump).
+            let st = &mut self.state;
+            let dz = prev.z.max(0.0) - st.z.max(0.0) + (prev.s - st.s);
+            st.work_in += 0.5 * (st.f_n + prev.f_n) * dz;
+        }
         self.commit(&prev);
         self.state.power = prev.power;
         self.state.friction_power = prev.friction_power;

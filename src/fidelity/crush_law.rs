@@ -85,7 +85,10 @@ impl CrushLaw {
             ));
         }
         if !pos(self.softening) {
-            return bad(format!("softening must be positive, got {}", self.softening));
+            return bad(format!(
+                "softening must be positive, got {}",
+                self.softening
+            ));
         }
         if (self.peak - self.plateau) / self.softening >= self.modulus {
             return bad(format!(
@@ -157,7 +160,12 @@ impl CrushLaw {
         // first branch whose end has h <= 0.
         let e_mod = self.modulus;
         let branches = [
-            (0.0, self.softening, self.peak, -(self.peak - self.plateau) / self.softening),
+            (
+                0.0,
+                self.softening,
+                self.peak,
+                -(self.peak - self.plateau) / self.softening,
+            ),
             (self.softening, self.densification, self.plateau, 0.0),
             (
                 self.densification,
@@ -197,7 +205,8 @@ impl CrushLaw {
     /// - peak and plateau: [`analyse`]'s (the plateau is its mean stress between the peak
     ///   and the densification onset, the figure the calibration targets).
     /// - densification: [`analyse`]'s onset by the energy-efficiency criterion (largest
-    ///   `integral sigma de / sigma` after the peak); if not reached, the last strain.
+    ///   `integral sigma de / sigma` after the peak; if not reached, the last strain), less
+    ///   the elastic strain `plateau / E` (the law's onset is a crush).
     /// - modulus: least-squares slope (through the origin's shift: a free intercept) of the
     ///   rise between 20% and 80% of the peak, before it (the start-up wave of a DEM run
     ///   sits below 20%); the secant to the peak where fewer than 3 samples lie there.
@@ -256,7 +265,8 @@ impl CrushLaw {
             .map(|p| p.strain - s.peak_strain)
             .unwrap_or(0.0);
         let softening = (e_soft + elastic_drop).max(2.0 * elastic_drop).max(1e-6);
-        let densification = s.densification_strain.max(1.01 * softening);
+        // The onset is a total strain; the law's is a crush, less the elastic plateau/E.
+        let densification = (s.densification_strain - plateau / modulus).max(1.01 * softening);
         let tail: Vec<(f64, f64)> = pts
             .iter()
             .filter(|p| p.strain > densification)
@@ -384,7 +394,10 @@ mod tests {
         }
         let elastic = 0.5 * s1 * s1 / l.modulus;
         assert_eq!(st2.crush, st.crush, "crush must be permanent");
-        assert!((-w_out - elastic).abs() < 1e-6 * elastic, "{w_out} vs {elastic}");
+        assert!(
+            (-w_out - elastic).abs() < 1e-6 * elastic,
+            "{w_out} vs {elastic}"
+        );
         assert!(((w_in + w_out) - l.crush_work(st.crush)).abs() < 1e-6 * w_in);
         // Reload: elastic up to the plateau at e = crush + plateau / E.
         let e_re = st.crush + 0.5 * l.plateau / l.modulus;
@@ -410,10 +423,11 @@ mod tests {
 
     /// The fit of the law's own curve recovers its parameters: the modulus and the
     /// densification modulus to 1e-3 (least squares on exact lines), the peak within the
-    /// stress change of one sample (E de: the peak falls between samples), softening and
-    /// densification within 3 sample spacings (analyse smooths over 5); the plateau within
-    /// the bias of analyse's mean over the softening branch,
-    /// (peak - plateau) softening / (2 (e_D - e_peak)) (0.5% here).
+    /// stress change of one sample (E de: the peak falls between samples), densification
+    /// within 5 sample spacings (analyse smooths over 5); the plateau within the bias of
+    /// analyse's mean over the softening branch, (peak - plateau) softening / (2 (e_D -
+    /// e_peak)) (0.5% here), which also ends the softening early by bias / slope (1% of
+    /// it): softening within 2%.
     #[test]
     fn fit_recovers_the_parameters_of_a_synthetic_curve() {
         let l = law();
@@ -431,8 +445,12 @@ mod tests {
             "{}",
             f.plateau
         );
-        assert!((f.densification - l.densification).abs() < 3.0 * de);
-        assert!((f.softening - l.softening).abs() < 3.0 * de, "{}", f.softening);
+        assert!((f.densification - l.densification).abs() < 5.0 * de);
+        assert!(
+            (f.softening / l.softening - 1.0).abs() < 0.02,
+            "{}",
+            f.softening
+        );
         assert!((f.densification_modulus / l.densification_modulus - 1.0).abs() < 1e-3);
     }
 
@@ -443,6 +461,9 @@ mod tests {
         assert!(e(CrushLaw::new(1e9, 0.5e6, 1e6, 0.01, 0.5, 1e8)).contains("peak"));
         assert!(e(CrushLaw::new(1e9, 2e6, 1e6, 1e-5, 0.5, 1e8)).contains("abrupt"));
         assert!(e(CrushLaw::new(1e9, 2e6, 1e6, 0.01, 1.5, 1e8)).contains("densification"));
-        assert!(CrushLaw::fit(&[], 0.01).unwrap_err().to_string().contains("short"));
+        assert!(CrushLaw::fit(&[], 0.01)
+            .unwrap_err()
+            .to_string()
+            .contains("short"));
     }
 }

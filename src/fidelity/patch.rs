@@ -74,7 +74,13 @@ mod tests {
     #[test]
     fn segment_moments_match_a_quadrature() {
         let r = 0.1;
-        for (s, z) in [(0.2, 0.005), (0.2, 0.03), (0.05, 0.02), (0.0, 0.01), (0.5, 0.099)] {
+        for (s, z) in [
+            (0.2, 0.005),
+            (0.2, 0.03),
+            (0.05, 0.02),
+            (0.0, 0.01),
+            (0.5, 0.099),
+        ] {
             let p = Patch::new(r, s, z);
             let n = 2000;
             let h = 2.0 * r / n as f64;
