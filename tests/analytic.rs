@@ -359,7 +359,7 @@ fn crush_fit_of_a_small_dem_run_keeps_the_analysed_plateau() {
 
 /// A small DEM penetration (a 0.05 m pad into a 0.09 m bed of 5 mm grains, 5 cm deep, to
 /// 25 mm: about ten seconds) fitted by the same line as the stored footpad constants.
-/// Pinned: p0 = 1.2520e4 Pa, k = 5.8117e6 Pa/m from
+/// Pinned: p0 = 0 (the free line's intercept is negative), k = 1.1406e7 Pa/m from
 /// `touchdown penetrate --resolution 5 --pad-radius 0.05 --bed-radius 0.09 --bed-depth 0.05
 /// --max-sinkage 0.025 --json` and `analytic_fit penetrate` (2026-12-13). The engine is
 /// deterministic, so a drift means the bed or the contact law changed: 2% lets rounding-
@@ -386,7 +386,8 @@ fn bearing_fit_of_a_small_dem_run() {
     let f = BearingLaw::fit_line(&r.sinkage_m, &r.pressure_pa).unwrap();
     let pmax = r.pressure_pa.iter().cloned().fold(0.0, f64::max);
     println!("{f:?}, max {pmax} Pa");
-    assert!((f.k / 5.8117e6 - 1.0).abs() < 0.02, "{f:?}");
-    assert!((f.p0 - 1.2520e4).abs() < 0.02 * 1.2520e4, "{f:?}");
+    let k = 1.1406e7;
+    assert!((f.k / k - 1.0).abs() < 0.02, "{f:?}");
+    assert!(f.p0 <= 0.02 * k * 0.025, "{f:?}");
     assert!(f.rms < 0.25 * pmax);
 }

@@ -26,10 +26,10 @@ pub const FOOTPAD_RADIUS: f64 = 0.1;
 /// ```
 pub const FOOTPAD_BEARING: (f64, f64) = (FIT_P0, FIT_K);
 // The free line's intercept came out negative (the curve is convex: it turns up as the
-// pad nears the bed's floor), so the fit went through the origin; rms 75 kPa against
-// pressures up to 550 kPa.
+// pad nears the bed's floor), so the fit went through the origin; rms 49 kPa against
+// pressures up to 430 kPa.
 const FIT_P0: f64 = 0.0;
-const FIT_K: f64 = 1.2637624861564072e7;
+const FIT_K: f64 = 1.1034772575894915e7;
 
 /// The footpad-regolith scene's bearing law ([`FOOTPAD_BEARING`], default friction and
 /// unloading).
@@ -62,7 +62,7 @@ pub fn cobweb_crush_law() -> CrushLaw {
 ///
 /// Read with care: that DEM block shatters. Its stress rises to the 4.45 MPa peak at 0.6%
 /// strain, falls to nothing by 1.4% and stays there to 50%; analyse's efficiency criterion
-/// then puts the densification onset at 1.25% and its "plateau" (the mean between peak and
+/// then puts the densification onset at 1.25% (a crush of 1.0%) and its "plateau" (the mean between peak and
 /// onset, the calibration's 1.77 MPa against the measured 1.47) is the fall from the peak.
 /// A law of these numbers locks up after 0.6 mm of a 50 mm buffer: the DEM material, not
 /// the measured core (1.47 MPa to about 55% strain, physics.md section 1).
@@ -71,15 +71,15 @@ const COBWEB_LAW: [f64; 6] = [
     4.447748393780303e6,
     1.773193913002227e6,
     7.511220013620201e-3,
-    1.2499096605226662e-2,
+    1.00091773115473e-2,
     7.121491517831374e8,
 ];
 
-/// Outer radius of the cobweb lander's buffer (and its footplate), m: the web of
+/// Outer radius of the cobweb lander's buffer, m: the web of
 /// `scene::cobweb::WebDie::lander` at the scene's 0.1 m.
 pub const COBWEB_RADIUS: f64 = 0.1;
-/// Height of the cobweb buffer, m.
-pub const COBWEB_HEIGHT: f64 = 0.05;
+/// Height of the cobweb buffer, m: the cobweb-lander scene's.
+pub const COBWEB_HEIGHT: f64 = crate::scene::cobweb_lander::BUFFER_HEIGHT;
 
 fn normal(slope_deg: f64) -> Result<V3, EngineError> {
     if !(slope_deg.is_finite() && slope_deg.abs() <= 30.0) {
@@ -114,9 +114,9 @@ impl AnalyticParams {
 
     /// A cobweb-buffered lander on the same regolith: a buffer of `radius` and `height`
     /// (m) whose web covers `area_fraction` of its disk (the stamped strands carry the crush
-    /// stress), crushing by [`cobweb_crush_law`], on a rigid footplate of the same radius;
-    /// the lander frame's origin at the buffer's top centre, so the footplate's face is
-    /// `height` below it.
+    /// stress), crushing by [`cobweb_crush_law`], its bottom face meeting the ground; as
+    /// in the cobweb-lander scene (and every built-in scene) the lander frame's origin lies
+    /// on the axis [`PAD_HALF_HEIGHT`] above that face.
     pub fn cobweb(
         slope_deg: f64,
         radius: f64,
@@ -130,7 +130,7 @@ impl AnalyticParams {
         }
         let p = Self {
             pad_radius: radius,
-            pad_offset: [0.0, 0.0, -height],
+            pad_offset: [0.0, 0.0, -PAD_HALF_HEIGHT],
             buffer: Some(Buffer {
                 height,
                 area: area_fraction * std::f64::consts::PI * radius * radius,
