@@ -40,9 +40,16 @@ from fmpy.fmi2 import FMU2Slave
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 G0 = 9.80665
 BEARING_PRESSURE = 4000.0  # Pa
-# Footprint radius of each scene, m (the cobweb's outer radius, the footpad's radius).
+# Footprint radius of each scene, m (the cobweb's outer radius, the footpad's radius; the
+# four-leg lander: the farthest rim of its feet), as `touchdown land` reads it from the
+# scene's probes: the inertia's radius and the tilt's lever.
 PAD_RADIUS = {"cobweb-lander": 0.1, "cobweb-lander-tiny": 0.03,
-              "footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03}
+              "footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03,
+              "four-leg-lander": 0.12 * math.sqrt(2) + 0.03, "hex-block": 0.05 * math.sqrt(2)}
+# Area the default mass bears on at BEARING_PRESSURE, m2 (the scene's bearing_area).
+BEARING_AREA = {s: math.pi * r ** 2 for s, r in PAD_RADIUS.items()}
+BEARING_AREA["four-leg-lander"] = 4 * math.pi * 0.03 ** 2
+BEARING_AREA["hex-block"] = 0.06 ** 2
 # Height of the lander frame's origin above its lowest point, m, in every scene
 # (src/scene/footpad.rs, src/scene/cobweb_lander.rs).
 PAD_HALF_HEIGHT = 0.01
@@ -159,7 +166,7 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     start = {v.name: float(v.start) for v in md.modelVariables if v.name in INPUTS}
     radius = PAD_RADIUS[scene]
-    mass = mass or BEARING_PRESSURE * math.pi * radius ** 2 / gravity
+    mass = mass or BEARING_PRESSURE * BEARING_AREA[scene] / gravity
     hgt = 2 * radius
     ixx = mass * (3 * radius ** 2 + hgt ** 2) / 12
     s.setupExperiment(startTime=0.0)

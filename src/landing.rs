@@ -189,8 +189,9 @@ pub fn pad_radius(spec: &LanderSpec) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The default mass for a scene, kg: the mass whose lunar weight bears on the pad at
-/// [`DEFAULT_BEARING_PRESSURE`] (about 78 kg on the 0.1 m pad, 7 kg on the tiny 0.03 m one).
+/// The default mass for a scene, kg: the mass whose lunar weight bears on the scene's
+/// footprint ([`LanderSpec::bearing_area`]) at [`DEFAULT_BEARING_PRESSURE`] (about 78 kg on
+/// the 0.1 m pad or cobweb, 7 kg on the tiny 0.03 m ones, 28 kg on the four feet).
 /// A quarter of a 1200 kg lander on the 0.1 m pad would bear at 15 kPa and carry 2 kJ into
 /// a bed only some eight grains deep: the pad would reach the container's floor.
 pub fn default_mass(spec: &LanderSpec, gravity: f64) -> f64 {

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::footpad::{self, BedSize, FootpadParams, LanderSpec};
-use super::{cobweb_lander, hex_block};
+use super::{cobweb_lander, four_leg, hex_block};
 use crate::engine::EngineError;
 use crate::world::World;
 
@@ -18,6 +18,7 @@ pub const SCENES: &[&str] = &[
     "footpad-regolith",
     "footpad-regolith-tiny",
     "hex-block",
+    "four-leg-lander",
 ];
 
 /// What a scene is made of.
@@ -29,6 +30,8 @@ pub enum SceneKind {
     Cobweb(BedSize),
     /// A honeycomb specimen on a rigid floor, the lander as its platen.
     HexBlock,
+    /// Four rigid footpads, each on its own patch of settled bed.
+    FourLeg,
 }
 
 /// The kind of a scene name, or an error listing the scenes.
@@ -39,6 +42,7 @@ pub fn kind(name: &str) -> Result<SceneKind, EngineError> {
         "footpad-regolith" => SceneKind::Footpad(BedSize::Full),
         "footpad-regolith-tiny" => SceneKind::Footpad(BedSize::Tiny),
         "hex-block" => SceneKind::HexBlock,
+        "four-leg-lander" => SceneKind::FourLeg,
         other => {
             return Err(EngineError::InvalidParameter(format!(
                 "unknown scene '{other}'; the built-in scenes are {}",
@@ -75,6 +79,7 @@ pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineE
     let size = match kind(name)? {
         SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
         SceneKind::HexBlock => return Ok(None),
+        SceneKind::FourLeg => BedSize::Tiny,
     };
     Ok(Some(FootpadParams {
         seed: p.seed,
@@ -96,5 +101,6 @@ pub fn build(
         SceneKind::Footpad(_) => footpad::cached(&bed.expect("footpad has a bed"), beds),
         SceneKind::Cobweb(_) => cobweb_lander::build(&bed.expect("cobweb has a bed"), beds),
         SceneKind::HexBlock => hex_block::build(p.slope_deg, p.gravity),
+        SceneKind::FourLeg => four_leg::build(&bed.expect("four-leg has beds"), beds),
     }
 }

@@ -125,7 +125,7 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
             frame: StrokeFrame::Ground,
             height: info.height,
         }),
-        bearing_area: info.foil_area / info.nominal_relative_density,
+        bearing_area: BLOCK * BLOCK,
     };
     Ok((world, spec))
 }

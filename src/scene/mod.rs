@@ -8,6 +8,7 @@ pub mod cobweb_lander;
 pub mod compress;
 pub mod core;
 pub mod footpad;
+pub mod four_leg;
 pub mod hex_block;
 pub mod honeycomb;
 pub mod pack;

@@ -1,0 +1,212 @@
+//! The four-leg-lander scene: a lander on four rigid footpads, each over its own patch of
+//! settled regolith.
+//!
+//! The feet sit at the corners of a square, [`HALF_SPAN`] from the axis along x and y in
+//! the lander frame, each a pad of the tiny footpad scene's size (0.03 m radius) over a copy
+//! of that scene's settled bed (a few hundred grains in a 0.045 m container): a rigid
+//! ground between the feet would only cost grains that nothing touches. The beds lie on the
+//! one tilted terrain plane, each under its foot when the lander stands level over the
+//! origin, so on a slope the downhill feet reach the ground later than the uphill ones.
+//! The copies are let settle together for a moment (their contact histories start afresh).
+//!
+//! As in every scene the lander frame's origin lies [`PAD_HALF_HEIGHT`] above the lowest
+//! point (the pads' faces), on the axis, and [`START_POS`] leaves
+//! [`super::footpad::START_CLEARANCE`] between the first foot to land and the highest grain
+//! under it.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::footpad::{
+    self, BedSize, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
+};
+use crate::engine::body::{Body, BodySet, Shape};
+use crate::engine::bond::BondSet;
+use crate::engine::particles::ParticleSet;
+use crate::engine::vec3::*;
+use crate::engine::EngineError;
+use crate::world::{World, WorldSettings};
+
+/// Distance of each foot's axis from the lander's along x and along y, m.
+pub const HALF_SPAN: f64 = 0.12;
+/// Footpad radius, m (the tiny bed's pad).
+pub const PAD_RADIUS: f64 = 0.03;
+
+fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
+    (q * Vector3::from(v)).into()
+}
+
+/// The feet's axes in the lander frame (x, y).
+pub fn feet() -> [[f64; 2]; 4] {
+    let a = HALF_SPAN;
+    [[a, a], [-a, a], [-a, -a], [a, -a]]
+}
+
+/// Builds the scene for `p` (its size is ignored: every foot stands on a tiny bed).
+pub fn build(
+    p: &FootpadParams,
+    beds: Option<&std::path::Path>,
+) -> Result<(World, LanderSpec), EngineError> {
+    let bed = FootpadParams {
+        size: BedSize::Tiny,
+        ..*p
+    };
+    let (w0, spec0) = footpad::cached(&bed, beds)?;
+    let frame_rot = spec0.frame_rot;
+    let cos = p.slope_deg.to_radians().cos();
+    // Where each bed's axis goes in the engine (terrain) frame: the point of the terrain
+    // plane under its foot when the lander stands level over the origin.
+    let centres: Vec<V3> = feet().iter().map(|f| [f[0] / cos, f[1], 0.0]).collect();
+    let src = w0.particles();
+    let mut ps = ParticleSet::new();
+    for c in &centres {
+        for i in 0..src.len() {
+            let k = ps.add(
+                add(src.pos[i], *c),
+                [0.0; 3],
+                src.radius[i],
+                1.0,
+                src.material[i],
+            )?;
+            ps.mass[k] = src.mass[i];
+            ps.inertia[k] = src.inertia[i];
+        }
+    }
+    let b0 = &w0.bodies().bodies;
+    let container = b0
+        .iter()
+        .find(|b| b.name == "container")
+        .ok_or_else(|| EngineError::InvalidParameter("the bed has no container".into()))?;
+    let pad0 = &b0[spec0.bodies[0].id];
+    let mut bodies = BodySet::default();
+    bodies.add(Body::kinematic(
+        "floor",
+        Shape::Plane,
+        container.material,
+        [0.0; 3],
+    ))?;
+    for (k, c) in centres.iter().enumerate() {
+        let mut b = container.clone();
+        b.name = format!("container-{k}");
+        b.pos = add(container.pos, *c);
+        bodies.add(b)?;
+    }
+    // Feet parked out of reach while the copies settle.
+    let mut pads = Vec::new();
+    for k in 0..4 {
+        let mut b = pad0.clone();
+        b.name = format!("footpad-{k}");
+        b.pos = add(centres[k], [0.0, 0.0, 1.0]);
+        pads.push(bodies.add(b)?);
+    }
+    let settings = WorldSettings {
+        gravity: w0.world_settings().gravity,
+        max_impact_speed: footpad::IMPACT_SPEED,
+        ledger: true,
+        ..Default::default()
+    };
+    let mut w = World::new(w0.materials().clone(), ps, BondSet::new(), bodies, settings)?;
+    footpad::settle(&mut w, 0.2, 2e-3);
+
+    // The terrain goes where the highest grain under any foot is at z = 0 (world).
+    let mut h = f64::NEG_INFINITY;
+    let ps = w.particles();
+    for f in feet() {
+        for (x, &r) in ps.pos.iter().zip(&ps.radius) {
+            let xw = rotate(&frame_rot, *x);
+            let rho = (xw[0] - f[0]).hypot(xw[1] - f[1]);
+            let z = if rho <= PAD_RADIUS {
+                xw[2] + r
+            } else if rho < PAD_RADIUS + r {
+                xw[2] + (r * r - (rho - PAD_RADIUS).powi(2)).sqrt()
+            } else {
+                continue;
+            };
+            h = h.max(z);
+        }
+    }
+    let frame_pos = [0.0, 0.0, -h];
+    let start_rot = UnitQuaternion::identity();
+    let to_engine = |xw: V3| rotate(&frame_rot.inverse(), sub(xw, frame_pos));
+    let mut lander = Vec::new();
+    let mut probes = Vec::new();
+    for (k, f) in feet().iter().enumerate() {
+        let offset = [f[0], f[1], 0.0];
+        w.bodies_mut().bodies[pads[k]].set_pose(
+            to_engine(add(START_POS, offset)),
+            frame_rot.inverse() * start_rot,
+        );
+        lander.push(LanderBody {
+            id: pads[k],
+            offset_pos: offset,
+            offset_rot: UnitQuaternion::identity(),
+        });
+        probes.push([f[0], f[1], -PAD_HALF_HEIGHT]);
+        for j in 0..16 {
+            let phi = j as f64 * std::f64::consts::TAU / 16.0;
+            probes.push([
+                f[0] + PAD_RADIUS * phi.cos(),
+                f[1] + PAD_RADIUS * phi.sin(),
+                -PAD_HALF_HEIGHT,
+            ]);
+        }
+    }
+    w.prime();
+    let spec = LanderSpec {
+        bodies: lander,
+        start_pos: START_POS,
+        start_rot,
+        frame_rot,
+        frame_pos,
+        surface_point: [0.0; 3],
+        surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
+        probes,
+        buffer: None,
+        bearing_area: 4.0 * std::f64::consts::PI * PAD_RADIUS * PAD_RADIUS,
+    };
+    Ok((w, spec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn four_feet_start_clear_and_the_first_one_just_so() {
+        for slope in [0.0, 10.0] {
+            let p = FootpadParams {
+                slope_deg: slope,
+                ..FootpadParams::tiny(1)
+            };
+            let (w, spec) = build(&p, None).unwrap();
+            assert_eq!(spec.bodies.len(), 4);
+            let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
+            let ps = w.particles();
+            // The highest grain under each foot, world frame; the highest of them is at 0.
+            let mut tops = Vec::new();
+            for f in feet() {
+                let top = (0..ps.len())
+                    .map(|i| (to_world(ps.pos[i]), ps.radius[i]))
+                    .filter(|(x, _)| (x[0] - f[0]).hypot(x[1] - f[1]) < PAD_RADIUS)
+                    .map(|(x, r)| x[2] + r)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert!(top.is_finite(), "no bed under the foot at {f:?}");
+                tops.push(top);
+            }
+            let highest = tops.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            assert!(highest <= 1e-9 && highest > -2e-3, "{tops:?}");
+            if slope > 0.0 {
+                // Uphill (+x for a terrain tilted about y? whichever) feet stand higher.
+                let dx = (tops[0] - tops[1]).abs();
+                let expect = 2.0 * HALF_SPAN * slope.to_radians().tan();
+                assert!((dx - expect).abs() < 0.01, "{tops:?} vs {expect}");
+            }
+            for b in &spec.bodies {
+                assert_eq!(
+                    w.bodies().bodies[b.id].force,
+                    [0.0; 3],
+                    "starts out of contact"
+                );
+            }
+        }
+    }
+}
