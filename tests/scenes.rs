@@ -106,7 +106,7 @@ fn scenes_hold_only_what_they_need() {
         let has_grains = w.materials().id("regolith").is_some();
         let has_foil = w.materials().id("al5052-lander").is_some();
         match *name {
-            "hex-block" => assert!(!has_grains && has_foil && w.bonds().len() > 0),
+            "hex-block" => assert!(!has_grains && has_foil && !w.bonds().is_empty()),
             n if n.starts_with("footpad") || n.starts_with("four-leg") => {
                 assert!(has_grains && !has_foil && w.bonds().is_empty() && spec.buffer.is_none())
             }
