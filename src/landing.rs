@@ -259,7 +259,7 @@ pub struct Landing {
 }
 
 /// Summary figures of a landing.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
     /// Peak overload, g, and its time, s.
     pub peak_overload_g: f64,
@@ -285,6 +285,37 @@ pub struct Summary {
     pub impact_energy_j: f64,
     /// Simulated time, s.
     pub time_s: f64,
+    /// The distinct overload peaks in time order, [time s, overload g] (see
+    /// [`overload_peaks`]): one on flat ground, two on a slope in the study.
+    pub overload_peaks: Vec<[f64; 2]>,
+}
+
+/// The distinct peaks of a signal `g(t)`, in time order: local maxima above 30% of its
+/// largest value, each separated from the previous peak by a dip below 70% of the smaller
+/// of the two (a smaller bump on a shoulder is not a peak; a higher one replaces it).
+pub fn overload_peaks(t: &[f64], g: &[f64]) -> Vec<[f64; 2]> {
+    let top = g.iter().cloned().fold(0.0, f64::max);
+    let mut peaks: Vec<[f64; 2]> = Vec::new();
+    let mut dip = f64::INFINITY;
+    for k in 1..g.len().saturating_sub(1) {
+        dip = dip.min(g[k]);
+        if !(g[k] >= g[k - 1] && g[k] > g[k + 1] && g[k] >= 0.3 * top && top > 0.0) {
+            continue;
+        }
+        match peaks.last_mut() {
+            Some(last) if dip >= 0.7 * last[1].min(g[k]) => {
+                if g[k] > last[1] {
+                    *last = [t[k], g[k]];
+                    dip = f64::INFINITY;
+                }
+            }
+            _ => {
+                peaks.push([t[k], g[k]]);
+                dip = f64::INFINITY;
+            }
+        }
+    }
+    peaks
 }
 
 /// Builds the coupling of a configuration: the scene from the bed folder when it holds it,
@@ -419,7 +450,11 @@ impl Landing {
             energy_residual_j: 0.0,
             impact_energy_j: 0.5 * self.mass * self.config.speed * self.config.speed,
             time_s: 0.0,
+            overload_peaks: Vec::new(),
         };
+        let ts: Vec<f64> = self.samples.iter().map(|x| x.t).collect();
+        let gs: Vec<f64> = self.samples.iter().map(|x| x.overload_g).collect();
+        s.overload_peaks = overload_peaks(&ts, &gs);
         let mut touched = false;
         for x in &self.samples {
             if x.overload_g > s.peak_overload_g {
@@ -552,5 +587,34 @@ impl Landing {
             &a,
             "angular acceleration (rad/s2)",
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overload_peaks_reads_one_or_two() {
+        let t: Vec<f64> = (0..200).map(|k| k as f64 * 1e-3).collect();
+        let bump = |t: f64, c: f64, w: f64| (-((t - c) / w).powi(2)).exp();
+        let one: Vec<f64> = t.iter().map(|&x| 50.0 * bump(x, 0.05, 0.01)).collect();
+        let p = overload_peaks(&t, &one);
+        assert_eq!(p.len(), 1);
+        assert!((p[0][0] - 0.05).abs() < 1e-9 && (p[0][1] - 50.0).abs() < 1e-9);
+        // Two peaks, the second larger, a deep dip between, ripple on the first.
+        let two: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                20.0 * bump(x, 0.04, 0.01)
+                    + 30.0 * bump(x, 0.12, 0.01)
+                    + 0.5 * (x * 2000.0).sin().max(0.0) * bump(x, 0.04, 0.01)
+            })
+            .collect();
+        let p = overload_peaks(&t, &two);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert!(p[0][0] < p[1][0] && p[1][1] > p[0][1]);
+        assert!((p[1][0] - 0.12).abs() < 2e-3);
+        assert!(overload_peaks(&t, &vec![0.0; t.len()]).is_empty());
     }
 }

@@ -79,7 +79,8 @@ pub struct CompressArgs {
     /// Single-thickness ribbon walls (a non-expanded core).
     #[arg(long)]
     single_walls: bool,
-    /// Foil material file (TOML, as `touchdown calibrate` writes); default 5052-H39.
+    /// Foil material file (TOML, as `touchdown calibrate` writes), or a built-in one:
+    /// `al5052` (5052-H39, the default) or `al5052-lander` (the cobweb lander's time-scaled foil).
     #[arg(long)]
     material: Option<PathBuf>,
     /// Bond tensile strength as a foil stress, MPa (overrides the material).
@@ -179,6 +180,11 @@ pub(crate) fn material_of(
     shear_mpa: Option<f64>,
 ) -> Result<FoilMaterial, String> {
     let mut m = match file {
+        // The built-in materials by name, unless a file of that name is there.
+        Some(p) if !p.exists() && p.as_os_str() == "al5052" => FoilMaterial::al5052(),
+        Some(p) if !p.exists() && p.as_os_str() == "al5052-lander" => {
+            crate::scene::cobweb_lander::lander_foil()
+        }
         Some(p) => FoilMaterial::from_toml(
             &std::fs::read_to_string(p).map_err(|e| format!("material {}: {e}", p.display()))?,
         )?,

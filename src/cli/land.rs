@@ -132,6 +132,16 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
             "  peak overload       {:.3} g at t = {:.4} s",
             s.peak_overload_g, s.peak_overload_t
         );
+        let peaks: Vec<String> = s
+            .overload_peaks
+            .iter()
+            .map(|p| format!("{:.1} g at {:.4} s", p[1], p[0]))
+            .collect();
+        println!(
+            "  overload peaks      {}: {}",
+            peaks.len(),
+            peaks.join(", ")
+        );
         println!(
             "  peak angular acc.   {:.3} rad/s2 at t = {:.4} s",
             s.peak_angular_acc_radps2, s.peak_angular_acc_t
