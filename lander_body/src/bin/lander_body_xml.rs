@@ -1,0 +1,9 @@
+//! Prints LanderBody's modelDescription.xml; the packager runs it, since linking this crate
+//! into fmu_build beside touchdown would put two sets of fmi2* symbols in one binary.
+
+fn main() {
+    print!(
+        "{}",
+        lander_body::variables::model_description_xml(lander_body::variables::guid())
+    );
+}
