@@ -16,6 +16,8 @@ use touchdown::scene::footpad::{self, BedSize, FootpadParams};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
+mod lander_body;
+
 type Res<T = ()> = Result<T, String>;
 
 fn main() -> ExitCode {
@@ -71,6 +73,7 @@ fn run(update_xml: bool) -> Res<PathBuf> {
     let fmu = out_dir.join("Touchdown.fmu");
     pack(&fmu, &xml, &so_bytes, &beds, None)?;
     crosscheck::write(&out_dir, &fmu, &xml, &so_bytes, &beds)?;
+    lander_body::write(&root, &target, &fmu, update_xml)?;
     Ok(fmu)
 }
 
@@ -288,7 +291,10 @@ start footprint); <code>soil.energy</code> is the energy dissipated in the bed s
 initialization; <code>buffer.*</code> are 0 in scenes without a buffer.</li>
 <li>Communication points are checked against the end of the last step with a tolerance
 of 1e-9 s (1e-9 relative beyond 1 s); a step past the stop time, h &le; 0, non-finite inputs or a quaternion
-whose length differs from 1 by more than 1e-3 are refused with fmi2Error and a log line.</li>
+whose length differs from 1 by more than 1e-3 are refused with fmi2Error and a log line;
+except that all thirteen inputs exactly 0 at the first communication point (what an SSP master
+sends before its first exchange) hold the lander at rest at its start pose for that step,
+answered with fmi2Warning.</li>
 <li>The FMU supports variable communication steps, FMU state get/set and serialization
 (with a version and a CRC-32: a damaged state is refused), many instances per process
 (each with its own worker pool, the <code>threads</code> parameter; results do not depend

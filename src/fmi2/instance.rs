@@ -873,21 +873,41 @@ impl Instance {
             }
         }
         let x = &self.inputs;
+        // An SSP master (fmpy 0.3.32's) sets every input from its connector, all 0.0, before
+        // the first step and exchanges values only after it: thirteen exact zeros at the
+        // first communication point are no pose but "nothing arrived yet". That step holds
+        // the lander at rest at its start pose and answers fmi2Warning; any other
+        // non-unit quaternion stays an error.
+        let unset = x.iter().all(|&v| v == 0.0) && (t - self.start_time).abs() <= tol;
         let q = Quaternion::new(x[3], x[4], x[5], x[6]);
         let len = q.norm();
-        if len.is_nan() || (len - 1.0).abs() > 1e-3 {
+        if !unset && (len.is_nan() || (len - 1.0).abs() > 1e-3) {
             return Err(Fail::error(format!(
                 "lander.rot = ({}, {}, {}, {}) has length {len}, not 1: the orientation must be a unit quaternion (w = 1 for none)",
                 x[3], x[4], x[5], x[6]
             )));
         }
-        let pose = Pose {
-            pos: [x[0], x[1], x[2]],
-            rot: UnitQuaternion::from_quaternion(q),
-        };
-        let twist = Twist {
-            vel: [x[7], x[8], x[9]],
-            omega: [x[10], x[11], x[12]],
+        let (pose, twist) = match (&self.coupling, unset) {
+            (Some(c), true) => (
+                Pose {
+                    pos: c.spec().start_pos,
+                    rot: c.spec().start_rot,
+                },
+                Twist {
+                    vel: [0.0; 3],
+                    omega: [0.0; 3],
+                },
+            ),
+            _ => (
+                Pose {
+                    pos: [x[0], x[1], x[2]],
+                    rot: UnitQuaternion::from_quaternion(q),
+                },
+                Twist {
+                    vel: [x[7], x[8], x[9]],
+                    omega: [x[10], x[11], x[12]],
+                },
+            ),
         };
         let r = &self.rates;
         let rate = TwistRate {
@@ -922,6 +942,13 @@ impl Instance {
                     o.residual
                 ),
             );
+        }
+        if unset {
+            return Err(Fail {
+                status: fmi2Status::fmi2Warning,
+                msg: format!("all inputs are 0 at the first communication point t = {t} s (lander.rot = 0 is no orientation: inputs not exchanged yet?); the lander was held at rest at its start pose for this step"),
+                harmless: true,
+            });
         }
         Ok(())
     }

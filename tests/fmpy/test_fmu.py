@@ -71,6 +71,29 @@ def test_exports_exactly_the_fmi_functions(tmp_path):
     assert names == EXPORTS
 
 
+LANDER_BODY = FMU.parent / "LanderBody.fmu"
+
+
+def test_lander_body_validates_and_exports_exactly_the_fmi_functions(tmp_path):
+    assert LANDER_BODY.exists(), f"{LANDER_BODY} missing: run `cargo run --release -p fmu_build`"
+    r = run(BIN / "fmpy", "validate", LANDER_BODY)
+    assert r.returncode == 0 and "No problems found" in r.stdout, r.stdout + r.stderr
+    r = run(BIN / "fmutool", "-input", LANDER_BODY, "-check")
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert "compliant with FMI-2.0" in out and "No semantic error" in out, out
+    assert "ERROR" not in out, out
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm (binutils) not installed")
+    with zipfile.ZipFile(LANDER_BODY) as z:
+        so = tmp_path / "lander_body.so"
+        so.write_bytes(z.read("binaries/linux64/lander_body.so"))
+    r = run(nm, "-D", "--defined-only", so)
+    names = sorted(line.split()[-1] for line in r.stdout.splitlines() if line.strip())
+    assert names == EXPORTS, "no touchdown symbols, nothing but FMI 2.0"
+
+
 INPUTS = [
     "lander.pos.x", "lander.pos.y", "lander.pos.z",
     "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
