@@ -72,7 +72,11 @@ pub fn write(root: &Path, target: &Path, touchdown: &Path, update_xml: bool) -> 
     let lander = read(&fmu)?;
     for (name, td, ssv) in [
         ("landing.ssp", touchdown.to_path_buf(), "landing.ssv"),
-        ("landing-tiny.ssp", tiny_touchdown(&out_dir), "landing-tiny.ssv"),
+        (
+            "landing-tiny.ssp",
+            tiny_touchdown(&out_dir),
+            "landing-tiny.ssv",
+        ),
     ] {
         let ssp = out_dir.join(name);
         // The FMUs are zips already: stored, not compressed again. Every SSP names its
