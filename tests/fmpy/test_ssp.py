@@ -15,6 +15,7 @@ and for the discrepancy to shrink when h halves, which it does only if the delay
 """
 
 import argparse
+import ctypes
 import importlib.util
 import os
 import pathlib
@@ -24,7 +25,8 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
@@ -34,6 +36,15 @@ G0 = 9.80665
 SSPS = {"footpad-regolith": "landing.ssp", "footpad-regolith-tiny": "landing-tiny.ssp"}
 SCENE = "footpad-regolith-tiny"
 DURATION = 0.03  # s: the tiny lander has rebounded by then (land.py stops there)
+
+
+# fmpy's native logger proxy (logging.so) forwards every FMU's log to the one Python callback
+# registered last, which for the default callbacks may be a logger of an earlier
+# simulate_fmu(logger=...) call that no longer exists (test_fmu.py's): logging through it
+# crashes. Our own callbacks, registered just before use and alive for the session, avoid that.
+LOGS = []
+CALLBACKS = fmi2CallbackFunctions()
+CALLBACKS.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: LOGS.append((status, msg.decode())))
 
 
 def load_land():
@@ -138,7 +149,8 @@ def test_touchdown_holds_still_on_zero_inputs_only_at_the_start():
     def fresh(name):
         s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName=name)
-        s.instantiate()
+        addLoggerProxy(ctypes.byref(CALLBACKS))
+        s.instantiate(callbacks=CALLBACKS, loggingOn=True)
         s.setupExperiment(startTime=0.0)
         s.setString([vr["scene"]], [SCENE])
         s.enterInitializationMode()
@@ -148,10 +160,12 @@ def test_touchdown_holds_still_on_zero_inputs_only_at_the_start():
     s = fresh("zeros")
     s.setReal(ins, [0.0] * 13)
     assert s.fmi2DoStep(s.component, 0.0, 1e-4, 1) == 1, "fmi2Warning"
+    assert LOGS[-1][0] == 1 and "held at rest at its start pose" in LOGS[-1][1], LOGS[-3:]
     assert s.getReal([vr["contact.force.z"], vr["soil.sinkage"]]) == [0.0, 0.0]
     # Later, a zero quaternion is a broken connection: an error.
     with pytest.raises(FMICallException, match="status 3"):
         s.doStep(1e-4, 1e-4)
+    assert LOGS[-1][0] == 3 and "has length 0, not 1" in LOGS[-1][1], LOGS[-3:]
     s.freeInstance()
     # At the start too, unless every input is zero: a pose with no orientation is an error.
     s = fresh("half")
