@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="LanderBody" guid="{a7fcecd8-dbde-062d-bb2f-5a323c4bbc38}" description="The lander as a 6-DOF rigid body: give it the contact wrench, it gives back its pose and twist (Touchdown.fmu's inputs, by name)" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="LanderBody" guid="{63ccf8ef-cbe9-7a23-d3f4-78bc0ea68596}" description="The lander as a 6-DOF rigid body: give it the contact wrench, it gives back its pose and twist (Touchdown.fmu's inputs, by name)" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="lander_body" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg">
@@ -135,7 +135,7 @@
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="start.pos.z" valueReference="307" description="Initial position of the centre of mass, world frame (Touchdown's start: footpad 0.5 mm above the bed)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="start.pos.z" valueReference="307" description="Initial position of the centre of mass, world frame (Touchdown's start: the lander's lowest point 0.5 mm above the bed)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0105"/>
     </ScalarVariable>
     <!-- index 27 -->

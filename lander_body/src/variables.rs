@@ -161,9 +161,10 @@ const fn par(
     }
 }
 
-// The start values are the study's footpad lander, as examples/land.py chooses it on the
-// footpad-regolith scene: 4 kPa on the 0.1 m pad under lunar gravity, a solid cylinder of
-// the pad's radius and twice its height, at Touchdown's start pose, 3.6 m/s down. They
+// The start values are the study's lander as examples/land.py chooses it by default (the
+// cobweb-lander scene, as footpad-regolith, has a 0.1 m footprint): 4 kPa on the footprint
+// under lunar gravity, a solid cylinder of its radius and twice its height, at Touchdown's
+// start pose, 3.6 m/s down. They
 // make the SSP system land even where a master applies no parameter set.
 const MASS: f64 = 77.57018897752576;
 const IXX: f64 = 0.45249276903556696;
@@ -200,7 +201,7 @@ pub const VARIABLES: &[Variable] = &[
     par("inertia.zz", 304, Some("kg.m2"), IZZ, Some(0.0), "Principal moment of inertia about the body z axis", P_INERTIA + 2),
     par("start.pos.x", 305, Some("m"), 0.0, None, "Initial position of the centre of mass, world frame", P_POS),
     par("start.pos.y", 306, Some("m"), 0.0, None, "Initial position of the centre of mass, world frame", P_POS + 1),
-    par("start.pos.z", 307, Some("m"), START_Z, None, "Initial position of the centre of mass, world frame (Touchdown's start: footpad 0.5 mm above the bed)", P_POS + 2),
+    par("start.pos.z", 307, Some("m"), START_Z, None, "Initial position of the centre of mass, world frame (Touchdown's start: the lander's lowest point 0.5 mm above the bed)", P_POS + 2),
     par("start.rot.w", 308, None, 1.0, None, "Initial orientation, lander to world: quaternion (normalized at initialization; its length must be 1 within 1e-3)", P_ROT),
     par("start.rot.x", 309, None, 0.0, None, "Initial orientation, vector part", P_ROT + 1),
     par("start.rot.y", 310, None, 0.0, None, "Initial orientation, vector part", P_ROT + 2),

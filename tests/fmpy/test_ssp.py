@@ -11,7 +11,7 @@ its sinkage +1.2% / +0.57% / +0.27% off land.py's at h = 1e-4 / 5e-5 / 2.5e-5 s 
 footpad-regolith scene at 1e-4: +2.4% and +1.4%). The test asks for the issue's 2% at h = 5e-5
 and for the discrepancy to shrink when h halves, which it does only if the delay is all there is.
 
-    python tests/fmpy/test_ssp.py --scene footpad-regolith --h 1e-4 5e-5   # the figures, full scene
+    python tests/fmpy/test_ssp.py --scene cobweb-lander --duration 0.04 --h 1e-4 5e-5   # the study's
 """
 
 import argparse
@@ -33,7 +33,8 @@ from fmpy.ssp.ssd import read_ssd, read_ssv
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU_DIR = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "Touchdown.fmu")).parent
 G0 = 9.80665
-SSPS = {"footpad-regolith": "landing.ssp", "footpad-regolith-tiny": "landing-tiny.ssp"}
+# The scene each SSP lands on: that of the Touchdown.fmu packed in it.
+SSPS = {"cobweb-lander": "landing.ssp", "footpad-regolith-tiny": "landing-tiny.ssp"}
 SCENE = "footpad-regolith-tiny"
 DURATION = 0.03  # s: the tiny lander has rebounded by then (land.py stops there)
 
@@ -81,7 +82,8 @@ def land_summary(scene, duration, h, out):
 def compare(scene, duration, h, out):
     r, p = run_ssp(FMU_DIR / SSPS[scene], duration, h)
     s, l = ssp_summary(r, p), land_summary(scene, duration, h, out)
-    return {k: s[k] / l[k] - 1.0 for k in ("peak_overload_g", "sinkage_m")}, s, l, r, p
+    keys = ("peak_overload_g", "sinkage_m") + (("stroke_m",) if l["stroke_m"] > 0 else ())
+    return {k: s[k] / l[k] - 1.0 for k in keys}, s, l, r, p
 
 
 @pytest.fixture(scope="module")
@@ -182,11 +184,13 @@ def main():
     a.add_argument("--h", type=float, nargs="+", default=[1e-4, 5e-5])
     a.add_argument("--out", default=ROOT / "results")
     args = a.parse_args()
-    print(f"{'h s':>8} {'SSP peak g':>10} {'land.py g':>10} {'diff':>7} {'SSP sink mm':>11} {'land.py mm':>10} {'diff':>7}")
+    print(f"{'h s':>8} {'SSP peak g':>10} {'land.py g':>10} {'diff':>7} {'SSP sink mm':>11} {'land.py mm':>10} "
+          f"{'diff':>7} {'SSP stroke mm':>13} {'land.py mm':>10} {'diff':>7}")
     for h in args.h:
         d, s, l, *_ = compare(args.scene, args.duration, h, args.out)
         print(f"{h:8.1e} {s['peak_overload_g']:10.2f} {l['peak_overload_g']:10.2f} {d['peak_overload_g']:+7.2%} "
-              f"{s['sinkage_m'] * 1e3:11.3f} {l['sinkage_m'] * 1e3:10.3f} {d['sinkage_m']:+7.2%}")
+              f"{s['sinkage_m'] * 1e3:11.3f} {l['sinkage_m'] * 1e3:10.3f} {d['sinkage_m']:+7.2%} "
+              f"{s['stroke_m'] * 1e3:13.3f} {l['stroke_m'] * 1e3:10.3f} {d.get('stroke_m', 0.0):+7.2%}")
 
 
 if __name__ == "__main__":
