@@ -89,6 +89,8 @@ struct Books {
     buffer_energy: f64,
     /// Current crush of the buffer, m.
     stroke: f64,
+    /// Whether a step has been taken (the first one sets a hanging buffer in motion).
+    started: bool,
     /// Outputs of the last step.
     last: Outputs,
     /// End of the last step, s.
@@ -168,6 +170,7 @@ impl Coupling {
             max_sinkage: 0.0,
             buffer_energy: 0.0,
             stroke: 0.0,
+            started: false,
             last: Outputs::default(),
             time: 0.0,
         };
@@ -277,6 +280,10 @@ impl Coupling {
             b.take_impulse();
         }
 
+        if !self.books.started {
+            self.books.started = true;
+            self.launch_buffer(o0, v0, w0);
+        }
         // The buffer's glued face jumps with the lander, as the bodies do.
         let g = self.world.world_settings().gravity;
         let mut clamp = self.clamped_indices();
@@ -394,6 +401,34 @@ impl Coupling {
         let torque = rotate(&self.spec.frame_rot, scale(angular, 1.0 / h));
         self.books.last = self.diagnostics(force, torque, n);
         Ok(self.books.last)
+    }
+
+    /// Before the first step a buffer under the lander moves with it, as it did on the way
+    /// down: its particles take the lander's rigid velocity (origin `o`, velocity `v`,
+    /// angular velocity `w`, engine frame). Left at rest, the buffer would be jerked into
+    /// motion by its glued face, a stress wave the lander would feel as a false first
+    /// peak. The kinetic energy given is booked as work of the master's placing.
+    fn launch_buffer(&mut self, o: V3, v: V3, w: V3) {
+        let Some(buf) = &self.spec.buffer else {
+            return;
+        };
+        if buf.frame != StrokeFrame::Lander {
+            return;
+        }
+        let mat = buf.material;
+        let ps = self.world.particles_mut();
+        let mut added = 0.0;
+        for i in 0..ps.len() {
+            if ps.material[i] != mat || ps.flags[i] & FIXED != 0 {
+                continue;
+            }
+            let before = 0.5 * (ps.mass[i] * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i]));
+            ps.vel[i] = add(v, cross(w, sub(ps.pos[i], o)));
+            ps.omega[i] = w;
+            added +=
+                0.5 * (ps.mass[i] * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i])) - before;
+        }
+        self.books.jump_work += added;
     }
 
     /// Indices of the buffer's glued particles, in the order of the spec's list.

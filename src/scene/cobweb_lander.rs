@@ -187,6 +187,10 @@ pub fn build(
         bottom,
         bottom_z0: r + z_shift,
         frame: StrokeFrame::Lander,
+        material: world
+            .materials()
+            .id(&hc.material.name)
+            .expect("the buffer's material was just added"),
         height: info.height,
     });
     world.prime();

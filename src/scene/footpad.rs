@@ -109,6 +109,9 @@ pub struct BufferSpec {
     pub bottom_z0: f64,
     /// What the stroke is measured against.
     pub frame: StrokeFrame,
+    /// Material id of the buffer's particles: under a lander (`Lander`) they all move with
+    /// it until it lands.
+    pub material: u16,
     /// Modelled height of the buffer, m (the stroke cannot reach it).
     pub height: f64,
 }

@@ -123,6 +123,7 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
             bottom: Vec::new(),
             bottom_z0: 0.0,
             frame: StrokeFrame::Ground,
+            material: 0,
             height: info.height,
         }),
         bearing_area: BLOCK * BLOCK,
