@@ -124,13 +124,13 @@ class Body:
         self.omega = np.linalg.solve(self.inertia_world(), l0 + h * torque)
 
 
-def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity):
+def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity, cg_height=0.0):
     """One landing on a fresh instance of the FMU (instantiated here, freed at the end)."""
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"land-{slope}")
     s.instantiate()
     try:
-        return fly(s, md, scene, slope, speed, mass, h, duration, gravity)
+        return fly(s, md, scene, slope, speed, mass, h, duration, gravity, cg_height=cg_height)
     finally:
         s.freeInstance()
 
@@ -156,13 +156,16 @@ def tilt_deg(rot):
 
 
 def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0), pitch=0.0,
-        roll=0.0, params=None, stop_tilt_deg=None):
+        roll=0.0, params=None, stop_tilt_deg=None, cg_height=0.0):
     """One landing on an instantiated FMU2Slave `s` (fresh, or after fmi2Reset), which it
     sets up, initializes and terminates. `vel_h` is the horizontal velocity (x, y) at
     touchdown, m/s; `pitch` and `roll` the initial attitude, deg; `params` more parameters
     by name ({"fidelity": 2, "seed": 1, "threads": 1}, Integer-valued); `stop_tilt_deg` ends
     the landing ("tipped-over") once the lander's axis leans further than that from the
-    vertical. Returns (mass, rows, ending, wall_s)."""
+    vertical; `cg_height` puts the centre of mass that far above the lander frame's origin
+    on its axis, m (the rows then hold the centre of mass's pose and twist; the FMU gets
+    the origin's, and its torque about the origin is moved to the centre of mass).
+    Returns (mass, rows, ending, wall_s)."""
     vr = {v.name: v.valueReference for v in md.modelVariables}
     start = {v.name: float(v.start) for v in md.modelVariables if v.name in INPUTS}
     radius = PAD_RADIUS[scene]
@@ -179,6 +182,8 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     pos, rot = tilt_pose([start[f"lander.pos.{c}"] for c in "xyz"],
                          [start[f"lander.rot.{c}"] for c in "wxyz"], pitch, roll, radius)
     vel = [0.0, 0.0, -speed] if tuple(vel_h) == (0.0, 0.0) else [vel_h[0], vel_h[1], -speed]
+    cg = np.array([0.0, 0.0, cg_height])
+    pos = np.asarray(pos, dtype=float) + qrot(np.asarray(rot, dtype=float)) @ cg
     body = Body(mass, [ixx, ixx, 0.5 * mass * radius ** 2], pos, rot, vel)
     z0, g = body.pos[2], np.array([0.0, 0.0, -gravity])
     up = np.array([math.sin(math.radians(slope)), 0.0, math.cos(math.radians(slope))])
@@ -190,10 +195,13 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     n = max(1, round(duration / h))
     for k in range(n):
         t = k * h
-        s.setReal(in_refs, [*body.pos, *body.rot, *body.vel, *body.omega])
+        arm = qrot(body.rot) @ cg  # from the origin to the centre of mass
+        s.setReal(in_refs, [*(body.pos - arm), *body.rot,
+                            *(body.vel - np.cross(body.omega, arm)), *body.omega])
         s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         o = s.getReal(out_refs)
         f, tq = np.array(o[0:3]), np.array(o[3:6])
+        tq = tq - np.cross(arm, f)
         w0 = body.omega
         body.step(h, f, tq, g)
         overload = np.linalg.norm(f) / (mass * G0)
@@ -285,6 +293,8 @@ def main(argv=None):
     p.add_argument("--h", type=float, default=1e-4, help="communication step, s")
     p.add_argument("--duration", type=float, default=0.3, help="longest simulated time, s")
     p.add_argument("--gravity", type=float, default=1.62)
+    p.add_argument("--cg-height", type=float, default=0.0,
+                   help="centre of mass above the lander frame's origin, m (0: at it)")
     p.add_argument("--out", default=ROOT / "results")
     a = p.parse_args(argv)
     for name, x, ok in [("--speed", a.speed, a.speed >= 0), ("--h", a.h, a.h > 0),
@@ -305,8 +315,9 @@ def main(argv=None):
     table = []
     for slope in a.slopes:
         mass, rows, ending, wall = land(fmu, unzipped, md, a.scene, slope, a.speed, a.mass,
-                                        a.h, a.duration, a.gravity)
-        stem = out / f"land-py-{a.scene}-{slope:g}"
+                                        a.h, a.duration, a.gravity, a.cg_height)
+        cg = f"-cg{a.cg_height:g}" if a.cg_height else ""
+        stem = out / f"land-py-{a.scene}-{slope:g}{cg}"
         with open(f"{stem}.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(HEADER)
