@@ -4,13 +4,19 @@
 //!     cargo run --release --example analytic_fit -- penetrate pen.json   (touchdown penetrate --json)
 //!     cargo run --release --example analytic_fit -- compress DIR         (touchdown compress --out DIR)
 //!     cargo run --release --example analytic_fit -- land [SPEED] [SLOPE] [H]
+//!     cargo run --release --example analytic_fit -- landfit A.json B.json  (touchdown land --json, footpad)
+//!     cargo run --release --example analytic_fit -- foil                  (the cobweb lander's foil, TOML)
 
 use std::path::Path;
 use std::time::Instant;
 
-use touchdown::fidelity::{master, AnalyticModel, AnalyticParams, BearingLaw, CrushLaw};
+use touchdown::fidelity::{
+    analytic_scene, master, AnalyticModel, AnalyticParams, BearingLaw, CrushLaw, Level, Model,
+};
+use touchdown::landing::{self, LandingConfig};
 use touchdown::landing::{default_inertia, DEFAULT_BEARING_PRESSURE};
 use touchdown::output::csv::read_table;
+use touchdown::scene::catalog::SceneParams;
 use touchdown::scene::compress::CurvePoint;
 use touchdown::scene::footpad::START_POS;
 
@@ -89,12 +95,103 @@ fn main() -> Result<(), String> {
                 wall / sim
             );
         }
+        Some("foil") => print!("{}", touchdown::scene::cobweb_lander::lander_foil().to_toml()),
+        Some("landfit") => landfit(&args[1..])?,
         _ => {
             return Err(
-                "usage: analytic_fit penetrate FILE | compress DIR | land [SPEED] [SLOPE] [H]"
+                "usage: analytic_fit penetrate FILE | compress DIR | land [SPEED] [SLOPE] [H] | landfit JSON... | foil"
                     .into(),
             )
         }
+    }
+    Ok(())
+}
+
+/// (peak overload g, sinkage m, rebound speed m/s) of an analytic footpad landing with the
+/// bearing law's k2 and k_unload set, as `touchdown land --fidelity analytic` runs it.
+fn analytic_landing(speed: f64, mass: f64, k2: f64, ku: f64) -> Result<(f64, f64, f64), String> {
+    let scene = "footpad-regolith";
+    let (mut params, spec) =
+        analytic_scene(scene, &SceneParams::default()).map_err(|e| e.to_string())?;
+    params.bearing.k2 = k2;
+    params.bearing.k_unload = ku;
+    let model = AnalyticModel::new(params).map_err(|e| e.to_string())?;
+    let cfg = LandingConfig {
+        scene: scene.into(),
+        fidelity: Level::Analytic,
+        speed,
+        mass: Some(mass),
+        ..Default::default()
+    };
+    let l = landing::land(&cfg, Model::Analytic { model, spec }, |_| {})?;
+    let s = l.summary();
+    Ok((s.peak_overload_g, s.sinkage_m, s.rebound_speed_mps))
+}
+
+/// Fits the footpad bearing law's k2 and k_unload to DEM landings: least squares in the
+/// logarithms of peak overload, sinkage and rebound speed, by a log grid and two zooms.
+fn landfit(files: &[String]) -> Result<(), String> {
+    let mut dem = Vec::new();
+    for p in files {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}"))?)
+                .map_err(|e| format!("{p}: {e}"))?;
+        let f = |k: &str| v[k].as_f64().ok_or(format!("{p}: no {k}"));
+        dem.push((
+            f("speed_mps")?,
+            f("mass_kg")?,
+            f("peak_overload_g")?,
+            f("sinkage_m")?,
+            f("rebound_speed_mps")?,
+        ));
+    }
+    if dem.is_empty() {
+        return Err("landfit: give the JSON of DEM footpad landings".into());
+    }
+    let cost = |k2: f64, ku: f64| -> Result<f64, String> {
+        let mut c = 0.0;
+        for &(v, m, g, z, r) in &dem {
+            let (ga, za, ra) = analytic_landing(v, m, k2, ku)?;
+            c += (ga / g).ln().powi(2) + (za / z).ln().powi(2) + (ra.max(1e-6) / r).ln().powi(2);
+        }
+        Ok(c)
+    };
+    let (mut lk2, mut lku) = ((1e10f64).ln(), (3e8f64).ln());
+    let mut span = 2.5;
+    let mut best = (f64::INFINITY, lk2, lku);
+    for _ in 0..4 {
+        for i in 0..=16 {
+            for j in 0..=16 {
+                let a = lk2 + span * (i as f64 / 8.0 - 1.0);
+                let b = lku + span * (j as f64 / 8.0 - 1.0);
+                if b.exp() < touchdown::fidelity::FOOTPAD_BEARING.1 {
+                    continue;
+                }
+                let c = cost(a.exp(), b.exp())?;
+                if c < best.0 {
+                    best = (c, a, b);
+                }
+            }
+        }
+        lk2 = best.1;
+        lku = best.2;
+        span /= 6.0;
+    }
+    let (k2, ku) = (lk2.exp(), lku.exp());
+    println!(
+        "landing fit: k2 = {k2:e} Pa/m2, k_unload = {ku:e} Pa/m, cost {:.4e}",
+        best.0
+    );
+    for &(v, m, g, z, r) in &dem {
+        let (ga, za, ra) = analytic_landing(v, m, k2, ku)?;
+        println!(
+            "  {v} m/s: peak {ga:.1} g vs DEM {g:.1} ({:+.1}%), sinkage {:.2} mm vs {:.2} ({:+.1}%), rebound {ra:.2} m/s vs {r:.2} ({:+.1}%)",
+            100.0 * (ga / g - 1.0),
+            za * 1e3,
+            z * 1e3,
+            100.0 * (za / z - 1.0),
+            100.0 * (ra / r - 1.0)
+        );
     }
     Ok(())
 }

@@ -1,5 +1,5 @@
-//! The landing master in Rust: a 6-DOF rigid lander driven through [`Coupling`], the code
-//! path of the FMU's `fmi2DoStep`.
+//! The landing master in Rust: a 6-DOF rigid lander driven through a [`Model`] (the DEM
+//! [`Coupling`] or the analytic level), the code path of the FMU's `fmi2DoStep`.
 //!
 //! Each communication step [t, t + h] hands the coupling the lander's pose and twist at t;
 //! the coupling moves the lander rigidly with that twist, sub-steps the engine and returns
@@ -21,6 +21,7 @@ use serde::Serialize;
 use crate::coupling::{Coupling, Outputs, Pose, Twist};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
+use crate::fidelity::{Level, Model};
 use crate::scene::catalog::{self, SceneParams};
 use crate::scene::footpad::{self, LanderSpec};
 use crate::world::World;
@@ -88,6 +89,8 @@ impl RigidBody {
 pub struct LandingConfig {
     /// Scene name, one of [`SCENES`].
     pub scene: String,
+    /// Fidelity level.
+    pub fidelity: Level,
     /// Terrain slope, deg, in [0, 30].
     pub slope_deg: f64,
     /// Vertical touchdown speed, m/s (downwards), >= 0.
@@ -112,6 +115,7 @@ impl Default for LandingConfig {
     fn default() -> Self {
         Self {
             scene: catalog::DEFAULT_SCENE.into(),
+            fidelity: Level::Coarse,
             slope_deg: 0.0,
             speed: 3.6,
             mass: None,
@@ -135,6 +139,9 @@ impl LandingConfig {
                 SCENES.join(", ")
             ));
         }
+        self.fidelity
+            .check_built()
+            .map_err(|e| format!("--fidelity: {e}"))?;
         if !(self.slope_deg.is_finite() && (0.0..=30.0).contains(&self.slope_deg)) {
             return Err(format!(
                 "--slope must lie in [0, 30] deg, got {}",
@@ -250,7 +257,7 @@ pub struct Landing {
     pub samples: Vec<Sample>,
     /// How it ended.
     pub ending: Ending,
-    /// DEM time step of the world, s.
+    /// DEM time step of the world, s (analytic: its longest sub-step).
     pub dem_dt: f64,
     /// Particles in the world.
     pub particles: usize,
@@ -343,13 +350,27 @@ pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     Ok(c)
 }
 
-/// Runs a landing on `c` (fresh from [`coupling`]); `progress` sees each sample.
+/// Builds the model of a configuration at its fidelity level: [`coupling`] for the DEM,
+/// the scene's analytic counterpart otherwise.
+pub fn model(cfg: &LandingConfig) -> Result<Model, String> {
+    cfg.validate()?;
+    match cfg.fidelity {
+        Level::Analytic => {
+            Model::build(Level::Analytic, &cfg.scene, &cfg.scene_params(), None, None)
+                .map_err(|e| format!("scene '{}' (analytic): {e}", cfg.scene))
+        }
+        _ => coupling(cfg).map(Model::Dem),
+    }
+}
+
+/// Runs a landing on `c` (fresh from [`model`] or [`coupling`]); `progress` sees each sample.
 pub fn land(
     cfg: &LandingConfig,
-    mut c: Coupling,
+    c: impl Into<Model>,
     mut progress: impl FnMut(&Sample),
 ) -> Result<Landing, String> {
     cfg.validate()?;
+    let mut c: Model = c.into();
     let spec = c.spec().clone();
     let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
     let inertia = default_inertia(mass, pad_radius(&spec));
@@ -424,7 +445,7 @@ pub fn land(
         samples,
         ending,
         dem_dt: c.nominal_dt(),
-        particles: c.world().particles().len(),
+        particles: c.particles(),
         start,
     })
 }

@@ -10,6 +10,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use crate::fidelity::Level;
 use crate::landing::{self, LandingConfig};
 
 /// Arguments of `touchdown land`.
@@ -33,7 +34,7 @@ pub struct LandArgs {
     /// Longest simulated time, s (the landing stops earlier on a rebound or at rest).
     #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     duration: f64,
-    /// Fidelity level (only coarse is built).
+    /// Fidelity level: analytic (calibrated laws) or coarse (DEM); fine is not built.
     #[arg(long, default_value = "coarse")]
     fidelity: String,
     /// Seed of the bed.
@@ -54,14 +55,10 @@ pub struct LandArgs {
 }
 
 pub(super) fn run(a: LandArgs) -> Result<(), String> {
-    if a.fidelity != "coarse" {
-        return Err(format!(
-            "--fidelity '{}' is not built in this version: only 'coarse' runs",
-            a.fidelity
-        ));
-    }
+    let fidelity = Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))?;
     let cfg = LandingConfig {
         scene: a.scene.clone(),
+        fidelity,
         slope_deg: a.slope,
         speed: a.speed,
         mass: a.mass,
@@ -73,12 +70,14 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         ..Default::default()
     };
     cfg.validate()?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("results/land-{}-{}", a.scene, a.slope)));
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from(match fidelity {
+            Level::Coarse => format!("results/land-{}-{}", a.scene, a.slope),
+            l => format!("results/land-{}-{}-{l}", a.scene, a.slope),
+        })
+    });
     let t0 = Instant::now();
-    let c = landing::coupling(&cfg)?;
+    let c = landing::model(&cfg)?;
     let setup = t0.elapsed().as_secs_f64();
     let n = (cfg.duration / cfg.h).round().max(1.0) as u64;
     let pb = if a.json {
@@ -106,6 +105,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["wall_s"] = json!(wall);
         v["setup_s"] = json!(setup);
         v["scene"] = json!(cfg.scene);
+        v["fidelity"] = json!(cfg.fidelity.name());
         v["slope_deg"] = json!(cfg.slope_deg);
         v["speed_mps"] = json!(cfg.speed);
         v["mass_kg"] = json!(l.mass);
@@ -119,8 +119,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         super::print_json(&v);
     } else {
         println!(
-            "land: {} at {} m/s on {} deg, {:.2} kg, h = {:e} s ({} particles, DEM step {:.3e} s)",
-            cfg.scene, cfg.speed, cfg.slope_deg, l.mass, cfg.h, l.particles, l.dem_dt
+            "land: {} ({}) at {} m/s on {} deg, {:.2} kg, h = {:e} s ({} particles, inner step {:.3e} s)",
+            cfg.scene, cfg.fidelity, cfg.speed, cfg.slope_deg, l.mass, cfg.h, l.particles, l.dem_dt
         );
         println!(
             "  ended by {:?} at t = {:.4} s after {} steps",

@@ -12,7 +12,8 @@
 //!   such that `A_b sigma(s / H) = F_soil(z)`. No buffer (H = 0): a rigid pad, `z = d`.
 //! - Soil force: the pressure integrated over the patch of the disk below the plane when
 //!   its lowest point is at depth z (a circular segment, [`Patch`]): on virgin soil
-//!   `p0 A + k int delta dA` (exact for the linear law), acting at the centre of pressure;
+//!   `p0 A + k int delta dA + k2 int delta^2 dA` (exact for the law's polynomial), acting
+//!   at the centre of pressure;
 //!   below the footprint depth the stiff unloading line `F_v(z_max) - k_u A(z_max)
 //!   (z_max - z)`, acting where the virgin pressure would. The footprint and the crush are
 //!   scalars that move with the pad (a pad sliding sideways keeps its footprint).
@@ -62,6 +63,10 @@ pub struct AnalyticParams {
     pub buffer: Option<Buffer>,
     /// The regolith.
     pub bearing: BearingLaw,
+    /// A rigid floor instead of the regolith (the hex-block scene): the buffer takes the
+    /// whole approach, `bearing` is unused and the sinkage stays 0. Needs a buffer.
+    #[serde(default)]
+    pub rigid_ground: bool,
     /// A point of the undisturbed ground surface, world frame, m.
     pub surface_point: V3,
     /// Upward unit normal of the undisturbed surface, world frame.
@@ -110,6 +115,8 @@ impl AnalyticParams {
                 ));
             }
             b.law.validate()?;
+        } else if self.rigid_ground {
+            return bad("a rigid ground needs a buffer: a rigid pad on it has no law".into());
         }
         self.bearing.validate()
     }
@@ -165,7 +172,8 @@ struct Saved {
 }
 
 const MAGIC: &[u8; 8] = b"TDANLYT\0";
-const VERSION: u32 = 1;
+// 2: the bearing law's k2 and the rigid ground.
+const VERSION: u32 = 2;
 
 /// The analytic contact model, stepped one communication step at a time.
 pub struct AnalyticModel {
@@ -209,14 +217,14 @@ impl AnalyticModel {
         let r = self.params.pad_radius;
         let virgin = |z: f64| {
             let p = Patch::new(r, sin_t, z);
-            (b.p0 * p.area + b.k * p.depth, p)
+            (b.p0 * p.area + b.k * p.depth + b.k2 * p.depth2, p)
         };
         if z <= 0.0 {
             return (0.0, 0.0);
         }
         let (fv, p) = virgin(z);
         let cop = if fv > 0.0 {
-            (b.p0 * p.mu + b.k * p.u_depth) / fv
+            (b.p0 * p.mu + b.k * p.u_depth + b.k2 * p.u_depth2) / fv
         } else {
             0.0
         };
@@ -246,6 +254,11 @@ impl AnalyticModel {
             let (f, _) = self.soil(d, st.z_max, sin_t);
             return (0.0, d, f, st.crush);
         };
+        if self.params.rigid_ground {
+            let s = d.max(0.0);
+            let (f, c) = self.buffer_force(s, st.crush);
+            return (s, 0.0, f, c);
+        }
         let s_rest = st.crush.crush * b.height;
         if d <= 0.0 {
             return (s_rest.min(st.s), d, 0.0, st.crush);
@@ -306,7 +319,17 @@ impl AnalyticModel {
         let d = -dot(sub(c, p.surface_point), n) + p.pad_radius * sin_t;
         let (s, z, f_n, crush) = self.split(d, sin_t);
         let (_, z_max) = p.bearing.pressure(z, self.state.z_max);
-        let (_, u_p) = self.soil(z, z_max, sin_t);
+        let u_p = if p.rigid_ground {
+            // On a rigid floor the buffer's crushed patch carries the load: its centroid.
+            let pt = Patch::new(p.pad_radius, sin_t, d);
+            if pt.area > 0.0 {
+                pt.mu / pt.area
+            } else {
+                0.0
+            }
+        } else {
+            self.soil(z, z_max, sin_t).1
+        };
         let x_p = add(add(c, scale(e, u_p)), scale(n, s));
         let r = sub(x_p, o);
         let v_p = add(v, cross(w, r));

@@ -11,6 +11,13 @@
 //! exponent would fit the DEM curve's upturn where the pad nears the bed's floor better,
 //! but that upturn is the container, not the regolith.
 //!
+//! # Hardening
+//! A landing on the footpad scene's bed (5 mm grains, 50 mm deep, in a container only 30
+//! mm wider than the pad) meets a far stiffer and more convex curve than the slow
+//! penetration test's line: the thin, confined layer stiffens as the pad squeezes it
+//! against the floor. The quadratic term `k2 z^2` carries that; it is still exact over a
+//! tilted patch (the patch's integral of the depth squared, [`crate::fidelity::Patch`]).
+//!
 //! # Footprint
 //! The soil is compacted to the deepest sinkage reached, `z_max`: below it the virgin
 //! curve; above it (unloading, and reloading) the pressure falls along a stiff elastic line
@@ -35,6 +42,10 @@ pub struct BearingLaw {
     pub p0: f64,
     /// Virgin pressure gradient with sinkage, Pa/m.
     pub k: f64,
+    /// Quadratic hardening of the virgin pressure, Pa/m2: `p = p0 + k z + k2 z^2` (0 for
+    /// the linear law of the slow penetration test; see the module's "Hardening").
+    #[serde(default)]
+    pub k2: f64,
     /// Slope of the unloading (and reloading) line, Pa/m.
     pub k_unload: f64,
     /// Coulomb friction coefficient between pad and regolith.
@@ -70,6 +81,7 @@ impl BearingLaw {
         let l = Self {
             p0,
             k,
+            k2: 0.0,
             k_unload: UNLOAD_RATIO * k,
             mu: MU_REGOLITH,
             v_reg: V_REG,
@@ -86,6 +98,9 @@ impl BearingLaw {
         }
         if !(self.k.is_finite() && self.k > 0.0) {
             return bad(format!("k must be positive, got {} Pa/m", self.k));
+        }
+        if !(self.k2.is_finite() && self.k2 >= 0.0) {
+            return bad(format!("k2 must be >= 0, got {} Pa/m2", self.k2));
         }
         if !(self.k_unload.is_finite() && self.k_unload >= self.k) {
             return bad(format!(
@@ -105,7 +120,7 @@ impl BearingLaw {
     /// Virgin pressure at sinkage `z`, Pa (0 above the surface).
     pub fn virgin(&self, z: f64) -> f64 {
         if z > 0.0 {
-            self.p0 + self.k * z
+            self.p0 + self.k * z + self.k2 * z * z
         } else {
             0.0
         }
@@ -124,7 +139,7 @@ impl BearingLaw {
     /// Work per unit area to push virgin soil from the surface to `z`, J/m2.
     pub fn virgin_work(&self, z: f64) -> f64 {
         let z = z.max(0.0);
-        self.p0 * z + 0.5 * self.k * z * z
+        self.p0 * z + 0.5 * self.k * z * z + self.k2 * z * z * z / 3.0
     }
 
     /// Elastic energy per unit area that unloading from `z_max` returns, J/m2.

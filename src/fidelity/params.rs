@@ -31,21 +31,55 @@ pub const FOOTPAD_BEARING: (f64, f64) = (FIT_P0, FIT_K);
 const FIT_P0: f64 = 0.0;
 const FIT_K: f64 = 1.1034772575894915e7;
 
-/// The footpad-regolith scene's bearing law ([`FOOTPAD_BEARING`], default friction and
-/// unloading).
+/// The footpad-regolith scene's bearing law: [`FOOTPAD_BEARING`] from the slow
+/// penetration test, with the hardening and unloading of [`FOOTPAD_LANDING`] fitted to the
+/// scene's own DEM landings; default friction.
 pub fn footpad_bearing_law() -> BearingLaw {
-    BearingLaw::new(FOOTPAD_BEARING.0, FOOTPAD_BEARING.1).expect("stored fit is valid")
+    let mut l = BearingLaw::new(FOOTPAD_BEARING.0, FOOTPAD_BEARING.1).expect("stored fit is valid");
+    l.k2 = FOOTPAD_LANDING.0;
+    l.k_unload = FOOTPAD_LANDING.1;
+    l.validate().expect("stored fit is valid");
+    l
 }
 
-/// Crush law of the calibrated 3/16-.001 core (bond strengths of `touchdown calibrate` at
-/// resolution 2: tensile 214.66 MPa, shear 123.94 MPa), fitted by [`CrushLaw::fit`] to the
-/// DEM compression of the calibration's own block (3 cells square, 10 mm tall, 2 m/s, to
-/// 50% strain, against the bonded-face gauge). Regenerate (2026-12-13, ten seconds):
+/// The bearing law's landing terms (k2 Pa/m2, k_unload Pa/m), fitted by least squares in
+/// the logarithms of the peak overload, the sinkage and the rebound speed of the analytic
+/// footpad landing against the DEM's (footpad-regolith, 77.6 kg, flat, 2 and 3.6 m/s),
+/// with p0 and k kept from the penetration test. Regenerate (2026-12-13, a minute):
 ///
 /// ```text
-/// touchdown compress --core 3/16-.001 --resolution 2 --tensile-mpa 214.6625 \
-///     --shear-mpa 123.9355 --footprint-mm 14.2875 --strain 0.5 --frames 0 --out comp3
-/// cargo run --release --example analytic_fit -- compress comp3
+/// touchdown land --scene footpad-regolith --speed 2 --json --out results/fit-fp2 > fp2.json
+/// touchdown land --scene footpad-regolith --speed 3.6 --json --out results/fit-fp36 > fp36.json
+/// cargo run --release --example analytic_fit -- landfit fp2.json fp36.json
+/// ```
+///
+/// Why these terms and not a rate term: the DEM landings at 0.5, 1, 2 and 3.6 m/s meet the
+/// same force at the same depth beyond the first few millimetres (12.3, 12.8 and 9.2 kN at
+/// 8 mm at 1, 2 and 3.6 m/s; 34 and 38 kN at 12 mm at 2 and 3.6 m/s), and rebound at 0.8 to
+/// 0.85 of their speed. What the slow penetration test misses is not speed but the scene's
+/// bed: 50 mm of grains in a container 30 mm wider than the pad (the penetration command
+/// refuses such a bed, "the wall carries the load"), a confined layer that hardens as it
+/// thins and gives back most of its work.
+///
+/// The fit leaves: 2 m/s peak 49.1 g against 52.9 (-7%), sinkage 12.1 mm against 12.9
+/// (-6%), rebound 1.53 m/s against 1.69 (-9%); 3.6 m/s peak 107.2 g against 106.2 (+1%),
+/// sinkage 18.3 mm against 18.3 (-0.4%), rebound 3.35 m/s against 3.03 (+10%).
+pub const FOOTPAD_LANDING: (f64, f64) = (FIT_K2, FIT_KU);
+const FIT_K2: f64 = 7.179840889829221e9;
+const FIT_KU: f64 = 2.4856484842576325e8;
+
+/// Crush law of the cobweb-lander scene's own buffer material (the time-scaled foil of
+/// [`crate::scene::cobweb_lander::lander_foil`], 3/8-.002 core, one particle per cell side),
+/// fitted by [`CrushLaw::fit`] to the DEM compression of the scene's own web (0.1 m radius,
+/// 15 mm strands, 30 mm core: a 22 mm gauge; 2 m/s, to 60% strain), stress over the web's
+/// stamped area (0.0186 m2). Regenerate (2026-12-13, about ten seconds):
+///
+/// ```text
+/// cargo run --release --example analytic_fit -- foil > lander_foil.toml
+/// touchdown compress --buffer cobweb --core 3/8-.002 --resolution 1 --web-radius-mm 100 \
+///     --strand-mm 15 --height-mm 30 --material lander_foil.toml --strain 0.6 --frames 0 \
+///     --out comp-cobweb
+/// cargo run --release --example analytic_fit -- compress comp-cobweb
 /// ```
 pub fn cobweb_crush_law() -> CrushLaw {
     CrushLaw::new(
@@ -60,25 +94,26 @@ pub fn cobweb_crush_law() -> CrushLaw {
 }
 /// modulus Pa, peak Pa, plateau Pa, softening, densification, densification modulus Pa.
 ///
-/// Read with care: that DEM block shatters. Its stress rises to the 4.45 MPa peak at 0.6%
-/// strain, falls to nothing by 1.4% and stays there to 50%; analyse's efficiency criterion
-/// then puts the densification onset at 1.25% (a crush of 1.0%) and its "plateau" (the mean between peak and
-/// onset, the calibration's 1.77 MPa against the measured 1.47) is the fall from the peak.
-/// A law of these numbers locks up after 0.6 mm of a 50 mm buffer: the DEM material, not
-/// the measured core (1.47 MPa to about 55% strain, physics.md section 1).
+/// Read with care. The DEM curve rises elastically (the foil's modulus is 25 times low, so
+/// the rise is 25 times soft) to 6.0 MPa at 16.6% strain, collapses to about 0.2 MPa by
+/// 25%, and climbs again from 32% as the broken foil packs (5 MPa at 52%). The fit keeps
+/// the peak and its strain, takes analyse's plateau (1.24 MPa: the mean stress between the
+/// peak and the densification onset, so it carries the collapse's energy, not the 0.2 MPa
+/// trough) and, finding no clean densification slope, the elastic modulus for it.
 const COBWEB_LAW: [f64; 6] = [
-    7.121491517831374e8,
-    4.447748393780303e6,
-    1.773193913002227e6,
-    7.511220013620201e-3,
-    1.00091773115473e-2,
-    7.121491517831374e8,
+    3.710737285402893e7,
+    6.026110886177479e6,
+    1.2369443819554555e6,
+    2.5812479493287765e-1,
+    3.16058590069119e-1,
+    3.710737285402893e7,
 ];
 
 /// Outer radius of the cobweb lander's buffer, m: the web of
 /// `scene::cobweb::WebDie::lander` at the scene's 0.1 m.
 pub const COBWEB_RADIUS: f64 = 0.1;
-/// Height of the cobweb buffer, m: the cobweb-lander scene's.
+/// Height of the cobweb buffer's core, m: the cobweb-lander scene's (the analytic scene
+/// uses the DEM lattice's 22 mm gauge, over which the law is fitted).
 pub const COBWEB_HEIGHT: f64 = crate::scene::cobweb_lander::BUFFER_HEIGHT;
 
 fn normal(slope_deg: f64) -> Result<V3, EngineError> {
@@ -103,6 +138,7 @@ impl AnalyticParams {
             pad_offset: [0.0, 0.0, -PAD_HALF_HEIGHT],
             buffer: None,
             bearing: footpad_bearing_law(),
+            rigid_ground: false,
             surface_point: [0.0; 3],
             surface_normal: normal(slope_deg)?,
             dx_max: 2e-5,
@@ -137,6 +173,7 @@ impl AnalyticParams {
                 law: cobweb_crush_law(),
             }),
             bearing: footpad_bearing_law(),
+            rigid_ground: false,
             surface_point: [0.0; 3],
             surface_normal: normal(slope_deg)?,
             dx_max: 2e-5,

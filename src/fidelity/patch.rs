@@ -24,6 +24,8 @@ pub struct Patch {
     pub u_depth: f64,
     /// Integral of the depth squared, m4.
     pub depth2: f64,
+    /// Integral of u times the depth squared, m5 (the quadratic law's centre of pressure).
+    pub u_depth2: f64,
 }
 
 impl Patch {
@@ -43,6 +45,8 @@ impl Patch {
         let area = r * r * (phi0 - sn * cs);
         let mu = 2.0 / 3.0 * r.powi(3) * sn.powi(3);
         let muu = r.powi(4) * (phi0 / 4.0 - (4.0 * phi0).sin() / 16.0);
+        // int u^3 dA = 2 R^5 int_0^phi0 cos^3 sin^2 dphi = 2 R^5 (sin^3/3 - sin^5/5).
+        let muuu = 2.0 * r.powi(5) * (sn.powi(3) / 3.0 - sn.powi(5) / 5.0);
         // delta = a + s u with a = z - s R.
         let a = z - s * r;
         Self {
@@ -52,6 +56,7 @@ impl Patch {
             depth: a * area + s * mu,
             u_depth: a * mu + s * muu,
             depth2: a * a * area + 2.0 * a * s * mu + s * s * muu,
+            u_depth2: a * a * mu + 2.0 * a * s * muu + s * s * muuu,
         }
     }
 
@@ -84,7 +89,7 @@ mod tests {
             let p = Patch::new(r, s, z);
             let n = 2000;
             let h = 2.0 * r / n as f64;
-            let (mut a, mut m, mut d, mut d2) = (0.0, 0.0, 0.0, 0.0);
+            let (mut a, mut m, mut d, mut d2, mut ud2) = (0.0, 0.0, 0.0, 0.0, 0.0);
             for i in 0..n {
                 for j in 0..n {
                     let u = -r + (i as f64 + 0.5) * h;
@@ -95,6 +100,7 @@ mod tests {
                         m += u * h * h;
                         d += delta * h * h;
                         d2 += delta * delta * h * h;
+                        ud2 += u * delta * delta * h * h;
                     }
                 }
             }
@@ -103,6 +109,12 @@ mod tests {
             assert!(close(p.mu, m, r.powi(3)), "{s} {z}: mu {} vs {m}", p.mu);
             assert!(close(p.depth, d, r * r * z), "{s} {z}: {} vs {d}", p.depth);
             assert!(close(p.depth2, d2, r * r * z * z), "{s} {z}");
+            let ud2_scale = r.powi(3) * z * z;
+            assert!(
+                close(p.u_depth2, ud2, ud2_scale),
+                "{s} {z}: {} vs {ud2}",
+                p.u_depth2
+            );
         }
         let full = Patch::new(r, 0.0, 0.01);
         assert!((full.area - std::f64::consts::PI * r * r).abs() < 1e-15);

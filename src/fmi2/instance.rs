@@ -1,4 +1,5 @@
-//! One FMU instance: its state machine, checks, logging, parameters, inputs, and the coupling it drives.
+//! One FMU instance: its state machine, checks, logging, parameters, inputs, and the model
+//! (DEM coupling or analytic level, by the `fidelity` parameter) it drives.
 
 use std::ffi::{c_int, CStr, CString};
 use std::path::PathBuf;
@@ -12,7 +13,8 @@ use serde::{Deserialize, Serialize};
 use super::ctypes::*;
 use super::state::{self, Snapshot};
 use super::variables::{self as vars, Causality, Kind, Slot, Start, Variable};
-use crate::coupling::{Coupling, Outputs, Pose, Twist, TwistRate};
+use crate::coupling::{Outputs, Pose, Twist, TwistRate};
+use crate::fidelity::{Level, Model, FINE_MISSING};
 use crate::scene::catalog::{self, SceneParams};
 
 /// State bits, one per state of the FMI 2.0 co-simulation state machine.
@@ -277,7 +279,7 @@ pub struct Instance {
     stop_time: Option<f64>,
     time: f64,
     last_successful: f64,
-    coupling: Option<Coupling>,
+    model: Option<Model>,
     built_for: Option<Params>,
     // Declared last so it drops after the coupling (see JoinedPool's Drop).
     pool: Option<JoinedPool>,
@@ -286,7 +288,7 @@ pub struct Instance {
 impl Drop for Instance {
     fn drop(&mut self) {
         self.live = 0;
-        self.coupling = None;
+        self.model = None;
         self.pool = None;
     }
 }
@@ -383,7 +385,7 @@ impl Instance {
             stop_time: None,
             time: 0.0,
             last_successful: 0.0,
-            coupling: None,
+            model: None,
             built_for: None,
             pool: None,
         }))
@@ -551,7 +553,7 @@ impl Instance {
     /// fmi2Reset: back to the just-instantiated state (the logging settings and the thread
     /// pool are kept; the scene is built again at initialization).
     pub fn reset(&mut self) -> Res {
-        self.coupling = None;
+        self.model = None;
         self.built_for = None;
         self.p = Self::start_params(self.resources.as_deref()).map_err(Fail::error)?;
         self.scene_c = CString::new(self.p.scene.clone()).unwrap();
@@ -577,11 +579,12 @@ impl Instance {
     }
 
     fn ensure_built(&mut self) -> Res {
-        if self.coupling.is_some() && self.built_for.as_ref() == Some(&self.p) {
+        if self.model.is_some() && self.built_for.as_ref() == Some(&self.p) {
             return Ok(());
         }
         let params = self.scene_params()?;
-        self.coupling = None;
+        let level = level_of(self.p.fidelity).map_err(Fail::error)?;
+        self.model = None;
         let threads = self.p.threads as usize;
         if self.pool.as_ref().map(|p| p.threads) != Some(threads) {
             self.pool = None;
@@ -592,22 +595,17 @@ impl Instance {
         let t0 = Instant::now();
         // Settling runs rayon loops: inside our pool, never rayon's global one, whose threads
         // would outlive the library.
-        let scene = self.p.scene.clone();
-        let built = pool.install(|| catalog::build(&scene, &params, dir.as_deref()));
-        let (world, spec) =
-            built.map_err(|e| Fail::error(format!("scene '{}': {e}", self.p.scene)))?;
-        let mut c = Coupling::new(world, spec)
-            .map_err(|e| Fail::error(format!("scene '{}': {e}", self.p.scene)))?;
-        c.set_pool(Some(pool));
+        let m = Model::build(level, &self.p.scene, &params, dir.as_deref(), Some(pool))
+            .map_err(|e| Fail::error(format!("scene '{}' ({level}): {e}", self.p.scene)))?;
         self.event(&format!(
-            "scene '{}' ready in {:.2} s: {} particles, DEM step {:.3e} s, {} worker threads",
+            "scene '{}' at fidelity '{level}' ready in {:.2} s: {} particles, inner step {:.3e} s, {} worker threads",
             self.p.scene,
             t0.elapsed().as_secs_f64(),
-            c.world().particles().len(),
-            c.nominal_dt(),
+            m.particles(),
+            m.nominal_dt(),
             self.pool.as_ref().unwrap().arc().current_num_threads()
         ));
-        self.coupling = Some(c);
+        self.model = Some(m);
         self.built_for = Some(self.p.clone());
         Ok(())
     }
@@ -616,11 +614,7 @@ impl Instance {
         if self.state == INITIALIZATION_MODE {
             self.ensure_built()?;
         }
-        Ok(self
-            .coupling
-            .as_ref()
-            .map(|c| c.outputs())
-            .unwrap_or_default())
+        Ok(self.model.as_ref().map(|c| c.outputs()).unwrap_or_default())
     }
 
     fn lookup(vr: u32, want: &[Kind]) -> Res<&'static Variable> {
@@ -915,7 +909,7 @@ impl Instance {
             alpha: [r[10], r[11], r[12]],
         };
         let c = self
-            .coupling
+            .model
             .as_mut()
             .ok_or_else(|| Fail::error("the scene is not built (internal error)"))?;
         self.state = STEP_IN_PROGRESS;
@@ -1003,7 +997,7 @@ impl Instance {
             stop_time: self.stop_time,
             time: self.time,
             last_successful: self.last_successful,
-            coupling: self.coupling.as_ref().map(|c| c.save()),
+            model: self.model.as_ref().map(|c| c.save()),
         })
     }
 
@@ -1017,20 +1011,31 @@ impl Instance {
                 s.state
             )));
         }
-        let coupling = match &s.coupling {
+        // A state carries one level's model: refuse one of another level than this
+        // instance's `fidelity`, rather than switch the level behind the master's back.
+        let level = level_of(s.params.fidelity).map_err(Fail::error)?;
+        if s.params.fidelity != self.p.fidelity {
+            let mine = Level::from_value(self.p.fidelity)
+                .map(|l| l.name())
+                .unwrap_or("unknown");
+            return Err(Fail::error(format!(
+                "FMU state was saved at fidelity '{level}' ({}), but this instance is set to '{mine}' ({}): a state holds one level's model; set fidelity = {} (before initialization) to restore it",
+                s.params.fidelity, self.p.fidelity, s.params.fidelity
+            )));
+        }
+        let mut model = match &s.model {
             Some(b) => {
-                Some(Coupling::restore(b).map_err(|e| Fail::error(format!("FMU state: {e}")))?)
+                Some(Model::restore(b, level).map_err(|e| Fail::error(format!("FMU state: {e}")))?)
             }
             None => None,
         };
-        let mut coupling = coupling;
-        if let Some(c) = coupling.as_mut() {
+        if let Some(c) = model.as_mut() {
             if self.pool.is_none() {
                 self.pool = Some(JoinedPool::new(s.params.threads as usize).map_err(Fail::error)?);
             }
             c.set_pool(Some(self.pool.as_ref().unwrap().arc()));
         }
-        self.coupling = coupling;
+        self.model = model;
         self.scene_c =
             CString::new(s.params.scene.clone()).map_err(|_| Fail::error("scene contains NUL"))?;
         self.p = s.params;
@@ -1065,17 +1070,15 @@ fn check_fidelity(x: i32) -> Result<(), String> {
         ));
     };
     if !vars::FIDELITY_BUILT.contains(&x) {
-        let built: Vec<_> = vars::FIDELITY_ITEMS
-            .iter()
-            .filter(|(_, v, _)| vars::FIDELITY_BUILT.contains(v))
-            .map(|(n, v, _)| format!("'{n}' ({v})"))
-            .collect();
-        return Err(format!(
-            "fidelity '{name}' ({x}) is not built in this version: only {} runs",
-            built.join(", ")
-        ));
+        return Err(format!("fidelity '{name}' ({x}): {FINE_MISSING}"));
     }
     Ok(())
+}
+
+/// The level of a `fidelity` value that this build runs.
+fn level_of(x: i32) -> Result<Level, String> {
+    check_fidelity(x)?;
+    Level::from_value(x).ok_or_else(|| format!("fidelity = {x} has no level (internal error)"))
 }
 
 #[cfg(test)]
@@ -1106,9 +1109,17 @@ mod tests {
 
     #[test]
     fn fidelity_messages_name_the_level() {
-        assert!(check_fidelity(1).unwrap_err().contains("'analytic' (1)"));
+        let fine = check_fidelity(3).unwrap_err();
+        assert!(
+            fine.contains("'fine' (3)") && fine.contains("not built"),
+            "{fine}"
+        );
         assert!(check_fidelity(9).unwrap_err().contains("not an item"));
-        assert!(check_fidelity(2).is_ok());
+        assert!(check_fidelity(1).is_ok() && check_fidelity(2).is_ok());
+        // The FMU's items are the ladder's levels, value for value.
+        for (name, v, _) in vars::FIDELITY_ITEMS {
+            assert_eq!(Level::from_value(*v).map(|l| l.name()), Some(*name));
+        }
     }
 
     #[test]

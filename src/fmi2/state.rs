@@ -7,11 +7,12 @@ use super::instance::Params;
 /// Opens every serialized state.
 const MAGIC: &[u8; 8] = b"TDFMUST\0";
 /// Layout version; a state of another version is refused rather than misread.
-const VERSION: u32 = 1;
+/// 2: the model's bytes carry its fidelity level.
+const VERSION: u32 = 2;
 /// Marks a live [`FmuState`], to refuse a pointer that is not one of ours (or was freed).
 pub(crate) const LIVE: u64 = 0x5444_5354_4154_4531;
 
-/// What a state holds: the instance's data and the coupling's bytes (world included).
+/// What a state holds: the instance's data and the model's bytes (a DEM world included).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct Snapshot {
     /// GUID of the model that wrote it.
@@ -26,8 +27,8 @@ pub(crate) struct Snapshot {
     pub stop_time: Option<f64>,
     pub time: f64,
     pub last_successful: f64,
-    /// [`crate::coupling::Coupling::save`], once the scene is built.
-    pub coupling: Option<Vec<u8>>,
+    /// [`crate::fidelity::Model::save`] (tagged with its level), once the scene is built.
+    pub model: Option<Vec<u8>>,
 }
 
 /// An FMU state as the importer holds it (an `fmi2FMUstate` points to one).
@@ -98,7 +99,7 @@ mod tests {
             stop_time: Some(1.0),
             time: 0.25,
             last_successful: 0.25,
-            coupling: Some(vec![1, 2, 3]),
+            model: Some(vec![1, 2, 3]),
         }
     }
 
@@ -107,7 +108,7 @@ mod tests {
         let b = encode(&snap());
         let s = decode(&b, "{g}").unwrap();
         assert_eq!(s.time, 0.25);
-        assert_eq!(s.coupling, Some(vec![1, 2, 3]));
+        assert_eq!(s.model, Some(vec![1, 2, 3]));
         let mut bad = b.clone();
         let k = bad.len() - 1;
         bad[k] ^= 0x40;

@@ -126,6 +126,11 @@ pub enum BedSize {
 }
 
 impl BedSize {
+    /// Radius of the scene's footpad (and of the lander's bearing area), m.
+    pub fn pad_radius(self) -> f64 {
+        self.dims().0
+    }
+
     /// (pad radius m, container radius m, grains).
     fn dims(self) -> (f64, f64, usize) {
         match self {

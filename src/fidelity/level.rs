@@ -1,0 +1,102 @@
+//! The rungs of the fidelity ladder by name and by the FMU's Enumeration value.
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::EngineError;
+
+/// A fidelity level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Level {
+    /// Calibrated crush and bearing laws ([`crate::fidelity::AnalyticModel`]).
+    Analytic,
+    /// The DEM scenes as they are ([`crate::coupling::Coupling`]).
+    Coarse,
+    /// DEM at the study's resolution: not built (see [`Level::check_built`]).
+    Fine,
+}
+
+/// Every level, coarsest first.
+pub const LEVELS: [Level; 3] = [Level::Analytic, Level::Coarse, Level::Fine];
+
+/// Why `fine` is refused, in one place so the FMU and the command line say the same.
+pub const FINE_MISSING: &str = "fidelity 'fine' is not built: it needs the study's resolution \
+(honeycomb foil at two or more particles per cell side with its real modulus, and a bed of grains \
+finer than 5 mm under the footprint), which takes hours per landing on this code and machine; \
+run 'coarse' (the DEM scenes) or 'analytic'";
+
+impl Level {
+    /// The name the FMU's Fidelity type and `--fidelity` use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Analytic => "analytic",
+            Level::Coarse => "coarse",
+            Level::Fine => "fine",
+        }
+    }
+
+    /// The item value of the FMU's Fidelity Enumeration.
+    pub fn value(self) -> i32 {
+        match self {
+            Level::Analytic => 1,
+            Level::Coarse => 2,
+            Level::Fine => 3,
+        }
+    }
+
+    /// The level of an Enumeration value, if it is one.
+    pub fn from_value(v: i32) -> Option<Self> {
+        LEVELS.into_iter().find(|l| l.value() == v)
+    }
+
+    /// The level of a name, or an error listing the names.
+    pub fn from_name(name: &str) -> Result<Self, EngineError> {
+        LEVELS
+            .into_iter()
+            .find(|l| l.name() == name)
+            .ok_or_else(|| {
+                EngineError::InvalidParameter(format!(
+                    "unknown fidelity '{name}'; the levels are analytic, coarse, fine"
+                ))
+            })
+    }
+
+    /// Whether this build runs the level.
+    pub fn is_built(self) -> bool {
+        self != Level::Fine
+    }
+
+    /// Ok for a level this build runs, else an error saying what is missing.
+    pub fn check_built(self) -> Result<(), EngineError> {
+        if self.is_built() {
+            Ok(())
+        } else {
+            Err(EngineError::InvalidParameter(FINE_MISSING.into()))
+        }
+    }
+}
+
+impl std::fmt::Display for Level {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_values_round_trip() {
+        for l in LEVELS {
+            assert_eq!(Level::from_name(l.name()).unwrap(), l);
+            assert_eq!(Level::from_value(l.value()), Some(l));
+        }
+        assert!(Level::from_name("medium").is_err());
+        assert_eq!(Level::from_value(0), None);
+        assert!(Level::Fine
+            .check_built()
+            .unwrap_err()
+            .to_string()
+            .contains("not built"));
+    }
+}

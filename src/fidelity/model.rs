@@ -1,0 +1,203 @@
+//! The switch between levels: one [`Model`] with the coupling's interface, holding either
+//! the DEM coupling or the analytic model, built from a scene name and a [`Level`].
+
+use std::path::Path;
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::analytic::AnalyticModel;
+use super::level::Level;
+use super::scenes::analytic_scene;
+use crate::coupling::{Coupling, Outputs, Pose, Twist, TwistRate};
+use crate::engine::EngineError;
+use crate::scene::catalog::{self, SceneParams};
+use crate::scene::footpad::LanderSpec;
+
+/// A contact model at some level of the ladder.
+pub enum Model {
+    /// The analytic laws, with the lander they stand for.
+    Analytic {
+        /// The model.
+        model: AnalyticModel,
+        /// The lander of the scene (start pose, surface, footprint).
+        spec: LanderSpec,
+    },
+    /// The DEM coupling (`coarse`).
+    Dem(Coupling),
+}
+
+impl From<Coupling> for Model {
+    fn from(c: Coupling) -> Self {
+        Model::Dem(c)
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    level: Level,
+    /// The analytic model's lander (the coupling saves its own).
+    spec: Option<LanderSpec>,
+    inner: Vec<u8>,
+}
+
+const MAGIC: &[u8; 8] = b"TDMODEL\0";
+
+impl Model {
+    /// Scene `name` at `level`: the DEM scene (settled or read from `beds`, its loops on
+    /// `pool`) or its analytic counterpart. `fine` is refused, saying what it lacks.
+    pub fn build(
+        level: Level,
+        name: &str,
+        p: &SceneParams,
+        beds: Option<&Path>,
+        pool: Option<Arc<rayon::ThreadPool>>,
+    ) -> Result<Self, EngineError> {
+        level.check_built()?;
+        match level {
+            Level::Analytic => {
+                let (params, spec) = analytic_scene(name, p)?;
+                Ok(Model::Analytic {
+                    model: AnalyticModel::new(params)?,
+                    spec,
+                })
+            }
+            Level::Coarse | Level::Fine => {
+                let build = || catalog::build(name, p, beds);
+                let (world, spec) = match &pool {
+                    Some(pl) => pl.install(build)?,
+                    None => build()?,
+                };
+                let mut c = Coupling::new(world, spec)?;
+                c.set_pool(pool);
+                Ok(Model::Dem(c))
+            }
+        }
+    }
+
+    /// The level this model runs.
+    pub fn level(&self) -> Level {
+        match self {
+            Model::Analytic { .. } => Level::Analytic,
+            Model::Dem(_) => Level::Coarse,
+        }
+    }
+
+    /// The lander the model couples to.
+    pub fn spec(&self) -> &LanderSpec {
+        match self {
+            Model::Analytic { spec, .. } => spec,
+            Model::Dem(c) => c.spec(),
+        }
+    }
+
+    /// One communication step, as [`Coupling::do_step`] and [`AnalyticModel::do_step`].
+    pub fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        pose: &Pose,
+        twist: &Twist,
+        rate: Option<&TwistRate>,
+    ) -> Result<Outputs, EngineError> {
+        match self {
+            Model::Analytic { model, .. } => model.do_step(t, h, pose, twist, rate),
+            Model::Dem(c) => c.do_step(t, h, pose, twist, rate),
+        }
+    }
+
+    /// Outputs of the last step.
+    pub fn outputs(&self) -> Outputs {
+        match self {
+            Model::Analytic { model, .. } => model.outputs(),
+            Model::Dem(c) => c.outputs(),
+        }
+    }
+
+    /// End of the last step, s.
+    pub fn time(&self) -> f64 {
+        match self {
+            Model::Analytic { model, .. } => model.time(),
+            Model::Dem(c) => c.time(),
+        }
+    }
+
+    /// The longest inner step, s: the DEM step, or the analytic sub-step limit.
+    pub fn nominal_dt(&self) -> f64 {
+        match self {
+            Model::Analytic { model, .. } => model.params().dt_max,
+            Model::Dem(c) => c.nominal_dt(),
+        }
+    }
+
+    /// Particles in the DEM world (0 at the analytic level).
+    pub fn particles(&self) -> usize {
+        match self {
+            Model::Analytic { .. } => 0,
+            Model::Dem(c) => c.world().particles().len(),
+        }
+    }
+
+    /// Runs the DEM's parallel loops on `pool` (nothing to do at the analytic level).
+    pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        if let Model::Dem(c) = self {
+            c.set_pool(pool);
+        }
+    }
+
+    /// The complete state, tagged with its level.
+    pub fn save(&self) -> Vec<u8> {
+        let saved = match self {
+            Model::Analytic { model, spec } => Saved {
+                level: Level::Analytic,
+                spec: Some(spec.clone()),
+                inner: model.save(),
+            },
+            Model::Dem(c) => Saved {
+                level: Level::Coarse,
+                spec: None,
+                inner: c.save(),
+            },
+        };
+        let mut out = MAGIC.to_vec();
+        out.extend(postcard::to_allocvec(&saved).expect("model state serializes"));
+        out
+    }
+
+    /// The level a state written by [`Model::save`] holds.
+    pub fn saved_level(bytes: &[u8]) -> Result<Level, EngineError> {
+        Ok(Self::read(bytes)?.level)
+    }
+
+    fn read(bytes: &[u8]) -> Result<Saved, EngineError> {
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(EngineError::Corrupt("not a Touchdown model state".into()));
+        }
+        postcard::from_bytes(&bytes[MAGIC.len()..])
+            .map_err(|e| EngineError::Corrupt(format!("model state: {e}")))
+    }
+
+    /// Restores a state of [`Model::save`] into a model of `level`; a state of another level
+    /// is refused with a message naming both (its bytes are another model's).
+    pub fn restore(bytes: &[u8], level: Level) -> Result<Self, EngineError> {
+        let s = Self::read(bytes)?;
+        if s.level != level {
+            return Err(EngineError::InvalidParameter(format!(
+                "the state was saved at fidelity '{}', it cannot be restored at fidelity '{level}'",
+                s.level
+            )));
+        }
+        match s.level {
+            Level::Analytic => Ok(Model::Analytic {
+                model: AnalyticModel::restore(&s.inner)?,
+                spec: s
+                    .spec
+                    .ok_or_else(|| EngineError::Corrupt("analytic state has no lander".into()))?,
+            }),
+            Level::Coarse => Ok(Model::Dem(Coupling::restore(&s.inner)?)),
+            Level::Fine => Err(EngineError::Corrupt(
+                "a state of fidelity 'fine', which this build does not run".into(),
+            )),
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! The analytic level of each built-in scene: the same lander (start pose, footprint,
+//! bearing area, probes) as the DEM scene of that name, so a master can switch levels
+//! without changing its inputs.
+//!
+//! - footpad-regolith(-tiny): a rigid pad of the scene's radius on the footpad bearing law.
+//! - cobweb-lander(-tiny): the scene's cobweb buffer (the die's outer radius, its stamped
+//!   area, the DEM lattice's gauge height) crushing by [`cobweb_crush_law`], on the same
+//!   regolith.
+//! - hex-block: the same crush law on a rigid floor (no soil), the block's whole-cell area.
+//!
+//! # The ground
+//! Each DEM scene puts the highest grain a vertically descending lander meets at the world
+//! origin ([`crate::scene::footpad::START_POS`] then leaves 0.5 mm of clearance). The
+//! analytic ground is a plane tilted by the slope, so the same rule puts its highest point
+//! under the footprint (the up-slope rim, radius R) at z = 0: the plane passes through
+//! `(0, 0, -R tan|slope|)`.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::analytic::AnalyticParams;
+use super::params::cobweb_crush_law;
+use crate::engine::vec3::V3;
+use crate::engine::EngineError;
+use crate::scene::catalog::{self, SceneKind, SceneParams};
+use crate::scene::cobweb::Die;
+use crate::scene::footpad::{LanderSpec, PAD_HALF_HEIGHT, START_POS};
+use crate::scene::{cobweb_lander, hex_block, honeycomb};
+
+/// Probes of a round footprint of radius `r` at the lander's lowest face: its centre and
+/// 32 points of its rim, as the DEM scenes place them.
+fn round_probes(r: f64) -> Vec<V3> {
+    let mut p = vec![[0.0, 0.0, -PAD_HALF_HEIGHT]];
+    for k in 0..32 {
+        let phi = k as f64 * std::f64::consts::TAU / 32.0;
+        p.push([r * phi.cos(), r * phi.sin(), -PAD_HALF_HEIGHT]);
+    }
+    p
+}
+
+/// Gauge of a honeycomb lattice, m: the distance between its end layers' centres, the
+/// height `touchdown compress` measures strain over (the crush law is fitted against it).
+fn gauge(info: &honeycomb::HoneycombInfo) -> f64 {
+    info.height - 2.0 * info.radius
+}
+
+/// The analytic model of scene `name` and the lander it couples to (a [`LanderSpec`]
+/// without bodies: the analytic model has none).
+pub fn analytic_scene(
+    name: &str,
+    p: &SceneParams,
+) -> Result<(AnalyticParams, LanderSpec), EngineError> {
+    let slope = p.slope_deg;
+    let (mut params, bearing_area, probes) = match catalog::kind(name)? {
+        SceneKind::Footpad(size) => {
+            let r = size.pad_radius();
+            let mut a = AnalyticParams::footpad(slope)?;
+            a.pad_radius = r;
+            (a, std::f64::consts::PI * r * r, round_probes(r))
+        }
+        SceneKind::Cobweb(size) => {
+            let hc = honeycomb::build(&cobweb_lander::buffer_spec(size))?;
+            let die = cobweb_lander::lander_die(size);
+            let Die::Web(web) = &die else {
+                unreachable!("the scene's die is a web")
+            };
+            let r = web.outer_radius;
+            let fraction = die.area() / (std::f64::consts::PI * r * r);
+            let a = AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)?;
+            // The lander's weight bears on the bed's pad area, as in the DEM scene.
+            let pad = size.pad_radius();
+            (a, std::f64::consts::PI * pad * pad, round_probes(r))
+        }
+        SceneKind::HexBlock => {
+            let hc = honeycomb::build(&hex_block::block_spec())?;
+            let info = &hc.info;
+            let area = info.foil_area / info.nominal_relative_density;
+            let mut a = AnalyticParams::cobweb(slope, 0.5 * hex_block::BLOCK, gauge(info), 1.0)?;
+            let b = a.buffer.as_mut().expect("cobweb params have a buffer");
+            b.area = area;
+            b.law = cobweb_crush_law();
+            a.rigid_ground = true;
+            let h = 0.05;
+            let probes = vec![
+                [0.0, 0.0, -PAD_HALF_HEIGHT],
+                [h, h, -PAD_HALF_HEIGHT],
+                [-h, h, -PAD_HALF_HEIGHT],
+                [h, -h, -PAD_HALF_HEIGHT],
+                [-h, -h, -PAD_HALF_HEIGHT],
+            ];
+            (a, area, probes)
+        }
+    };
+    params.surface_point = [
+        0.0,
+        0.0,
+        -params.pad_radius * slope.to_radians().tan().abs(),
+    ];
+    params.validate()?;
+    let frame_rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), slope.to_radians());
+    let spec = LanderSpec {
+        bodies: Vec::new(),
+        start_pos: START_POS,
+        start_rot: UnitQuaternion::identity(),
+        frame_rot,
+        frame_pos: params.surface_point,
+        surface_point: params.surface_point,
+        surface_normal: params.surface_normal,
+        probes,
+        buffer: None,
+        bearing_area,
+    };
+    Ok((params, spec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::footpad::START_CLEARANCE;
+
+    /// Every scene starts 0.5 mm clear of its analytic ground along the normal (cos of the
+    /// slope of it vertically), flat and sloped: the lowest point of the footprint.
+    #[test]
+    fn every_scene_starts_just_clear_of_the_ground() {
+        for name in catalog::SCENES {
+            for slope in [0.0, 10.0] {
+                let p = SceneParams {
+                    slope_deg: slope,
+                    ..Default::default()
+                };
+                let (a, spec) = analytic_scene(name, &p).unwrap();
+                assert_eq!(spec.start_pos, START_POS);
+                let face = [0.0, 0.0, START_POS[2] - PAD_HALF_HEIGHT];
+                let n = a.surface_normal;
+                let sin_t = (1.0 - n[2] * n[2]).sqrt();
+                let gap = (face[2] - a.surface_point[2]) * n[2] - a.pad_radius * sin_t;
+                let want = START_CLEARANCE * slope.to_radians().cos();
+                assert!(
+                    (gap - want).abs() < 1e-12,
+                    "{name} {slope}: {gap} vs {want}"
+                );
+            }
+        }
+    }
+}
