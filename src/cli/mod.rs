@@ -6,6 +6,7 @@ mod compress;
 mod land;
 mod regolith;
 mod sweep;
+mod tradeoff;
 
 use clap::{Parser, Subcommand};
 
@@ -33,6 +34,8 @@ enum Command {
     Land(Box<land::LandArgs>),
     /// Landing-envelope sweep through the packed FMU on Dask (runs examples/sweep.py).
     Sweep(sweep::SweepArgs),
+    /// The fidelity ladder's trade: the same landings at every level, errors and wall times.
+    Tradeoff(Box<tradeoff::TradeoffArgs>),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -46,6 +49,7 @@ pub fn main() -> i32 {
         Command::Penetrate(a) => regolith::run_penetrate(a),
         Command::Land(a) => land::run(*a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Tradeoff(a) => tradeoff::run(*a),
     };
     match result {
         Ok(()) => 0,

@@ -14,8 +14,9 @@
 //!   its lowest point is at depth z (a circular segment, [`Patch`]): on virgin soil
 //!   `p0 A + k int delta dA + k2 int delta^2 dA` (exact for the law's polynomial), acting
 //!   at the centre of pressure;
-//!   below the footprint depth the stiff unloading line `F_v(z_max) - k_u A(z_max)
-//!   (z_max - z)`, acting where the virgin pressure would. The footprint and the crush are
+//!   below the footprint depth the stiff unloading line `F_fp - k_u A_fp (z_max - z)` from
+//!   the force and patch area that made the footprint (capped by the virgin force), acting
+//!   where the virgin pressure would. The footprint and the crush are
 //!   scalars that move with the pad (a pad sliding sideways keeps its footprint).
 //! - Friction: [`BearingLaw::friction`] on the slip of the centre of pressure, in the plane.
 //! - Within a communication step the lander moves rigidly from the input pose with the
@@ -132,6 +133,9 @@ struct State {
     z_max: f64,
     /// Sinkage at the last sub-step, m.
     z: f64,
+    /// Soil force that made the footprint, N, and the patch area it acted on, m2.
+    f_fp: f64,
+    a_fp: f64,
     /// Normal force at the last sub-step, N.
     f_n: f64,
     /// Soil work (trapezoid in sinkage), J.
@@ -163,6 +167,8 @@ struct Eval {
     s: f64,
     z: f64,
     z_max: f64,
+    f_fp: f64,
+    a_fp: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -210,29 +216,36 @@ impl AnalyticModel {
         self.state.time
     }
 
-    /// Soil force (N) at sinkage `z` with footprint `z_max`, and the centre of pressure's
-    /// u (m, from the pad centre towards its lowest point), for a pad tilted by `sin_t`.
-    fn soil(&self, z: f64, z_max: f64, sin_t: f64) -> (f64, f64) {
+    /// Virgin soil force (N) at sinkage `z` for a pad tilted by `sin_t`, and its patch.
+    fn virgin(&self, z: f64, sin_t: f64) -> (f64, Patch) {
         let b = &self.params.bearing;
-        let r = self.params.pad_radius;
-        let virgin = |z: f64| {
-            let p = Patch::new(r, sin_t, z);
-            (b.p0 * p.area + b.k * p.depth + b.k2 * p.depth2, p)
-        };
+        let p = Patch::new(self.params.pad_radius, sin_t, z);
+        (b.p0 * p.area + b.k * p.depth + b.k2 * p.depth2, p)
+    }
+
+    /// Soil force (N) at sinkage `z` on the committed footprint, and the centre of
+    /// pressure's u (m, from the pad centre towards its lowest point), for a pad tilted by
+    /// `sin_t`. Below the footprint the force falls from the one that made it along the
+    /// unloading line of the footprint's area (both recorded when it was made, so a pad that
+    /// turns while unloading cannot draw work from a footprint recomputed at its new tilt),
+    /// never above the virgin force at the present tilt.
+    fn soil(&self, z: f64, sin_t: f64) -> (f64, f64) {
+        let b = &self.params.bearing;
         if z <= 0.0 {
             return (0.0, 0.0);
         }
-        let (fv, p) = virgin(z);
+        let (fv, p) = self.virgin(z, sin_t);
         let cop = if fv > 0.0 {
             (b.p0 * p.mu + b.k * p.u_depth + b.k2 * p.u_depth2) / fv
         } else {
             0.0
         };
-        if z >= z_max {
+        let st = &self.state;
+        if z >= st.z_max {
             return (fv, cop);
         }
-        let (fm, pm) = virgin(z_max);
-        ((fm - b.k_unload * pm.area * (z_max - z)).max(0.0), cop)
+        let f_un = (st.f_fp - b.k_unload * st.a_fp * (st.z_max - z)).max(0.0);
+        (f_un.min(fv), cop)
     }
 
     /// Buffer force (N) at compression `s` (m) from the committed crush, and the crush after.
@@ -251,7 +264,7 @@ impl AnalyticModel {
     fn split(&self, d: f64, sin_t: f64) -> (f64, f64, f64, CrushState) {
         let st = &self.state;
         let Some(b) = &self.params.buffer else {
-            let (f, _) = self.soil(d, st.z_max, sin_t);
+            let (f, _) = self.soil(d, sin_t);
             return (0.0, d, f, st.crush);
         };
         if self.params.rigid_ground {
@@ -266,7 +279,7 @@ impl AnalyticModel {
         // g(s) = F_buffer(s) - F_soil(d - s): -F_soil(d) <= 0 at s = 0, F_buffer(d) >= 0 at
         // s = d. Take the root nearest the last split in the direction g points (a
         // softening buffer may snap to a farther one), then bisect.
-        let g = |s: f64| self.buffer_force(s, st.crush).0 - self.soil(d - s, st.z_max, sin_t).0;
+        let g = |s: f64| self.buffer_force(s, st.crush).0 - self.soil(d - s, sin_t).0;
         let s0 = st.s.clamp(0.0, d);
         let step = (d - st.z - st.s).abs().max(1e-3 * d).max(1e-12);
         let (mut lo, mut hi);
@@ -328,7 +341,13 @@ impl AnalyticModel {
                 0.0
             }
         } else {
-            self.soil(z, z_max, sin_t).1
+            self.soil(z, sin_t).1
+        };
+        let (f_fp, a_fp) = if z >= self.state.z_max && z > 0.0 && !p.rigid_ground {
+            let (f, pt) = self.virgin(z, sin_t);
+            (f, pt.area)
+        } else {
+            (self.state.f_fp, self.state.a_fp)
         };
         let x_p = add(add(c, scale(e, u_p)), scale(n, s));
         let r = sub(x_p, o);
@@ -346,6 +365,8 @@ impl AnalyticModel {
             s,
             z,
             z_max,
+            f_fp,
+            a_fp,
         }
     }
 
@@ -356,6 +377,8 @@ impl AnalyticModel {
         st.s = e.s;
         st.z = e.z;
         st.z_max = e.z_max;
+        st.f_fp = e.f_fp;
+        st.a_fp = e.a_fp;
         st.f_n = e.f_n;
     }
 
@@ -482,7 +505,7 @@ impl AnalyticModel {
             None => (0.0, 0.0),
         };
         // Elastic energy the soil holds on its unloading line, F^2 / (2 k_u A(z_max)).
-        let a_m = Patch::new(p.pad_radius, 0.0, st.z_max).area;
+        let a_m = st.a_fp;
         let stored = if a_m > 0.0 {
             0.5 * st.f_n * st.f_n / (p.bearing.k_unload * a_m)
         } else {

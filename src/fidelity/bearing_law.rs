@@ -21,7 +21,7 @@
 //! # Footprint
 //! The soil is compacted to the deepest sinkage reached, `z_max`: below it the virgin
 //! curve; above it (unloading, and reloading) the pressure falls along a stiff elastic line
-//! `p(z_max) - k_unload (z_max - z)`, never pulling. Reloading follows the same line back
+//! `p(z_max) - k_unload (z_max - z)`, never pulling and never above the virgin curve. Reloading follows the same line back
 //! to the virgin curve, so a load cycle dissipates the area between them.
 //!
 //! # Friction
@@ -131,8 +131,10 @@ impl BearingLaw {
         if z >= z_max {
             (self.virgin(z), z)
         } else {
+            // Never above the virgin curve: an unloading line softer than the virgin
+            // tangent would otherwise give back more work than the loading put in.
             let p = self.virgin(z_max) - self.k_unload * (z_max - z);
-            (p.max(0.0), z_max)
+            (p.max(0.0).min(self.virgin(z)), z_max)
         }
     }
 

@@ -61,12 +61,16 @@ pub fn footpad_bearing_law() -> BearingLaw {
 /// refuses such a bed, "the wall carries the load"), a confined layer that hardens as it
 /// thins and gives back most of its work.
 ///
-/// The fit leaves: 2 m/s peak 49.1 g against 52.9 (-7%), sinkage 12.1 mm against 12.9
-/// (-6%), rebound 1.53 m/s against 1.69 (-9%); 3.6 m/s peak 107.2 g against 106.2 (+1%),
-/// sinkage 18.3 mm against 18.3 (-0.4%), rebound 3.35 m/s against 3.03 (+10%).
+/// The fit leaves: 2 m/s peak 49.2 g against 52.9 (-7%), sinkage 12.1 mm against 12.9
+/// (-6%), rebound 1.55 m/s against 1.69 (-9%); 3.6 m/s peak 107.3 g against 106.2 (+1%),
+/// sinkage 18.3 mm against 18.3 (-0.5%), rebound 3.37 m/s against 3.03 (+11%). The fitted
+/// k_unload is below the virgin tangent at these depths (2.6e8 Pa/m at 18 mm), so the
+/// unloading follows the virgin curve down until the line crosses it (the law caps it
+/// there): most of the work comes back, as in the DEM.
+///
 pub const FOOTPAD_LANDING: (f64, f64) = (FIT_K2, FIT_KU);
-const FIT_K2: f64 = 7.179840889829221e9;
-const FIT_KU: f64 = 2.4856484842576325e8;
+const FIT_K2: f64 = 7.20064597784189e9;
+const FIT_KU: f64 = 2.44640410242027e8;
 
 /// Crush law of the cobweb-lander scene's own buffer material (the time-scaled foil of
 /// [`crate::scene::cobweb_lander::lander_foil`], 3/8-.002 core, one particle per cell side),

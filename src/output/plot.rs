@@ -97,3 +97,66 @@ pub fn two_axes(
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// Scatter plot of named point sets (one colour each) against a logarithmic x axis, into a
+/// PNG of 1000 x 650 pixels: the fidelity trade's error against wall time.
+pub fn scatter_log_x(
+    path: &Path,
+    title: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    x_label: &str,
+    y_label: &str,
+) -> Result<(), String> {
+    register();
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().cloned()).collect();
+    let xs: Vec<f64> = pts.iter().map(|p| p.0).filter(|x| *x > 0.0).collect();
+    let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let x1 = xs.iter().cloned().fold(0.0, f64::max);
+    let (x0, x1) = if x0.is_finite() && x1 > x0 {
+        (x0 / 2.0, x1 * 2.0)
+    } else {
+        (1e-4, 1e3)
+    };
+    let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let (y0, y1) = range(&ys);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+    for (k, (name, p)) in series.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        chart
+            .draw_series(
+                p.iter()
+                    .filter(|q| q.0 > 0.0)
+                    .map(move |&q| Circle::new(q, 6, c.filled())),
+            )
+            .map_err(|e| err(&e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

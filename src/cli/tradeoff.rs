@@ -1,0 +1,389 @@
+//! `touchdown tradeoff`: the fidelity ladder's measured trade. The same landings (speeds
+//! times slopes) at every level this build runs, each quantity's error against the finest
+//! level run, and the wall time: one table (CSV, printed or JSON) and a plot of error
+//! against wall time per level.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::fidelity::{Level, LEVELS};
+use crate::landing::{self, overload_peaks, LandingConfig};
+
+/// Arguments of `touchdown tradeoff`.
+#[derive(Args, Debug)]
+pub struct TradeoffArgs {
+    /// Scene (as `touchdown land --scene`).
+    #[arg(long, default_value = crate::scene::catalog::DEFAULT_SCENE)]
+    scene: String,
+    /// Vertical touchdown speeds, m/s.
+    #[arg(long, num_args = 1.., default_values_t = [2.0, 3.6])]
+    speed: Vec<f64>,
+    /// Terrain slopes, deg.
+    #[arg(long, num_args = 1.., default_values_t = [0.0, 5.0, 10.0, 15.0])]
+    slope: Vec<f64>,
+    /// Levels to run, coarsest first (default: every level this build runs).
+    #[arg(long, num_args = 1..)]
+    levels: Vec<String>,
+    /// Communication step, s.
+    #[arg(long, default_value_t = 1e-4)]
+    h: f64,
+    /// Longest simulated time per landing, s.
+    #[arg(long, default_value_t = 0.3)]
+    duration: f64,
+    /// Worker threads of the DEM (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Folder of settled beds (the packager's cache); new beds are kept there.
+    #[arg(long, default_value = "target/fmu/beds")]
+    beds: PathBuf,
+    /// Output folder (default: results/tradeoff-<scene>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One landing of the table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// Fidelity level.
+    pub level: String,
+    /// Slope, deg.
+    pub slope_deg: f64,
+    /// Vertical touchdown speed, m/s.
+    pub speed_mps: f64,
+    /// Peak overload, g, and its time, s.
+    pub peak_overload_g: f64,
+    /// Time of the peak overload, s.
+    pub peak_overload_t: f64,
+    /// The second distinct overload peak (g) and its time (s), if there is one.
+    pub second_peak_g: Option<f64>,
+    /// Time of the second peak, s.
+    pub second_peak_t: Option<f64>,
+    /// Peak angular acceleration, rad/s2.
+    pub peak_angular_acc_radps2: f64,
+    /// Buffer stroke at the end, m.
+    pub stroke_m: f64,
+    /// Sinkage at the end, m.
+    pub sinkage_m: f64,
+    /// Buffer energy at the end, J.
+    pub buffer_energy_j: f64,
+    /// Soil energy at the end, J.
+    pub soil_energy_j: f64,
+    /// Wall time of the landing, s (the scene's setup not counted).
+    pub wall_s: f64,
+    /// Wall time of the scene's setup (bed settling or reading, model building), s.
+    pub setup_s: f64,
+    /// The level the errors are measured against.
+    pub reference: String,
+    /// Relative errors against the reference, (this - reference) / |reference|; None where
+    /// the reference is too small to divide by (see [`FLOORS`]).
+    pub err_peak_overload: Option<f64>,
+    /// Of the peak's time.
+    pub err_peak_overload_t: Option<f64>,
+    /// Of the second peak (None when either has none).
+    pub err_second_peak: Option<f64>,
+    /// Of the peak angular acceleration.
+    pub err_peak_angular_acc: Option<f64>,
+    /// Of the stroke.
+    pub err_stroke: Option<f64>,
+    /// Of the sinkage.
+    pub err_sinkage: Option<f64>,
+    /// Of the buffer energy.
+    pub err_buffer_energy: Option<f64>,
+    /// Of the soil energy.
+    pub err_soil_energy: Option<f64>,
+}
+
+/// Below these reference values a relative error is not reported: 1 g, 1 ms, 1 rad/s2,
+/// 0.1 mm, 0.1 mm, 1 J, 1 J (a footpad has no stroke, a flat landing no turn).
+pub const FLOORS: [f64; 7] = [1.0, 1e-3, 1.0, 1e-4, 1e-4, 1.0, 1.0];
+
+fn rel(x: f64, r: f64, floor: f64) -> Option<f64> {
+    (r.abs() >= floor).then(|| (x - r) / r.abs())
+}
+
+/// Runs one landing and its figures (errors left empty).
+fn run_one(cfg: &LandingConfig) -> Result<Row, String> {
+    let t0 = Instant::now();
+    let m = landing::model(cfg)?;
+    let setup_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let l = landing::land(cfg, m, |_| {})?;
+    let wall_s = t1.elapsed().as_secs_f64();
+    let s = l.summary();
+    let t: Vec<f64> = l.samples.iter().map(|x| x.t).collect();
+    let ov: Vec<f64> = l.samples.iter().map(|x| x.overload_g).collect();
+    let peaks = overload_peaks(&t, &ov);
+    // The second peak in time, whichever is larger.
+    let second = peaks.get(1).copied();
+    Ok(Row {
+        level: cfg.fidelity.name().into(),
+        slope_deg: cfg.slope_deg,
+        speed_mps: cfg.speed,
+        peak_overload_g: s.peak_overload_g,
+        peak_overload_t: s.peak_overload_t,
+        second_peak_g: second.map(|p| p.1),
+        second_peak_t: second.map(|p| p.0),
+        peak_angular_acc_radps2: s.peak_angular_acc_radps2,
+        stroke_m: s.stroke_m,
+        sinkage_m: s.sinkage_m,
+        buffer_energy_j: s.buffer_energy_j,
+        soil_energy_j: s.soil_energy_j,
+        wall_s,
+        setup_s,
+        reference: String::new(),
+        err_peak_overload: None,
+        err_peak_overload_t: None,
+        err_second_peak: None,
+        err_peak_angular_acc: None,
+        err_stroke: None,
+        err_sinkage: None,
+        err_buffer_energy: None,
+        err_soil_energy: None,
+    })
+}
+
+/// Fills each row's errors against the row of the finest level at its slope and speed.
+pub fn fill_errors(rows: &mut [Row]) {
+    let refs: Vec<Row> = rows.to_vec();
+    for r in rows.iter_mut() {
+        let Some(f) = refs
+            .iter()
+            .filter(|q| q.slope_deg == r.slope_deg && q.speed_mps == r.speed_mps)
+            .max_by_key(|q| Level::from_name(&q.level).ok())
+        else {
+            continue;
+        };
+        r.reference = f.level.clone();
+        r.err_peak_overload = rel(r.peak_overload_g, f.peak_overload_g, FLOORS[0]);
+        r.err_peak_overload_t = rel(r.peak_overload_t, f.peak_overload_t, FLOORS[1]);
+        r.err_second_peak = match (r.second_peak_g, f.second_peak_g) {
+            (Some(a), Some(b)) => rel(a, b, FLOORS[0]),
+            _ => None,
+        };
+        r.err_peak_angular_acc = rel(
+            r.peak_angular_acc_radps2,
+            f.peak_angular_acc_radps2,
+            FLOORS[2],
+        );
+        r.err_stroke = rel(r.stroke_m, f.stroke_m, FLOORS[3]);
+        r.err_sinkage = rel(r.sinkage_m, f.sinkage_m, FLOORS[4]);
+        r.err_buffer_energy = rel(r.buffer_energy_j, f.buffer_energy_j, FLOORS[5]);
+        r.err_soil_energy = rel(r.soil_energy_j, f.soil_energy_j, FLOORS[6]);
+    }
+}
+
+const HEADER: &[&str] = &[
+    "level",
+    "slope_deg",
+    "speed_mps",
+    "peak_overload_g",
+    "peak_overload_t",
+    "second_peak_g",
+    "second_peak_t",
+    "peak_angular_acc_radps2",
+    "stroke_m",
+    "sinkage_m",
+    "buffer_energy_j",
+    "soil_energy_j",
+    "wall_s",
+    "setup_s",
+    "reference",
+    "err_peak_overload",
+    "err_peak_overload_t",
+    "err_second_peak",
+    "err_peak_angular_acc",
+    "err_stroke",
+    "err_sinkage",
+    "err_buffer_energy",
+    "err_soil_energy",
+];
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+fn write_csv(path: &Path, rows: &[Row]) -> Result<(), String> {
+    let e = |e: std::io::Error| format!("{}: {e}", path.display());
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(e)?);
+    writeln!(w, "{}", HEADER.join(",")).map_err(e)?;
+    for r in rows {
+        let cells = [
+            r.level.clone(),
+            format!("{}", r.slope_deg),
+            format!("{}", r.speed_mps),
+            format!("{}", r.peak_overload_g),
+            format!("{}", r.peak_overload_t),
+            opt(r.second_peak_g),
+            opt(r.second_peak_t),
+            format!("{}", r.peak_angular_acc_radps2),
+            format!("{}", r.stroke_m),
+            format!("{}", r.sinkage_m),
+            format!("{}", r.buffer_energy_j),
+            format!("{}", r.soil_energy_j),
+            format!("{}", r.wall_s),
+            format!("{}", r.setup_s),
+            r.reference.clone(),
+            opt(r.err_peak_overload),
+            opt(r.err_peak_overload_t),
+            opt(r.err_second_peak),
+            opt(r.err_peak_angular_acc),
+            opt(r.err_stroke),
+            opt(r.err_sinkage),
+            opt(r.err_buffer_energy),
+            opt(r.err_soil_energy),
+        ];
+        writeln!(w, "{}", cells.join(",")).map_err(e)?;
+    }
+    w.flush().map_err(e)
+}
+
+/// Error of the peak overload (%) against the wall time, per level, as a PNG.
+fn write_plot(path: &Path, scene: &str, rows: &[Row], levels: &[Level]) -> Result<(), String> {
+    let series: Vec<(String, Vec<(f64, f64)>)> = levels
+        .iter()
+        .map(|l| {
+            let pts = rows
+                .iter()
+                .filter(|r| r.level == l.name())
+                .filter_map(|r| r.err_peak_overload.map(|e| (r.wall_s, 100.0 * e.abs())))
+                .collect();
+            (l.name().to_string(), pts)
+        })
+        .collect();
+    crate::output::plot::scatter_log_x(
+        path,
+        &format!("{scene}: peak-overload error against wall time per landing"),
+        &series,
+        "wall time per landing (s)",
+        "|error of peak overload| against the finest level (%)",
+    )
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:+.0}%", 100.0 * v))
+        .unwrap_or_else(|| "-".into())
+}
+
+pub(super) fn run(a: TradeoffArgs) -> Result<(), String> {
+    let levels: Vec<Level> = if a.levels.is_empty() {
+        LEVELS.into_iter().filter(|l| l.is_built()).collect()
+    } else {
+        let mut v = Vec::new();
+        for n in &a.levels {
+            let l = Level::from_name(n).map_err(|e| format!("--levels: {e}"))?;
+            l.check_built().map_err(|e| format!("--levels: {e}"))?;
+            v.push(l);
+        }
+        v.sort();
+        v.dedup();
+        v
+    };
+    let mut cases = Vec::new();
+    for &slope in &a.slope {
+        for &speed in &a.speed {
+            for &level in &levels {
+                let cfg = LandingConfig {
+                    scene: a.scene.clone(),
+                    fidelity: level,
+                    slope_deg: slope,
+                    speed,
+                    h: a.h,
+                    duration: a.duration,
+                    threads: a.threads,
+                    beds: Some(a.beds.clone()),
+                    ..Default::default()
+                };
+                cfg.validate()?;
+                cases.push(cfg);
+            }
+        }
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/tradeoff-{}", a.scene)));
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let pb = ProgressBar::new(cases.len() as u64);
+    pb.set_style(
+        ProgressStyle::with_template("{msg:>34} [{bar:30}] {pos}/{len} landings ({elapsed})")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    let mut rows = Vec::with_capacity(cases.len());
+    for cfg in &cases {
+        pb.set_message(format!(
+            "{} {} m/s {} deg",
+            cfg.fidelity, cfg.speed, cfg.slope_deg
+        ));
+        rows.push(run_one(cfg).map_err(|e| {
+            format!(
+                "{} at {} m/s on {} deg: {e}",
+                cfg.fidelity, cfg.speed, cfg.slope_deg
+            )
+        })?);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    fill_errors(&mut rows);
+    let csv = out.join("tradeoff.csv");
+    let png = out.join("tradeoff.png");
+    write_csv(&csv, &rows)?;
+    write_plot(&png, &a.scene, &rows, &levels)?;
+    if a.json {
+        super::print_json(&json!({
+            "command": "tradeoff",
+            "scene": a.scene,
+            "levels": levels.iter().map(|l| l.name()).collect::<Vec<_>>(),
+            "rows": rows,
+            "csv": csv.display().to_string(),
+            "plot": png.display().to_string(),
+        }));
+        return Ok(());
+    }
+    println!(
+        "tradeoff: {} at {} levels; errors against the finest level run",
+        a.scene,
+        levels.len()
+    );
+    println!(
+        "{:>8} {:>5} {:>4} | {:>8} {:>7} {:>13} {:>9} {:>7} {:>7} {:>7} {:>7} {:>8} | {:>6} {:>6} {:>6} {:>6}",
+        "level", "slope", "v", "peak g", "t ms", "2nd peak g@ms", "ang r/s2", "stroke", "sink", "E buf", "E soil", "wall s",
+        "e peak", "e ang", "e strk", "e sink"
+    );
+    for r in &rows {
+        let second = match (r.second_peak_g, r.second_peak_t) {
+            (Some(g), Some(t)) => format!("{g:.1}@{:.1}", t * 1e3),
+            _ => "-".into(),
+        };
+        println!(
+            "{:>8} {:>5} {:>4} | {:>8.1} {:>7.2} {:>13} {:>9.0} {:>6.1}mm {:>5.1}mm {:>6.1}J {:>6.1}J {:>8.3} | {:>6} {:>6} {:>6} {:>6}",
+            r.level,
+            r.slope_deg,
+            r.speed_mps,
+            r.peak_overload_g,
+            r.peak_overload_t * 1e3,
+            second,
+            r.peak_angular_acc_radps2,
+            r.stroke_m * 1e3,
+            r.sinkage_m * 1e3,
+            r.buffer_energy_j,
+            r.soil_energy_j,
+            r.wall_s,
+            pct(r.err_peak_overload),
+            pct(r.err_peak_angular_acc),
+            pct(r.err_stroke),
+            pct(r.err_sinkage),
+        );
+    }
+    println!("wrote {} and {}", csv.display(), png.display());
+    Ok(())
+}
