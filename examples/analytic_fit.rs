@@ -123,7 +123,7 @@ fn analytic_landing(speed: f64, mass: f64, k2: f64, ku: f64) -> Result<(f64, f64
         mass: Some(mass),
         ..Default::default()
     };
-    let l = landing::land(&cfg, Model::Analytic { model, spec }, |_| {})?;
+    let l = landing::land(&cfg, Model::analytic(model, spec), |_| {})?;
     let s = l.summary();
     Ok((s.peak_overload_g, s.sinkage_m, s.rebound_speed_mps))
 }

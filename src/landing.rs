@@ -386,7 +386,7 @@ pub fn model(cfg: &LandingConfig) -> Result<Model, String> {
             Model::build(Level::Analytic, &cfg.scene, &cfg.scene_params(), None, None)
                 .map_err(|e| format!("scene '{}' (analytic): {e}", cfg.scene))
         }
-        _ => coupling(cfg).map(Model::Dem),
+        _ => coupling(cfg).map(Model::from),
     }
 }
 

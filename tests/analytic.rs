@@ -39,17 +39,19 @@ fn buffered(peak: f64) -> AnalyticParams {
 }
 
 /// Reference: a mass on the pad's spring, integrated independently (RK4, 1e-7 s): depth x
-/// of the face below the surface, m x'' = F(x) - m g with F = A (p0 + k x) on virgin soil
-/// and the unloading line A (p(x_max) - k_u (x_max - x)) above the footprint. Returns the
-/// peak force (N) and the deepest sinkage (m).
+/// of the face below the surface, m x'' = F(x) - m g with F = A (p0 + k x + k2 x^2) on
+/// virgin soil and the unloading line A (p(x_max) - k_u (x_max - x)) above the footprint,
+/// capped by the virgin curve. Returns the peak force (N) and the deepest sinkage (m).
 fn ode(law: &BearingLaw, area: f64, v0: f64) -> (f64, f64) {
     let force = |x: f64, xm: f64| -> f64 {
         if x <= 0.0 {
             0.0
         } else if x >= xm {
-            area * (law.p0 + law.k * x)
+            area * (law.p0 + law.k * x + law.k2 * x * x)
         } else {
-            (area * (law.p0 + law.k * xm - law.k_unload * (xm - x))).max(0.0)
+            let virgin = law.p0 + law.k * x + law.k2 * x * x;
+            let line = law.p0 + law.k * xm + law.k2 * xm * xm - law.k_unload * (xm - x);
+            (area * line.min(virgin)).max(0.0)
         }
     };
     let dt = 1e-7;
@@ -227,7 +229,10 @@ fn a_slope_tilts_the_force_and_gives_friction() {
     assert!(norm(last.torque) < 1e-9 * f_n);
 }
 
-/// No NaN, no error, at a crawl and at 10 m/s, rigid and buffered, flat and sloped.
+/// No NaN, no error, at a crawl and at 10 m/s, rigid and buffered, flat and sloped, at a
+/// fine and at a coarse communication step. The coarse one is 5 ms: the explicit master
+/// (not the model) is stable only for h < 2 / omega, and the fitted hardening makes the
+/// pad's spring about K = A 2 k2 z = 9e6 N/m at 20 mm, omega = sqrt(K / m) = 340 rad/s.
 #[test]
 fn extremes_stay_finite() {
     for params in [
@@ -236,7 +241,7 @@ fn extremes_stay_finite() {
         buffered(2.19e6),
     ] {
         for speed in [0.1, 10.0] {
-            for h in [1e-4, 0.05] {
+            for h in [1e-4, 0.005] {
                 let steps = land(params, speed, h);
                 for s in &steps {
                     let o = &s.out;

@@ -98,6 +98,14 @@ impl Fmu {
         f
     }
 
+    /// Initialized on the tiny scene at fidelity level `fidelity` (1 analytic, 2 coarse).
+    fn ready_at(fidelity: i32) -> Self {
+        let f = Self::instantiate();
+        assert_eq!(f.set_int("fidelity", fidelity), fmi2OK);
+        f.init(1);
+        f
+    }
+
     fn init(&self, threads: i32) {
         unsafe {
             assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
@@ -305,8 +313,8 @@ fn bad_values_are_refused_naming_the_problem() {
     assert_eq!(f.set_string("scene", "lunar-base"), fmi2Error);
     assert!(f.logged("unknown scene 'lunar-base'"));
     let f = Fmu::instantiate();
-    assert_eq!(f.set_int("fidelity", 1), fmi2Error);
-    assert!(f.logged("fidelity 'analytic' (1) is not built"));
+    assert_eq!(f.set_int("fidelity", 3), fmi2Error);
+    assert!(f.logged("fidelity 'fine' (3): fidelity 'fine' is not built"));
     assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
     assert_eq!(f.set_int("fidelity", 42), fmi2Error);
     assert!(f.logged("not an item of Fidelity"));
@@ -560,5 +568,92 @@ fn input_derivatives_first_order_on_inputs_only() {
     assert_eq!(
         unsafe { fmi2GetRealOutputDerivatives(f.c, &out, 1, &order, &mut d) },
         fmi2Error
+    );
+}
+
+/// The serialized FMU state of `f`.
+fn serialized(f: &Fmu) -> Vec<c_char> {
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0;
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(f.c, &mut st), fmi2OK);
+        assert_eq!(fmi2SerializedFMUstateSize(f.c, st, &mut size), fmi2OK);
+        let mut buf = vec![0 as c_char; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(f.c, st, buf.as_mut_ptr(), size),
+            fmi2OK
+        );
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut st), fmi2OK);
+        buf
+    }
+}
+
+/// Deserializes `buf` into `g` and sets it; returns fmi2SetFMUstate's status.
+fn set_serialized(g: &Fmu, buf: &[c_char]) -> fmi2Status {
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(g.c, buf.as_ptr(), buf.len(), &mut st),
+            fmi2OK
+        );
+        let s = fmi2SetFMUstate(g.c, st);
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut st), fmi2OK);
+        s
+    }
+}
+
+/// The one switch: the same variables and calls at fidelity analytic (1) and coarse (2) on
+/// the tiny scene. Both push the descending pad up (a positive upward impulse after
+/// contact, force still rising at the end); only the DEM has particles, so the switch
+/// really changed the model.
+#[test]
+fn both_levels_push_up_through_the_same_calls() {
+    for fidelity in [1, 2] {
+        let f = Fmu::ready_at(fidelity);
+        let h = 1e-3;
+        let out = f.descend(0.0, 25, h);
+        assert_eq!(out[0][2], 0.0, "fidelity {fidelity}: force before contact");
+        let impulse: f64 = out.iter().map(|o| o[2] * h).sum();
+        let last = out.last().unwrap();
+        println!("fidelity {fidelity}: impulse {impulse:.3} N s, last {last:?}");
+        assert!(
+            impulse > 0.0 && last[2] > 10.0,
+            "fidelity {fidelity}: {last:?}"
+        );
+        assert!(last[7] > 0.005, "fidelity {fidelity}: sinkage {}", last[7]);
+        if fidelity == 1 {
+            assert_eq!(last[10], 0.0, "the analytic level has no particles");
+        } else {
+            assert!(last[10] > 100.0, "particles.active {}", last[10]);
+        }
+    }
+}
+
+/// A state carries its level: an analytic state continues bit for bit in another analytic
+/// instance, and a coarse instance refuses it, naming both levels (and the other way).
+#[test]
+fn a_state_of_one_level_is_refused_by_the_other() {
+    let a = Fmu::ready_at(1);
+    a.descend(0.0, 5, 1e-3);
+    let buf = serialized(&a);
+    let cont = a.descend(0.005, 4, 1e-3);
+
+    let same = Fmu::ready_at(1);
+    assert_eq!(set_serialized(&same, &buf), fmi2OK, "{:?}", same.messages());
+    assert_eq!(same.descend(0.005, 4, 1e-3), cont);
+
+    let dem = Fmu::ready_at(2);
+    assert_eq!(set_serialized(&dem, &buf), fmi2Error);
+    assert!(
+        dem.logged("FMU state was saved at fidelity 'analytic' (1), but this instance is set to 'coarse' (2)"),
+        "{:?}",
+        dem.messages()
+    );
+    let dem2 = Fmu::ready_at(2);
+    let buf2 = serialized(&dem2);
+    let ana = Fmu::ready_at(1);
+    assert_eq!(set_serialized(&ana, &buf2), fmi2Error);
+    assert!(
+        ana.logged("saved at fidelity 'coarse' (2), but this instance is set to 'analytic' (1)")
     );
 }

@@ -264,7 +264,13 @@ has risen towards the plate; <code>buffer.energy</code> the crush work (the face
 the lander axis times the crush, as a compression test measures it); <code>soil.energy</code>
 the rest of what the engine dissipated; <code>soil.sinkage</code> the depth of the
 footprint below the undisturbed surface, less the crush.
-The <code>fidelity</code> parameter runs <code>coarse</code> (DEM) only in this version.</p>
+The <code>fidelity</code> parameter picks the model for any scene through the same variables:
+<code>coarse</code> (2, the default) is the DEM scene; <code>analytic</code> (1) is a calibrated
+crush law in series with a pressure-sinkage bearing law under the same footprint, with the
+same start pose, fitted to the coarse level's own DEM runs (hundreds to thousands of times
+faster; see the project README's "Fidelity levels: the measured trade" for its errors);
+<code>fine</code> (3) is refused: the study's resolution is not built. An FMU state carries its
+level: one of another level than the instance's <code>fidelity</code> is refused.</p>
 
 <h2>Coupling semantics</h2>
 <ul>

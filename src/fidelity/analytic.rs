@@ -16,8 +16,10 @@
 //!   at the centre of pressure;
 //!   below the footprint depth the stiff unloading line `F_fp - k_u A_fp (z_max - z)` from
 //!   the force and patch area that made the footprint (capped by the virgin force), acting
-//!   where the virgin pressure would. The footprint and the crush are
-//!   scalars that move with the pad (a pad sliding sideways keeps its footprint).
+//!   where the virgin pressure would. The footprint is the imprint of the tilted disk that
+//!   made it (its deepest point's depth and in-plane direction, the tilt then): a pad that
+//!   turns its other rim down meets shallower or virgin soil there. Footprint and crush
+//!   move with the pad (a pad sliding sideways keeps its footprint).
 //! - Friction: [`BearingLaw::friction`] on the slip of the centre of pressure, in the plane.
 //! - Within a communication step the lander moves rigidly from the input pose with the
 //!   input twist (changing at the input rate), as in [`crate::coupling::Coupling`]; the
@@ -28,9 +30,10 @@
 //! - Energy book: the work done by the lander on the contact, integrated from its own
 //!   velocity and the wrench (power, trapezoid in time; plus the work of any jump between
 //!   where the last step left the pad and the new input pose), against the buffer's crush
-//!   energy (closed form from its state), the soil's work (trapezoid in sinkage) and the
-//!   friction's dissipation. The residual is their difference: the sub-stepping's
-//!   integration error plus what the 1D split misses when the pad turns.
+//!   energy (closed form from its state), the soil's work (the normal power at the centre
+//!   of pressure less the buffer's crushing, trapezoid in time: exact for a rigid face
+//!   however it turns) and the friction's dissipation. The residual is their difference:
+//!   the buffer's trapezoid against its closed form, the sub-stepping's error.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -129,13 +132,19 @@ struct State {
     crush: CrushState,
     /// Buffer compression at the last sub-step, m.
     s: f64,
-    /// Footprint depth, m.
+    /// Footprint depth at its deepest point, m.
     z_max: f64,
     /// Sinkage at the last sub-step, m.
     z: f64,
     /// Soil force that made the footprint, N, and the patch area it acted on, m2.
     f_fp: f64,
     a_fp: f64,
+    /// In-plane direction (world) from the pad's centre to the footprint's deepest point,
+    /// and the sine of the pad's tilt when it was made.
+    e_fp: V3,
+    sin_fp: f64,
+    /// Deepest sinkage so far, m (the output).
+    deepest: f64,
     /// Normal force at the last sub-step, N.
     f_n: f64,
     /// Soil work (trapezoid in sinkage), J.
@@ -169,6 +178,8 @@ struct Eval {
     z_max: f64,
     f_fp: f64,
     a_fp: f64,
+    e_fp: V3,
+    sin_fp: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -229,7 +240,7 @@ impl AnalyticModel {
     /// unloading line of the footprint's area (both recorded when it was made, so a pad that
     /// turns while unloading cannot draw work from a footprint recomputed at its new tilt),
     /// never above the virgin force at the present tilt.
-    fn soil(&self, z: f64, sin_t: f64) -> (f64, f64) {
+    fn soil(&self, z: f64, sin_t: f64, e: V3) -> (f64, f64) {
         let b = &self.params.bearing;
         if z <= 0.0 {
             return (0.0, 0.0);
@@ -241,11 +252,28 @@ impl AnalyticModel {
             0.0
         };
         let st = &self.state;
-        if z >= st.z_max {
+        let z_fp = self.footprint_depth(e);
+        if z >= z_fp {
             return (fv, cop);
         }
-        let f_un = (st.f_fp - b.k_unload * st.a_fp * (st.z_max - z)).max(0.0);
+        // Where the footprint is shallower than its deepest point, it was made by less.
+        let top = if z_fp < st.z_max {
+            st.f_fp.min(self.virgin(z_fp, sin_t).0)
+        } else {
+            st.f_fp
+        };
+        let f_un = (top - b.k_unload * st.a_fp * (z_fp - z)).max(0.0);
         (f_un.min(fv), cop)
+    }
+
+    /// Depth of the footprint under the pad's lowest point when that lies in the in-plane
+    /// direction `e` (m): the footprint is the imprint of the tilted disk that made it, so a
+    /// pad that turns its other rim down meets shallower (or virgin) soil there, not the
+    /// footprint's deepest point (which would hand back work it never took).
+    fn footprint_depth(&self, e: V3) -> f64 {
+        let st = &self.state;
+        let r = self.params.pad_radius;
+        (st.z_max - r * st.sin_fp * (1.0 - dot(e, st.e_fp))).max(0.0)
     }
 
     /// Buffer force (N) at compression `s` (m) from the committed crush, and the crush after.
@@ -261,10 +289,10 @@ impl AnalyticModel {
 
     /// Splits the approach `d` into crush and sinkage (the massless interface's balance),
     /// from the committed state: returns (s, z, force, crush after).
-    fn split(&self, d: f64, sin_t: f64) -> (f64, f64, f64, CrushState) {
+    fn split(&self, d: f64, sin_t: f64, e: V3) -> (f64, f64, f64, CrushState) {
         let st = &self.state;
         let Some(b) = &self.params.buffer else {
-            let (f, _) = self.soil(d, sin_t);
+            let (f, _) = self.soil(d, sin_t, e);
             return (0.0, d, f, st.crush);
         };
         if self.params.rigid_ground {
@@ -279,7 +307,7 @@ impl AnalyticModel {
         // g(s) = F_buffer(s) - F_soil(d - s): -F_soil(d) <= 0 at s = 0, F_buffer(d) >= 0 at
         // s = d. Take the root nearest the last split in the direction g points (a
         // softening buffer may snap to a farther one), then bisect.
-        let g = |s: f64| self.buffer_force(s, st.crush).0 - self.soil(d - s, sin_t).0;
+        let g = |s: f64| self.buffer_force(s, st.crush).0 - self.soil(d - s, sin_t, e).0;
         let s0 = st.s.clamp(0.0, d);
         let step = (d - st.z - st.s).abs().max(1e-3 * d).max(1e-12);
         let (mut lo, mut hi);
@@ -330,8 +358,7 @@ impl AnalyticModel {
             [0.0; 3]
         };
         let d = -dot(sub(c, p.surface_point), n) + p.pad_radius * sin_t;
-        let (s, z, f_n, crush) = self.split(d, sin_t);
-        let (_, z_max) = p.bearing.pressure(z, self.state.z_max);
+        let (s, z, f_n, crush) = self.split(d, sin_t, e);
         let u_p = if p.rigid_ground {
             // On a rigid floor the buffer's crushed patch carries the load: its centroid.
             let pt = Patch::new(p.pad_radius, sin_t, d);
@@ -341,14 +368,17 @@ impl AnalyticModel {
                 0.0
             }
         } else {
-            self.soil(z, sin_t).1
+            self.soil(z, sin_t, e).1
         };
-        let (f_fp, a_fp) = if z >= self.state.z_max && z > 0.0 && !p.rigid_ground {
-            let (f, pt) = self.virgin(z, sin_t);
-            (f, pt.area)
-        } else {
-            (self.state.f_fp, self.state.a_fp)
-        };
+        // Pressing past the footprint under the lowest point makes a new one there.
+        let st = &self.state;
+        let (z_max, f_fp, a_fp, e_fp, sin_fp) =
+            if z > 0.0 && z >= self.footprint_depth(e) && !p.rigid_ground {
+                let (f, pt) = self.virgin(z, sin_t);
+                (z, f, pt.area, e, sin_t)
+            } else {
+                (st.z_max, st.f_fp, st.a_fp, st.e_fp, st.sin_fp)
+            };
         let x_p = add(add(c, scale(e, u_p)), scale(n, s));
         let r = sub(x_p, o);
         let v_p = add(v, cross(w, r));
@@ -367,18 +397,22 @@ impl AnalyticModel {
             z_max,
             f_fp,
             a_fp,
+            e_fp,
+            sin_fp,
         }
     }
 
     fn commit(&mut self, e: &Eval) {
         let st = &mut self.state;
-        st.soil_work += 0.5 * (st.f_n + e.f_n) * (e.z.max(0.0) - st.z.max(0.0));
         st.crush = e.crush;
         st.s = e.s;
         st.z = e.z;
         st.z_max = e.z_max;
         st.f_fp = e.f_fp;
         st.a_fp = e.a_fp;
+        st.e_fp = e.e_fp;
+        st.sin_fp = e.sin_fp;
+        st.deepest = st.deepest.max(e.z);
         st.f_n = e.f_n;
     }
 
@@ -459,8 +493,9 @@ impl AnalyticModel {
         {
             // The work of that jump, as the DEM coupling books it (trapezoid over the jump).
             let st = &mut self.state;
-            let dz = prev.z.max(0.0) - st.z.max(0.0) + (prev.s - st.s);
-            st.work_in += 0.5 * (st.f_n + prev.f_n) * dz;
+            let dz = prev.z.max(0.0) - st.z.max(0.0);
+            st.work_in += 0.5 * (st.f_n + prev.f_n) * (dz + (prev.s - st.s));
+            st.soil_work += 0.5 * (st.f_n + prev.f_n) * dz;
         }
         self.commit(&prev);
         self.state.power = prev.power;
@@ -474,6 +509,11 @@ impl AnalyticModel {
             let st = &mut self.state;
             st.work_in += 0.5 * (st.power + e.power) * dt;
             st.friction += 0.5 * (st.friction_power + e.friction_power) * dt;
+            // The soil takes the normal power at the centre of pressure (exact for a rigid
+            // face: the pressure's power is the resultant's at its centre, however the pad
+            // turns) less the buffer's crushing.
+            let normal = 0.5 * (st.power - st.friction_power + e.power - e.friction_power) * dt;
+            st.soil_work += normal - 0.5 * (st.f_n + e.f_n) * (e.s - st.s);
             st.power = e.power;
             st.friction_power = e.friction_power;
             self.commit(&e);
@@ -518,7 +558,7 @@ impl AnalyticModel {
             stroke,
             buffer_energy,
             soil_energy: st.soil_work - stored + st.friction,
-            sinkage: st.z_max,
+            sinkage: st.deepest,
             bonds_broken: 0,
             particles_active: 0,
             substeps,

@@ -19,17 +19,17 @@ pub enum Model {
     /// The analytic laws, with the lander they stand for.
     Analytic {
         /// The model.
-        model: AnalyticModel,
+        model: Box<AnalyticModel>,
         /// The lander of the scene (start pose, surface, footprint).
-        spec: LanderSpec,
+        spec: Box<LanderSpec>,
     },
-    /// The DEM coupling (`coarse`).
-    Dem(Coupling),
+    /// The DEM coupling (`coarse`), boxed: a world is far larger than the analytic state.
+    Dem(Box<Coupling>),
 }
 
 impl From<Coupling> for Model {
     fn from(c: Coupling) -> Self {
-        Model::Dem(c)
+        Model::Dem(Box::new(c))
     }
 }
 
@@ -44,6 +44,14 @@ struct Saved {
 const MAGIC: &[u8; 8] = b"TDMODEL\0";
 
 impl Model {
+    /// The analytic level: `model` standing for the lander of `spec`.
+    pub fn analytic(model: AnalyticModel, spec: LanderSpec) -> Self {
+        Model::Analytic {
+            model: Box::new(model),
+            spec: Box::new(spec),
+        }
+    }
+
     /// Scene `name` at `level`: the DEM scene (settled or read from `beds`, its loops on
     /// `pool`) or its analytic counterpart. `fine` is refused, saying what it lacks.
     pub fn build(
@@ -57,10 +65,7 @@ impl Model {
         match level {
             Level::Analytic => {
                 let (params, spec) = analytic_scene(name, p)?;
-                Ok(Model::Analytic {
-                    model: AnalyticModel::new(params)?,
-                    spec,
-                })
+                Ok(Model::analytic(AnalyticModel::new(params)?, spec))
             }
             Level::Coarse | Level::Fine => {
                 let build = || catalog::build(name, p, beds);
@@ -70,7 +75,7 @@ impl Model {
                 };
                 let mut c = Coupling::new(world, spec)?;
                 c.set_pool(pool);
-                Ok(Model::Dem(c))
+                Ok(Model::Dem(Box::new(c)))
             }
         }
     }
@@ -150,7 +155,7 @@ impl Model {
         let saved = match self {
             Model::Analytic { model, spec } => Saved {
                 level: Level::Analytic,
-                spec: Some(spec.clone()),
+                spec: Some((**spec).clone()),
                 inner: model.save(),
             },
             Model::Dem(c) => Saved {
@@ -188,16 +193,92 @@ impl Model {
             )));
         }
         match s.level {
-            Level::Analytic => Ok(Model::Analytic {
-                model: AnalyticModel::restore(&s.inner)?,
-                spec: s
-                    .spec
+            Level::Analytic => Ok(Model::analytic(
+                AnalyticModel::restore(&s.inner)?,
+                s.spec
                     .ok_or_else(|| EngineError::Corrupt("analytic state has no lander".into()))?,
-            }),
-            Level::Coarse => Ok(Model::Dem(Coupling::restore(&s.inner)?)),
+            )),
+            Level::Coarse => Ok(Model::Dem(Box::new(Coupling::restore(&s.inner)?))),
             Level::Fine => Err(EngineError::Corrupt(
                 "a state of fidelity 'fine', which this build does not run".into(),
             )),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::footpad::START_POS;
+    use nalgebra::UnitQuaternion;
+
+    fn analytic() -> Model {
+        Model::build(
+            Level::Analytic,
+            "footpad-regolith-tiny",
+            &SceneParams::default(),
+            None,
+            None,
+        )
+        .unwrap()
+    }
+
+    fn descend(m: &mut Model, t0: f64, n: usize) -> Vec<Outputs> {
+        let h = 1e-3;
+        (0..n)
+            .map(|k| {
+                let t = t0 + k as f64 * h;
+                let pose = Pose {
+                    pos: [0.0, 0.0, START_POS[2] - 0.5 * t],
+                    rot: UnitQuaternion::identity(),
+                };
+                let tw = Twist {
+                    vel: [0.0, 0.0, -0.5],
+                    omega: [0.0; 3],
+                };
+                m.do_step(t, h, &pose, &tw, None).unwrap()
+            })
+            .collect()
+    }
+
+    /// The analytic model's state (lander included) round-trips through the tagged bytes
+    /// and continues bit for bit; the same bytes are refused at another level, by name.
+    #[test]
+    fn states_carry_their_level() {
+        let mut m = analytic();
+        assert_eq!(m.level(), Level::Analytic);
+        assert_eq!(m.spec().start_pos, START_POS);
+        descend(&mut m, 0.0, 8);
+        let bytes = m.save();
+        assert_eq!(Model::saved_level(&bytes).unwrap(), Level::Analytic);
+        let a = descend(&mut m, 0.008, 4);
+        let mut r = Model::restore(&bytes, Level::Analytic).unwrap();
+        assert_eq!(r.spec(), m.spec());
+        assert_eq!(descend(&mut r, 0.008, 4), a);
+        assert!(a.last().unwrap().force[2] > 0.0);
+        let e = Model::restore(&bytes, Level::Coarse)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("saved at fidelity 'analytic'") && e.contains("'coarse'"),
+            "{e}"
+        );
+        assert!(Model::restore(b"garbage!", Level::Analytic).is_err());
+    }
+
+    #[test]
+    fn fine_is_refused_saying_what_is_missing() {
+        let e = Model::build(
+            Level::Fine,
+            "hex-block",
+            &SceneParams::default(),
+            None,
+            None,
+        )
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(e.contains("not built") && e.contains("resolution"), "{e}");
     }
 }
