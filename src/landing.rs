@@ -188,33 +188,6 @@ impl LandingConfig {
     }
 }
 
-/// The distinct overload peaks `(t, overload)` in time order (examples/land.py's rule): local
-/// maxima above 30% of the largest, each separated from the previous one by a dip below 70%
-/// of the smaller of the two (the study reads one peak on flat ground, two on a slope).
-pub fn overload_peaks(t: &[f64], ov: &[f64]) -> Vec<(f64, f64)> {
-    let top = ov.iter().cloned().fold(0.0, f64::max);
-    let mut peaks: Vec<(f64, f64)> = Vec::new();
-    let mut dip = f64::INFINITY;
-    for k in 1..ov.len().saturating_sub(1) {
-        dip = dip.min(ov[k]);
-        if ov[k] >= ov[k - 1] && ov[k] > ov[k + 1] && ov[k] >= 0.3 * top {
-            match peaks.last_mut() {
-                Some(last) if dip >= 0.7 * last.1.min(ov[k]) => {
-                    if ov[k] > last.1 {
-                        *last = (t[k], ov[k]);
-                        dip = f64::INFINITY;
-                    }
-                }
-                _ => {
-                    peaks.push((t[k], ov[k]));
-                    dip = f64::INFINITY;
-                }
-            }
-        }
-    }
-    peaks
-}
-
 /// Radius of the lander's footprint, m: the farthest probe from the lander axis.
 pub fn pad_radius(spec: &LanderSpec) -> f64 {
     spec.probes

@@ -267,8 +267,9 @@ footprint below the undisturbed surface, less the crush.
 The <code>fidelity</code> parameter picks the model for any scene through the same variables:
 <code>coarse</code> (2, the default) is the DEM scene; <code>analytic</code> (1) is a calibrated
 crush law in series with a pressure-sinkage bearing law under the same footprint, with the
-same start pose, fitted to the coarse level's own DEM runs (hundreds to thousands of times
-faster; see the project README's "Fidelity levels: the measured trade" for its errors);
+same start pose, fitted to the coarse level's own DEM runs (about 10^4 times faster, with
+peak-overload errors of 20-80% on the cobweb lander; see the project README's "Fidelity
+levels: the measured trade");
 <code>fine</code> (3) is refused: the study's resolution is not built. An FMU state carries its
 level: one of another level than the instance's <code>fidelity</code> is refused.</p>
 

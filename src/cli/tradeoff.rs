@@ -13,7 +13,7 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::fidelity::{Level, LEVELS};
-use crate::landing::{self, overload_peaks, LandingConfig};
+use crate::landing::{self, LandingConfig};
 
 /// Arguments of `touchdown tradeoff`.
 #[derive(Args, Debug)]
@@ -119,11 +119,8 @@ fn run_one(cfg: &LandingConfig) -> Result<Row, String> {
     let l = landing::land(cfg, m, |_| {})?;
     let wall_s = t1.elapsed().as_secs_f64();
     let s = l.summary();
-    let t: Vec<f64> = l.samples.iter().map(|x| x.t).collect();
-    let ov: Vec<f64> = l.samples.iter().map(|x| x.overload_g).collect();
-    let peaks = overload_peaks(&t, &ov);
-    // The second peak in time, whichever is larger.
-    let second = peaks.get(1).copied();
+    // The second distinct peak in time (landing::overload_peaks), whichever is larger.
+    let second = s.overload_peaks.get(1).map(|p| (p[0], p[1]));
     Ok(Row {
         level: cfg.fidelity.name().into(),
         slope_deg: cfg.slope_deg,

@@ -7,6 +7,7 @@
 //!   area, the DEM lattice's gauge height) crushing by [`cobweb_crush_law`], on the same
 //!   regolith.
 //! - hex-block: the same crush law on a rigid floor (no soil), the block's whole-cell area.
+//! - four-leg-lander: refused (one footprint per analytic model; it has four feet).
 //!
 //! # The ground
 //! Each DEM scene puts the highest grain a vertically descending lander meets at the world
@@ -70,6 +71,12 @@ pub fn analytic_scene(
             let pad = size.pad_radius();
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
         }
+        SceneKind::FourLeg => {
+            return Err(EngineError::InvalidParameter(format!(
+                "scene '{name}' has no analytic level: the analytic model holds one footprint, \
+                 the four-leg lander four (run it at fidelity 'coarse')"
+            )))
+        }
         SceneKind::HexBlock => {
             let hc = honeycomb::build(&hex_block::block_spec())?;
             let info = &hc.info;
@@ -122,6 +129,11 @@ mod tests {
     #[test]
     fn every_scene_starts_just_clear_of_the_ground() {
         for name in catalog::SCENES {
+            if *name == "four-leg-lander" {
+                let e = analytic_scene(name, &SceneParams::default()).unwrap_err();
+                assert!(e.to_string().contains("no analytic level"), "{e}");
+                continue;
+            }
             for slope in [0.0, 10.0] {
                 let p = SceneParams {
                     slope_deg: slope,

@@ -881,7 +881,7 @@ impl Instance {
                 x[3], x[4], x[5], x[6]
             )));
         }
-        let (pose, twist) = match (&self.coupling, unset) {
+        let (pose, twist) = match (&self.model, unset) {
             (Some(c), true) => (
                 Pose {
                     pos: c.spec().start_pos,
