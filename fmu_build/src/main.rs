@@ -103,6 +103,18 @@ fn pack(
     for (name, bytes) in beds {
         add(&format!("resources/beds/{name}"), bytes, 0o644)?;
     }
+    // The foils the built-in scenes are made of, as `touchdown compress --material` reads
+    // them: users can crush the same material outside the FMU.
+    for m in [
+        touchdown::scene::honeycomb::FoilMaterial::al5052(),
+        touchdown::scene::cobweb_lander::lander_foil(),
+    ] {
+        add(
+            &format!("resources/materials/{}.toml", m.name),
+            m.to_toml().as_bytes(),
+            0o644,
+        )?;
+    }
     if let Some(scene) = default_scene {
         // The library reads it at instantiate, so its start value matches this XML's.
         add("resources/default_scene.txt", scene.as_bytes(), 0o644)?;
@@ -184,7 +196,13 @@ fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
         "Touchdown FMU resources\n\n\
          beds/  settled regolith beds (Touchdown world snapshots with a CRC-32), one per\n\
          built-in scene at its default parameters (seed 1, slope 0, gravity 1.62 m/s2).\n\
-         Other parameters settle a new bed at initialization (seconds to a minute).\n\n",
+         Other parameters settle a new bed at initialization (seconds to a minute).\n\n\
+         materials/  the honeycomb foils of the built-in scenes as TOML (al5052: 5052-H39;\n\
+         al5052-lander: the cobweb buffer's calibrated, time-scaled foil), the files\n\
+         `touchdown compress --material` reads.\n\n\
+         The scenes are built in (the `scene` parameter): cobweb-lander (default),\n\
+         cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny, hex-block,\n\
+         four-leg-lander; documentation/index.html describes them.\n\n",
     );
     for (n, b) in beds {
         s.push_str(&format!("  beds/{n}  {} bytes\n", b.len()));

@@ -258,3 +258,27 @@ def test_slope_settles_a_new_bed_and_pushes_up(md, slope):
     fx, fz = res["contact.force.x"], res["contact.force.z"]
     assert fz[0] == 0.0 and fz[-1] > 10.0
     assert np.all(np.abs(fx[1:]) < 0.5 * fz[1:] + 1e-9), (fx, fz)
+
+
+def test_shipped_materials_are_the_scenes_foils(tmp_path):
+    """resources/materials/*.toml must be the very foils the built-in scenes use: a small
+    compression with the shipped file gives the same curve, bit for bit, as one with the
+    built-in material of that name."""
+    exe = ROOT / "target" / "release" / "touchdown"
+    if not exe.exists():
+        pytest.skip("target/release/touchdown not built")
+    with zipfile.ZipFile(FMU) as z:
+        names = [n for n in z.namelist() if n.startswith("resources/materials/")]
+        assert sorted(names) == ["resources/materials/al5052-lander.toml",
+                                 "resources/materials/al5052.toml"], names
+        (tmp_path / "lander.toml").write_bytes(z.read("resources/materials/al5052-lander.toml"))
+    runs = {}
+    for label, material in (("file", tmp_path / "lander.toml"), ("builtin", "al5052-lander")):
+        r = subprocess.run(
+            [str(exe), "compress", "--core", "3/8-.002", "--resolution", "1", "--footprint-mm", "20",
+             "--height-mm", "17", "--strain", "0.05", "--samples", "10", "--frames", "0",
+             "--material", str(material), "--json", "--out", str(tmp_path / label)],
+            capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        runs[label] = (tmp_path / label / "curve.csv").read_text()
+    assert runs["file"] == runs["builtin"]
