@@ -163,7 +163,7 @@ def test_default_scene_loads_its_shipped_bed(md, tmp_path):
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         debug_logging=True, logger=logger,
     )
-    ready = [m for m in logs if "scene 'cobweb-lander' ready" in m]
+    ready = [m for m in logs if m.startswith("scene 'cobweb-lander'") and " ready in " in m]
     assert ready, logs
     seconds = float(ready[0].split("ready in ")[1].split(" s")[0])
     assert seconds < 5.0, f"the shipped bed should load, not settle: {ready[0]}"
