@@ -115,6 +115,41 @@ fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
 }
 
+/// Checks one communication step's inputs (every contact model takes the same), naming the
+/// one at fault; returns the twist rate, zero where none was given.
+pub fn check_step_inputs(
+    t: f64,
+    h: f64,
+    pose: &Pose,
+    twist: &Twist,
+    rate: Option<&TwistRate>,
+) -> Result<TwistRate, EngineError> {
+    if !(h.is_finite() && h > 0.0) {
+        return Err(EngineError::InvalidParameter(format!(
+            "communication step must be positive and finite, got {h} s"
+        )));
+    }
+    if !t.is_finite() {
+        return Err(EngineError::NonFinite(format!("communication point {t}")));
+    }
+    let rate = rate.copied().unwrap_or_default();
+    for (name, v) in [
+        ("lander position", pose.pos),
+        ("lander velocity", twist.vel),
+        ("lander angular velocity", twist.omega),
+        ("lander acceleration", rate.acc),
+        ("lander angular acceleration", rate.alpha),
+    ] {
+        if !finite(v) {
+            return Err(EngineError::NonFinite(format!("{name} {v:?}")));
+        }
+    }
+    if !pose.rot.coords.iter().all(|c| c.is_finite()) {
+        return Err(EngineError::NonFinite("lander orientation".into()));
+    }
+    Ok(rate)
+}
+
 /// The force the rest of the world puts on particle `i`: its total less its weight and any
 /// external load.
 fn interaction(ps: &ParticleSet, i: usize, g: V3) -> V3 {
@@ -221,29 +256,7 @@ impl Coupling {
         twist: &Twist,
         rate: Option<&TwistRate>,
     ) -> Result<Outputs, EngineError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(EngineError::InvalidParameter(format!(
-                "communication step must be positive and finite, got {h} s"
-            )));
-        }
-        if !t.is_finite() {
-            return Err(EngineError::NonFinite(format!("communication point {t}")));
-        }
-        let rate = rate.copied().unwrap_or_default();
-        for (name, v) in [
-            ("lander position", pose.pos),
-            ("lander velocity", twist.vel),
-            ("lander angular velocity", twist.omega),
-            ("lander acceleration", rate.acc),
-            ("lander angular acceleration", rate.alpha),
-        ] {
-            if !finite(v) {
-                return Err(EngineError::NonFinite(format!("{name} {v:?}")));
-            }
-        }
-        if !pose.rot.coords.iter().all(|c| c.is_finite()) {
-            return Err(EngineError::NonFinite("lander orientation".into()));
-        }
+        let rate = check_step_inputs(t, h, pose, twist, rate)?;
         let ratio = h / self.books.dt_nominal;
         // A hair under 1 so that h = k dt (give or take rounding) takes k steps, not k + 1.
         let n = (ratio * (1.0 - 1e-12)).ceil().max(1.0);

@@ -428,30 +428,8 @@ impl AnalyticModel {
         twist: &Twist,
         rate: Option<&TwistRate>,
     ) -> Result<Outputs, EngineError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(EngineError::InvalidParameter(format!(
-                "communication step must be positive and finite, got {h} s"
-            )));
-        }
-        if !t.is_finite() {
-            return Err(EngineError::NonFinite(format!("communication point {t}")));
-        }
-        let rate = rate.copied().unwrap_or_default();
-        for (name, v) in [
-            ("lander position", pose.pos),
-            ("lander velocity", twist.vel),
-            ("lander angular velocity", twist.omega),
-            ("lander acceleration", rate.acc),
-            ("lander angular acceleration", rate.alpha),
-        ] {
-            if !finite(v) {
-                return Err(EngineError::NonFinite(format!("{name} {v:?}")));
-            }
-        }
+        let rate = crate::coupling::check_step_inputs(t, h, pose, twist, rate)?;
         let q = pose.rot.coords;
-        if !q.iter().all(|c| c.is_finite()) {
-            return Err(EngineError::NonFinite("lander orientation".into()));
-        }
         if (q.norm() - 1.0).abs() > 1e-6 {
             return Err(EngineError::InvalidParameter(format!(
                 "lander orientation must be a unit quaternion, its norm is {}",
