@@ -44,15 +44,12 @@ pub fn write(root: &Path, target: &Path, touchdown: &Path, update_xml: bool) -> 
     }
     let xml = String::from_utf8(out.stdout).map_err(|e| format!("lander_body_xml: {e}"))?;
     let checked_in = root.join("modelDescription").join("LanderBody.xml");
-    if update_xml {
-        fs::write(&checked_in, &xml).map_err(|e| format!("{}: {e}", checked_in.display()))?;
-        println!("fmu_build: updated {}", checked_in.display());
-    } else if fs::read_to_string(&checked_in).ok().as_deref() != Some(xml.as_str()) {
-        eprintln!(
-            "fmu_build: warning: {} differs from lander_body's variable table; run with --update-xml and commit it",
-            checked_in.display()
-        );
-    }
+    super::sync_checked_in(
+        &checked_in,
+        &xml,
+        update_xml,
+        "lander_body's variable table",
+    )?;
     let out_dir = target.join("fmu");
     let so = stripped(&release.join("liblander_body.so"), &out_dir)?;
     let fmu = out_dir.join("LanderBody.fmu");

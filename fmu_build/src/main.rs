@@ -57,16 +57,7 @@ fn run(update_xml: bool) -> Res<PathBuf> {
 
     let xml = model_description_xml(guid());
     let checked_in = root.join("modelDescription").join("modelDescription.xml");
-    if update_xml {
-        fs::create_dir_all(checked_in.parent().unwrap()).map_err(|e| e.to_string())?;
-        fs::write(&checked_in, &xml).map_err(|e| format!("{}: {e}", checked_in.display()))?;
-        println!("fmu_build: updated {}", checked_in.display());
-    } else if fs::read_to_string(&checked_in).ok().as_deref() != Some(xml.as_str()) {
-        eprintln!(
-            "fmu_build: warning: {} differs from the variable table; run with --update-xml and commit it",
-            checked_in.display()
-        );
-    }
+    sync_checked_in(&checked_in, &xml, update_xml, "the variable table")?;
 
     let out_dir = target.join("fmu");
     let beds = settled_beds(&out_dir.join("beds"))?;
@@ -75,6 +66,22 @@ fn run(update_xml: bool) -> Res<PathBuf> {
     crosscheck::write(&out_dir, &fmu, &xml, &so_bytes, &beds)?;
     lander_body::write(&root, &target, &fmu, update_xml)?;
     Ok(fmu)
+}
+
+/// Writes `xml` to the checked-in copy at `path` with `--update-xml`; otherwise warns when
+/// the copy differs from what `source` generates (a test fails on it too).
+fn sync_checked_in(path: &Path, xml: &str, update: bool, source: &str) -> Res {
+    if update {
+        fs::create_dir_all(path.parent().unwrap()).map_err(|e| e.to_string())?;
+        fs::write(path, xml).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("fmu_build: updated {}", path.display());
+    } else if fs::read_to_string(path).ok().as_deref() != Some(xml) {
+        eprintln!(
+            "fmu_build: warning: {} differs from {source}; run with --update-xml and commit it",
+            path.display()
+        );
+    }
+    Ok(())
 }
 
 /// Zips an FMU: the model description, the library, the beds, the resources README and
