@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{1c0cb643-c3c5-2ac3-66c2-421cd0a815da}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{7545b88a-c0fb-cd56-96c4-549918e64e8d}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -121,7 +121,7 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="buffer.stroke" valueReference="107" description="Honeycomb crush (0 in a scene without a buffer)" causality="output" variability="continuous">
+    <ScalarVariable name="buffer.stroke" valueReference="107" description="Honeycomb crush, the deepest so far (0 in a scene without a buffer)" causality="output" variability="continuous">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 21 -->
@@ -165,8 +165,8 @@
       <Real unit="deg" min="-30.0" max="30.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="gravity" valueReference="304" description="Gravity, pointing down the world z axis" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" min="0.01" max="30.0" start="1.62"/>
+    <ScalarVariable name="gravity" valueReference="304" description="Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.0" max="30.0" start="1.62"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="seed" valueReference="305" description="Random seed of the regolith bed" causality="parameter" variability="fixed" initial="exact">

@@ -54,7 +54,8 @@ pub struct Outputs {
     pub force: V3,
     /// Mean torque about the lander frame's origin over the step, N m.
     pub torque: V3,
-    /// Honeycomb crush, m (0 in a scene without a buffer).
+    /// Honeycomb crush, the deepest so far, m (0 in a scene without a buffer): a crushed
+    /// core does not recover, whatever its torn-off bottom does after a rebound.
     pub stroke: f64,
     /// Energy absorbed by the buffer, J (0 in a scene without a buffer).
     pub buffer_energy: f64,
@@ -87,8 +88,12 @@ struct Books {
     max_sinkage: f64,
     /// Crush work done on the buffer so far, J.
     buffer_energy: f64,
-    /// Current crush of the buffer, m.
+    /// Current crush of the buffer, m (what the crush work is booked against).
     stroke: f64,
+    /// Deepest crush so far, m: the output. Once the lander rebounds, the torn-off bottom
+    /// layer stays on the ground and the current figure falls with it, though the core
+    /// crushed is not restored.
+    max_stroke: f64,
     /// Whether a step has been taken (the first one sets a hanging buffer in motion).
     started: bool,
     /// Outputs of the last step.
@@ -205,6 +210,7 @@ impl Coupling {
             max_sinkage: 0.0,
             buffer_energy: 0.0,
             stroke: 0.0,
+            max_stroke: 0.0,
             started: false,
             last: Outputs::default(),
             time: 0.0,
@@ -372,6 +378,7 @@ impl Coupling {
                 let stroke = self.stroke_now(&bottom, o, &lander_rot);
                 self.books.buffer_energy += dot(push, axis) * (stroke - self.books.stroke);
                 self.books.stroke = stroke;
+                self.books.max_stroke = self.books.max_stroke.max(stroke);
             }
             let bodies = &self.world.bodies().bodies;
             if k == 0 {
@@ -391,8 +398,13 @@ impl Coupling {
             }
             let lander_rot =
                 bodies[self.spec.bodies[0].id].rot * self.spec.bodies[0].offset_rot.inverse();
-            // The buffer's bottom is as deep as the probes under it less the crush.
-            deepest = deepest.max(self.depth(o, &lander_rot) - self.books.stroke);
+            // The buffer's bottom is as deep as the probes under it less the crush (a
+            // specimen's crush is its platen's mean depth: measure the same way).
+            let depth = match self.spec.buffer.as_ref().map(|b| b.frame) {
+                Some(StrokeFrame::Ground) => self.mean_depth(o, &lander_rot),
+                _ => self.depth(o, &lander_rot),
+            };
+            deepest = deepest.max(depth - self.books.stroke);
         }
 
         let mut impulse = clamp_impulse;
@@ -462,7 +474,10 @@ impl Coupling {
     /// The buffer's crush, m, with the lander origin at `o` and orientation `rot` (engine
     /// frame): under a lander, how far the median of its bottom layer has risen along the
     /// lander's axis from where it started; a specimen on the ground, how far the lander's
-    /// face has gone below the specimen's top (its probes below the spec's surface).
+    /// face has gone below the specimen's top (the mean of its probes below the spec's
+    /// surface: the face's centre, so that the push times the crush is the push's work; the
+    /// deepest probe would add the tilt's sweep of the face's edge, booking tens of joules
+    /// of crush that no force did in a hard, slightly tilted crush).
     fn stroke_now(&self, bottom: &[usize], o: V3, rot: &UnitQuaternion<f64>) -> f64 {
         let Some(buf) = &self.spec.buffer else {
             return 0.0;
@@ -482,9 +497,24 @@ impl Coupling {
                 let (_, m, _) = z.select_nth_unstable_by(mid, f64::total_cmp);
                 *m - buf.bottom_z0
             }
-            StrokeFrame::Ground => self.depth(o, rot),
+            StrokeFrame::Ground => self.mean_depth(o, rot),
         };
         moved.clamp(0.0, buf.height)
+    }
+
+    /// Mean depth of the probes below the undisturbed surface, m (negative: above), with the
+    /// lander origin at `o` and orientation `rot`, both in the engine frame.
+    fn mean_depth(&self, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
+        let s = &self.spec;
+        let sum: f64 = s
+            .probes
+            .iter()
+            .map(|p| {
+                let xw = add(rotate(&s.frame_rot, add(o, rotate(rot, *p))), s.frame_pos);
+                -dot(sub(xw, s.surface_point), s.surface_normal)
+            })
+            .sum();
+        sum / s.probes.len().max(1) as f64
     }
 
     /// Depth of the deepest probe below the undisturbed surface, m (negative: above), with
@@ -505,7 +535,7 @@ impl Coupling {
         Outputs {
             force,
             torque,
-            stroke: self.books.stroke,
+            stroke: self.books.max_stroke,
             buffer_energy: self.books.buffer_energy,
             // What the engine dissipated that the buffer's crush work does not account for.
             soil_energy: (l.dissipated() - self.books.dissipated0 - self.books.buffer_energy)

@@ -31,6 +31,18 @@ pub const G0: f64 = 9.80665;
 /// Static bearing pressure of the default lander mass on its pad, Pa: about that of the
 /// Apollo lunar module's footpads (roughly 1.75 t of lunar weight on each 0.94 m pad).
 pub const DEFAULT_BEARING_PRESSURE: f64 = 4000.0;
+/// Gravity the default mass is sized for when a landing runs without gravity, m/s2 (the
+/// Moon's): a weightless lander still has the mass it would have there.
+pub const SIZING_GRAVITY: f64 = 1.62;
+/// Lean of the lander's axis from the surface normal past which a landing has tipped over,
+/// deg: the master stops there and says so (as `examples/land.py --stop-tilt` does).
+pub const TIP_OVER_DEG: f64 = 60.0;
+/// Largest vertical touchdown speed, m/s. The scenes choose their time step for impacts up
+/// to [`footpad::IMPACT_SPEED`] at a safety factor of 0.2 on the Hertz limit; that limit
+/// falls as v^-1/5, so a 10 m/s impact runs at 0.23 of its own: still stable.
+pub const MAX_TOUCHDOWN_SPEED: f64 = 10.0;
+/// Largest horizontal touchdown speed, m/s.
+pub const MAX_HORIZONTAL_SPEED: f64 = 5.0;
 /// The scenes a landing can run on.
 pub const SCENES: &[&str] = catalog::SCENES;
 
@@ -95,6 +107,8 @@ pub struct LandingConfig {
     pub slope_deg: f64,
     /// Vertical touchdown speed, m/s (downwards), >= 0.
     pub speed: f64,
+    /// Horizontal velocity at touchdown, world x and y, m/s (x points down a slope).
+    pub vel_h: [f64; 2],
     /// Lander mass, kg; `None`: [`default_mass`] of the scene.
     pub mass: Option<f64>,
     /// Communication step, s.
@@ -118,6 +132,7 @@ impl Default for LandingConfig {
             fidelity: Level::Coarse,
             slope_deg: 0.0,
             speed: 3.6,
+            vel_h: [0.0; 2],
             mass: None,
             h: 1e-4,
             duration: 0.3,
@@ -148,11 +163,18 @@ impl LandingConfig {
                 self.slope_deg
             ));
         }
-        if !(self.speed.is_finite() && self.speed >= 0.0 && self.speed <= footpad::IMPACT_SPEED) {
+        if !(self.speed.is_finite() && self.speed >= 0.0 && self.speed <= MAX_TOUCHDOWN_SPEED) {
             return Err(format!(
                 "--speed must lie in [0, {}] m/s (downwards), got {}",
-                footpad::IMPACT_SPEED,
+                MAX_TOUCHDOWN_SPEED,
                 self.speed
+            ));
+        }
+        let vh = self.vel_h[0].hypot(self.vel_h[1]);
+        if !(vh.is_finite() && vh <= MAX_HORIZONTAL_SPEED) {
+            return Err(format!(
+                "--vh: the horizontal speed must be finite and at most {MAX_HORIZONTAL_SPEED} m/s, got {:?}",
+                self.vel_h
             ));
         }
         if let Some(m) = self.mass {
@@ -169,9 +191,9 @@ impl LandingConfig {
                 self.duration
             ));
         }
-        if !(self.gravity.is_finite() && self.gravity > 0.0 && self.gravity <= 30.0) {
+        if !(self.gravity.is_finite() && self.gravity >= 0.0 && self.gravity <= 30.0) {
             return Err(format!(
-                "--gravity must lie in (0, 30] m/s2, got {}",
+                "--gravity must lie in [0, 30] m/s2, got {}",
                 self.gravity
             ));
         }
@@ -201,8 +223,10 @@ pub fn pad_radius(spec: &LanderSpec) -> f64 {
 /// the 0.1 m pad or cobweb, 7 kg on the tiny 0.03 m ones, 28 kg on the four feet).
 /// A quarter of a 1200 kg lander on the 0.1 m pad would bear at 15 kPa and carry 2 kJ into
 /// a bed only some eight grains deep: the pad would reach the container's floor.
+/// Without gravity the mass is that for lunar gravity ([`SIZING_GRAVITY`]).
 pub fn default_mass(spec: &LanderSpec, gravity: f64) -> f64 {
-    DEFAULT_BEARING_PRESSURE * spec.bearing_area / gravity
+    let g = if gravity > 0.0 { gravity } else { SIZING_GRAVITY };
+    DEFAULT_BEARING_PRESSURE * spec.bearing_area / g
 }
 
 /// Inertia of the lander, kg m2: a uniform solid cylinder of the pad's radius and of height
@@ -242,6 +266,14 @@ pub enum Ending {
     Rest,
     /// The duration passed first.
     Duration,
+    /// The lander's axis leaned more than [`TIP_OVER_DEG`] from the surface normal.
+    TippedOver,
+}
+
+/// Lean of a lander with orientation `rot` from the surface normal `up`, deg.
+pub fn tilt_deg(rot: &UnitQuaternion<f64>, up: V3) -> f64 {
+    let axis: V3 = (rot * Vector3::new(0.0, 0.0, 1.0)).into();
+    dot(axis, up).clamp(-1.0, 1.0).acos().to_degrees()
 }
 
 /// A finished landing.
@@ -276,12 +308,24 @@ pub struct Summary {
     pub peak_angular_acc_radps2: f64,
     /// Time of the peak angular acceleration, s.
     pub peak_angular_acc_t: f64,
-    /// buffer.stroke at the end, m.
+    /// buffer.stroke at the end (the deepest crush), m.
     pub stroke_m: f64,
     /// soil.sinkage at the end, m.
     pub sinkage_m: f64,
     /// Largest upward speed along the surface normal after first contact, m/s.
     pub rebound_speed_mps: f64,
+    /// How far the lander's origin moved along the surface between first contact and the
+    /// end, m: it slid (or rolled) where this is more than its sinkage.
+    pub slide_m: f64,
+    /// Largest lean of the lander's axis from the surface normal, deg.
+    pub max_tilt_deg: f64,
+    /// Energy the explicit exchange of the master created, J: the engine moves the lander
+    /// with the twist at a step's start while the master's body slows over the step, so
+    /// the body keeps h (F.dv + T.dw) / 2 more than the engine took from it each step
+    /// (about h^2 |F|^2 / 2m). The engine's own books ([`Summary::energy_residual_j`]) do
+    /// not see it; where it is more than a few percent of the impact energy, the
+    /// communication step is too long for the force's rise.
+    pub coupling_energy_j: f64,
     /// buffer.energy at the end, J.
     pub buffer_energy_j: f64,
     /// soil.energy at the end, J.
@@ -381,7 +425,7 @@ pub fn land(
         inertia,
         pos: spec.start_pos,
         rot: spec.start_rot,
-        vel: [0.0, 0.0, -cfg.speed],
+        vel: [cfg.vel_h[0], cfg.vel_h[1], -cfg.speed],
         omega: [0.0; 3],
     };
     let start = body;
@@ -422,6 +466,10 @@ pub fn land(
         touched |= !free;
         if touched && free && dot(body.vel, up) > 0.0 {
             ending = Ending::Rebound;
+            break;
+        }
+        if tilt_deg(&body.rot, up) > TIP_OVER_DEG {
+            ending = Ending::TippedOver;
             break;
         }
         // At rest: slower than 2 mm/s (and 0.01 rad/s) for 20 ms on end.
@@ -466,10 +514,13 @@ impl Landing {
             stroke_m: 0.0,
             sinkage_m: 0.0,
             rebound_speed_mps: 0.0,
+            slide_m: 0.0,
+            max_tilt_deg: 0.0,
+            coupling_energy_j: 0.0,
             buffer_energy_j: 0.0,
             soil_energy_j: 0.0,
             energy_residual_j: 0.0,
-            impact_energy_j: 0.5 * self.mass * self.config.speed * self.config.speed,
+            impact_energy_j: 0.5 * self.mass * norm2(self.start.vel),
             time_s: 0.0,
             overload_peaks: Vec::new(),
         };
@@ -477,7 +528,14 @@ impl Landing {
         let gs: Vec<f64> = self.samples.iter().map(|x| x.overload_g).collect();
         s.overload_peaks = overload_peaks(&ts, &gs);
         let mut touched = false;
+        let mut contact_at = None;
+        let mut before = self.start;
         for x in &self.samples {
+            let (dv, dw) = (sub(x.body.vel, before.vel), sub(x.body.omega, before.omega));
+            s.coupling_energy_j +=
+                0.5 * self.config.h * (dot(x.out.force, dv) + dot(x.out.torque, dw));
+            before = x.body;
+            s.max_tilt_deg = s.max_tilt_deg.max(tilt_deg(&x.body.rot, up));
             if x.overload_g > s.peak_overload_g {
                 s.peak_overload_g = x.overload_g;
                 s.peak_overload_t = x.t;
@@ -487,9 +545,16 @@ impl Landing {
                 s.peak_angular_acc_t = x.t;
             }
             touched |= x.overload_g > 0.0;
+            if touched && contact_at.is_none() {
+                contact_at = Some(x.body.pos);
+            }
             if touched {
                 s.rebound_speed_mps = s.rebound_speed_mps.max(dot(x.body.vel, up));
             }
+        }
+        if let (Some(l), Some(p0)) = (self.samples.last(), contact_at) {
+            let d = sub(l.body.pos, p0);
+            s.slide_m = norm(sub(d, scale(up, dot(d, up))));
         }
         if let Some(l) = self.samples.last() {
             s.stroke_m = l.out.stroke;

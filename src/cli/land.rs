@@ -22,6 +22,12 @@ pub struct LandArgs {
     /// Vertical touchdown speed, m/s (downwards).
     #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
     speed: f64,
+    /// Horizontal velocity at touchdown, world x and y, m/s (x points down a slope).
+    #[arg(long, num_args = 2, value_names = ["VX", "VY"], allow_negative_numbers = true)]
+    vh: Option<Vec<f64>>,
+    /// Gravity, m/s2 (0: none; only scenes without a settled bed run without it).
+    #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
+    gravity: f64,
     /// Scene: cobweb-lander (default), cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny.
     #[arg(long, default_value = crate::scene::catalog::DEFAULT_SCENE)]
     scene: String,
@@ -61,6 +67,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         fidelity,
         slope_deg: a.slope,
         speed: a.speed,
+        vel_h: a.vh.as_deref().map_or([0.0; 2], |v| [v[0], v[1]]),
+        gravity: a.gravity,
         mass: a.mass,
         h: a.h,
         duration: a.duration,
@@ -108,6 +116,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["fidelity"] = json!(cfg.fidelity.name());
         v["slope_deg"] = json!(cfg.slope_deg);
         v["speed_mps"] = json!(cfg.speed);
+        v["vel_h_mps"] = json!(cfg.vel_h);
+        v["gravity_mps2"] = json!(cfg.gravity);
         v["mass_kg"] = json!(l.mass);
         v["h_s"] = json!(cfg.h);
         v["steps"] = json!(l.samples.len());
@@ -150,8 +160,16 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         println!("  sinkage             {:.4} m", s.sinkage_m);
         println!("  rebound speed       {:.4} m/s", s.rebound_speed_mps);
         println!(
+            "  slide, largest lean {:.4} m along the ground, {:.1} deg from its normal",
+            s.slide_m, s.max_tilt_deg
+        );
+        println!(
             "  energy: impact {:.2} J, buffer {:.2} J, soil {:.2} J, residual {:.3} J",
             s.impact_energy_j, s.buffer_energy_j, s.soil_energy_j, s.energy_residual_j
+        );
+        println!(
+            "  coupling energy     {:.3} J created by the explicit exchange at h = {:e} s",
+            s.coupling_energy_j, cfg.h
         );
         println!(
             "  wall {:.2} s (+ {:.2} s scene setup); wrote {}/landing.csv and landing.png",

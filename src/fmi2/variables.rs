@@ -313,7 +313,7 @@ pub const VARIABLES: &[Variable] = &[
     out("contact.torque.x", 104, "N.m", "Torque about the lander frame's origin, mean over the last step, world frame", 3),
     out("contact.torque.y", 105, "N.m", "Torque about the lander frame's origin, mean over the last step, world frame", 4),
     out("contact.torque.z", 106, "N.m", "Torque about the lander frame's origin, mean over the last step, world frame", 5),
-    out("buffer.stroke", 107, "m", "Honeycomb crush (0 in a scene without a buffer)", 6),
+    out("buffer.stroke", 107, "m", "Honeycomb crush, the deepest so far (0 in a scene without a buffer)", 6),
     out("buffer.energy", 108, "J", "Energy absorbed by the buffer (0 in a scene without a buffer)", 7),
     out("soil.energy", 109, "J", "Energy dissipated in the regolith since initialization", 8),
     out("soil.sinkage", 110, "m", "Deepest penetration so far of the lander below the undisturbed surface", 9),
@@ -324,7 +324,7 @@ pub const VARIABLES: &[Variable] = &[
     par("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), None, None, "Built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith)", Slot::Scene),
     par("fidelity", 302, Kind::Enumeration, None, Start::Integer(2), None, None, "Model level of every scene: analytic (calibrated laws) or coarse (DEM); fine is refused", Slot::Fidelity),
     par("slope", 303, Kind::Real, Some("deg"), Start::Real(0.0), Some(-30.0), Some(30.0), "Terrain slope, tilting the terrain about the world y axis", Slot::Slope),
-    par("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), Some(0.01), Some(30.0), "Gravity, pointing down the world z axis", Slot::Gravity),
+    par("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), Some(0.0), Some(30.0), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity),
     par("seed", 305, Kind::Integer, None, Start::Integer(1), Some(0.0), None, "Random seed of the regolith bed", Slot::Seed),
     par("threads", 306, Kind::Integer, None, Start::Integer(0), Some(0.0), Some(256.0), "Worker threads of this instance (0: all cores); results do not depend on it", Slot::Threads),
 ];

@@ -182,6 +182,14 @@ impl FootpadParams {
                 self.slope_deg
             )));
         }
+        if self.gravity == 0.0 {
+            return Err(EngineError::InvalidParameter(
+                "gravity 0: this scene lies on a regolith bed, which is poured and settled \
+                 under gravity and cannot settle without it; give a gravity above 0, or use \
+                 a scene without a bed (hex-block)"
+                    .into(),
+            ));
+        }
         if !(self.gravity.is_finite() && self.gravity > 0.0 && self.gravity <= 30.0) {
             return Err(EngineError::InvalidParameter(format!(
                 "gravity must lie in (0, 30] m/s2, got {}",

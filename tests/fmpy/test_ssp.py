@@ -9,8 +9,8 @@ of step k: the system model's loop carries one communication step more delay. Th
 order in h: measured on this tiny scene, the SSP's peak overload is +2.4% / +1.4% / +0.5% and
 its sinkage +1.2% / +0.6% / +0.3% off land.py's at h = 1e-4 / 5e-5 / 2.5e-5 s. The test asks for
 the issue's 2% at h = 5e-5 and for the discrepancy to shrink when h halves (measured ratio 0.54),
-which it does only if the delay is all there is. (The cobweb-lander's stiff buffer makes the
-delay cost more: see README.md.)
+which it does only if the delay is all there is. The study's cobweb-lander (landing.ssp) is
+checked at h = 1e-5 s, where its stiff buffer keeps the delay's cost within 2%.
 
     python tests/fmpy/test_ssp.py --scene cobweb-lander --duration 0.04 --h 1e-4 5e-5   # the study's
 """
@@ -140,6 +140,21 @@ def test_ssp_agrees_with_land_py(tmp_path):
     # First order in h: halving h must shrink the gap (measured ratio 0.54).
     gap1, gap2 = sum(abs(x) for x in d1.values()), sum(abs(x) for x in d2.values())
     assert gap2 < 0.75 * gap1, (d1, d2)
+
+
+def test_study_ssp_agrees_with_land_py(tmp_path):
+    """The study's system (landing.ssp: the cobweb-lander) against land.py, as the issue asks:
+    peak overload and stroke (and sinkage) within 2%. At h = 1e-5 s the one-step delay of the
+    Jacobi exchange costs well under that (measured -1.76% / -1.56% / -0.82% on the peak at
+    h = 2e-5 / 1e-5 / 5e-6 s, stroke -1.78% / -0.06% / +0.92%, sinkage within 1.5%). The
+    stroke is the deepest crush so far: after the rebound the torn-off bottom layer stays on
+    the ground, and the current crush figure fell with it by two thirds, differently in
+    every run."""
+    h = 1e-5
+    d, s, l, *_ = compare("cobweb-lander", DURATION, h, tmp_path)
+    assert l["stroke_m"] > 0.005, "the buffer crushed"
+    for k in ("peak_overload_g", "stroke_m", "sinkage_m"):
+        assert abs(d[k]) < 0.02, f"{k}: SSP {s[k]:.5g}, land.py {l[k]:.5g} at h = {h} s ({d[k]:+.2%})"
 
 
 def test_touchdown_holds_still_on_zero_inputs_only_at_the_start():
