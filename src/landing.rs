@@ -121,6 +121,9 @@ pub struct LandingConfig {
     pub seed: u64,
     /// Worker threads (0: all cores).
     pub threads: usize,
+    /// Go on through rebounds until the lander rests (or the duration ends): a gentle
+    /// touchdown hops before it settles.
+    pub until_rest: bool,
     /// Folder of settled beds to read (and to keep new ones in), if any.
     pub beds: Option<std::path::PathBuf>,
 }
@@ -139,6 +142,7 @@ impl Default for LandingConfig {
             gravity: 1.62,
             seed: 1,
             threads: 0,
+            until_rest: false,
             beds: None,
         }
     }
@@ -166,8 +170,7 @@ impl LandingConfig {
         if !(self.speed.is_finite() && self.speed >= 0.0 && self.speed <= MAX_TOUCHDOWN_SPEED) {
             return Err(format!(
                 "--speed must lie in [0, {}] m/s (downwards), got {}",
-                MAX_TOUCHDOWN_SPEED,
-                self.speed
+                MAX_TOUCHDOWN_SPEED, self.speed
             ));
         }
         let vh = self.vel_h[0].hypot(self.vel_h[1]);
@@ -225,7 +228,11 @@ pub fn pad_radius(spec: &LanderSpec) -> f64 {
 /// a bed only some eight grains deep: the pad would reach the container's floor.
 /// Without gravity the mass is that for lunar gravity ([`SIZING_GRAVITY`]).
 pub fn default_mass(spec: &LanderSpec, gravity: f64) -> f64 {
-    let g = if gravity > 0.0 { gravity } else { SIZING_GRAVITY };
+    let g = if gravity > 0.0 {
+        gravity
+    } else {
+        SIZING_GRAVITY
+    };
     DEFAULT_BEARING_PRESSURE * spec.bearing_area / g
 }
 
@@ -411,10 +418,19 @@ pub fn model(cfg: &LandingConfig) -> Result<Model, String> {
 pub fn land(
     cfg: &LandingConfig,
     c: impl Into<Model>,
+    progress: impl FnMut(&Sample),
+) -> Result<Landing, String> {
+    land_on(cfg, &mut c.into(), progress)
+}
+
+/// [`land`] on a model the caller keeps, to look at its state afterwards (the world's
+/// particles, the bodies).
+pub fn land_on(
+    cfg: &LandingConfig,
+    c: &mut Model,
     mut progress: impl FnMut(&Sample),
 ) -> Result<Landing, String> {
     cfg.validate()?;
-    let mut c: Model = c.into();
     let spec = c.spec().clone();
     let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
     let inertia = default_inertia(mass, pad_radius(&spec));
@@ -464,7 +480,7 @@ pub fn land(
         samples.push(s);
         let free = norm(out.force) <= 1e-9 * weight;
         touched |= !free;
-        if touched && free && dot(body.vel, up) > 0.0 {
+        if touched && free && dot(body.vel, up) > 0.0 && !cfg.until_rest {
             ending = Ending::Rebound;
             break;
         }

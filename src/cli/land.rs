@@ -43,6 +43,9 @@ pub struct LandArgs {
     /// Fidelity level: analytic (calibrated laws) or coarse (DEM); fine is not built.
     #[arg(long, default_value = "coarse")]
     fidelity: String,
+    /// Go on through rebounds until the lander rests (or the duration ends).
+    #[arg(long)]
+    until_rest: bool,
     /// Seed of the bed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -74,8 +77,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         duration: a.duration,
         seed: a.seed,
         threads: a.threads,
+        until_rest: a.until_rest,
         beds: Some(a.beds.clone()),
-        ..Default::default()
     };
     cfg.validate()?;
     let out = a.out.clone().unwrap_or_else(|| {
