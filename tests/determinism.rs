@@ -30,6 +30,7 @@ fn pour() -> World {
         shear_stiffness: 4e8,
         tensile_strength: 2e3,
         shear_strength: 2e3,
+        plastic_moment: f64::INFINITY,
     };
     let zs: Vec<f64> = ps.pos.iter().map(|p| p[2]).collect();
     let made = bonds

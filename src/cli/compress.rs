@@ -92,6 +92,10 @@ pub struct CompressArgs {
     /// Bond radius as a multiple of t_e/sqrt(3) (overrides the material; axial stiffness kept).
     #[arg(long)]
     radius_scale: Option<f64>,
+    /// Ductile bonds: plastic hinges at the foil's plastic moment, breaking only by tension
+    /// or shear (overrides the material).
+    #[arg(long)]
+    ductile: bool,
     /// Random offset of the particles normal to their walls, fraction of r (a perfect
     /// lattice never buckles: it stays elastic to tens of percent strain).
     #[arg(long, default_value_t = 0.05)]
@@ -349,6 +353,9 @@ fn spec_of(a: &CompressArgs) -> Result<(CompressSpec, Core), String> {
             return Err(format!("radius-scale must be positive, got {k}"));
         }
         hs.material.radius_scale = k;
+    }
+    if a.ductile {
+        hs.material.ductile = true;
     }
     hs.imperfection = a.imperfection;
     let mut spec = CompressSpec::new(hs, a.speed, a.strain);

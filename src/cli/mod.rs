@@ -5,6 +5,7 @@ mod calibrate;
 mod compress;
 mod land;
 mod regolith;
+mod scaling;
 mod sweep;
 mod tradeoff;
 
@@ -32,6 +33,8 @@ enum Command {
     Penetrate(regolith::PenetrateArgs),
     /// Land the lander through the FMU's code path with a 6-DOF rigid-body master.
     Land(Box<land::LandArgs>),
+    /// Cost against bed size: one landing on three beds, wall time and memory, growth rates.
+    Scaling(scaling::ScalingArgs),
     /// Landing-envelope sweep through the packed FMU on Dask (runs examples/sweep.py).
     Sweep(sweep::SweepArgs),
     /// The fidelity ladder's trade: the same landings at every level, errors and wall times.
@@ -48,6 +51,7 @@ pub fn main() -> i32 {
         Command::Repose(a) => regolith::run_repose(a),
         Command::Penetrate(a) => regolith::run_penetrate(a),
         Command::Land(a) => land::run(*a),
+        Command::Scaling(a) => scaling::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Tradeoff(a) => tradeoff::run(*a),
     };

@@ -174,6 +174,7 @@ pub fn bonded_lattice(
         shear_stiffness: 2.6e13,
         tensile_strength: 3e8,
         shear_strength: 2e8,
+        plastic_moment: f64::INFINITY,
     };
     bonds.bond_within(&ps, 0.2 * r, &bp, &|_, _| true)?;
     let top = r * 2.0 * layers as f64;

@@ -123,6 +123,11 @@ pub enum BedSize {
     Full,
     /// A pad of 0.03 m radius over a few hundred grains, for fast tests.
     Tiny,
+    /// The 0.1 m pad over a bed as deep as [`BedSize::Full`]'s and 1.5 times as wide
+    /// (6,400 grains), for the cost-against-size benchmark (`touchdown bench scaling`).
+    Wide,
+    /// The same twice as wide (12,000 grains, a container of 2.6 pad radii).
+    Large,
 }
 
 impl BedSize {
@@ -131,11 +136,19 @@ impl BedSize {
         self.dims().0
     }
 
+    /// Radius of the bed's container, m.
+    pub fn container_radius(self) -> f64 {
+        self.dims().1
+    }
+
     /// (pad radius m, container radius m, grains).
     fn dims(self) -> (f64, f64, usize) {
         match self {
             BedSize::Full => (0.1, 0.13, 3000),
             BedSize::Tiny => (0.03, 0.045, 300),
+            // Grains in proportion to the container's area: the same depth.
+            BedSize::Wide => (0.1, 0.19, 6400),
+            BedSize::Large => (0.1, 0.26, 12_000),
         }
     }
 }
@@ -204,6 +217,8 @@ impl FootpadParams {
         let size = match self.size {
             BedSize::Full => "full",
             BedSize::Tiny => "tiny",
+            BedSize::Wide => "wide",
+            BedSize::Large => "large",
         };
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",

@@ -87,6 +87,12 @@ pub struct FoilMaterial {
     pub friction: f64,
     /// Rolling friction of particle contacts.
     pub rolling_friction: f64,
+    /// Ductile bonds: a bond bends on as a plastic hinge at the foil strip's plastic moment
+    /// (tensile strength as the flow stress, times (2r) t^2 / 4) and breaks only by tension
+    /// or shear, as foil folds; otherwise (the default) bending adds to the tensile stress
+    /// and the bond snaps at sigma_c.
+    #[serde(default)]
+    pub ductile: bool,
 }
 
 fn one() -> f64 {
@@ -108,6 +114,7 @@ impl FoilMaterial {
             restitution: 0.5,
             friction: 0.3,
             rolling_friction: 0.05,
+            ductile: false,
         }
     }
 
@@ -526,6 +533,7 @@ pub fn build(spec: &HoneycombSpec) -> Result<Honeycomb, EngineError> {
         shear_stiffness: 1.0,
         tensile_strength: 1.0,
         shear_strength: 1.0,
+        plastic_moment: f64::INFINITY,
     };
     let mut bonds = BondSet::new();
     bonds.bond_within(&ps, 0.1 * r, &base, &filter)?;
@@ -543,6 +551,14 @@ pub fn build(spec: &HoneycombSpec) -> Result<Honeycomb, EngineError> {
             m.shear_strength * scale,
         )
     };
+    // The plastic moment of the foil strip a bond stands for (2r wide, t_e thick).
+    let plastic_moment = |te: f64| {
+        if m.ductile {
+            m.tensile_strength * 2.0 * r * te * te / 4.0
+        } else {
+            f64::INFINITY
+        }
+    };
     for b in &mut bonds.bonds {
         let (i, j) = (b.i as usize, b.j as usize);
         let (ci, cj) = (i % nc, j % nc);
@@ -559,6 +575,7 @@ pub fn build(spec: &HoneycombSpec) -> Result<Honeycomb, EngineError> {
         b.s_t = s_n * shear_ratio;
         b.sigma_c = sig;
         b.tau_c = tau;
+        b.m_p = plastic_moment(te);
     }
     let foil_area: f64 = columns.iter().map(|c| c.foil).sum();
     let mut extent = [

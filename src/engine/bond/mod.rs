@@ -26,6 +26,15 @@ pub struct BondParams {
     pub tensile_strength: f64,
     /// Shear strength tau_c, Pa.
     pub shear_strength: f64,
+    /// Plastic bending moment M_p, N m: a ductile bond bends on as a hinge at M_p and breaks
+    /// only by tension or shear; infinite (the default), a brittle bond that breaks when the
+    /// bending adds to the tensile stress past sigma_c.
+    #[serde(default = "infinite")]
+    pub plastic_moment: f64,
+}
+
+fn infinite() -> f64 {
+    f64::INFINITY
 }
 
 impl BondParams {
@@ -43,6 +52,12 @@ impl BondParams {
                     "bond {name} must be positive and finite, got {v}"
                 )));
             }
+        }
+        if self.plastic_moment.is_nan() || self.plastic_moment <= 0.0 {
+            return Err(EngineError::InvalidParameter(format!(
+                "bond plastic_moment must be positive (infinite: brittle), got {}",
+                self.plastic_moment
+            )));
         }
         Ok(())
     }
@@ -65,6 +80,11 @@ pub struct Bond {
     pub sigma_c: f64,
     /// Shear strength, Pa.
     pub tau_c: f64,
+    /// Plastic bending moment, N m (infinite: brittle; see [`BondParams::plastic_moment`]).
+    pub m_p: f64,
+    /// Plastic stretch and slip so far, m (ductile bonds; they tear at a share of their
+    /// length).
+    pub u_p: f64,
     /// Normal force, N, positive in compression (force on j is `f_n n`, n from i to j).
     pub f_n: f64,
     /// Shear force on j, N.
@@ -96,9 +116,19 @@ impl Bond {
         }
         let a = self.area();
         let jp = self.polar_moment();
-        let sigma = -self.f_n / a + 2.0 * crate::engine::vec3::norm(self.m_t) * self.radius / jp;
+        let bend = crate::engine::vec3::norm(self.m_t);
         let tau = crate::engine::vec3::norm(self.f_t) / a + self.m_n.abs() * self.radius / jp;
-        (sigma / self.sigma_c).max(tau / self.tau_c).max(0.0)
+        if self.m_p.is_finite() {
+            // Ductile: a hinge at M_p is as loaded as it gets without breaking.
+            let sigma = -self.f_n / a;
+            (sigma / self.sigma_c)
+                .max(tau / self.tau_c)
+                .max(bend / self.m_p)
+                .max(0.0)
+        } else {
+            let sigma = -self.f_n / a + 2.0 * bend * self.radius / jp;
+            (sigma / self.sigma_c).max(tau / self.tau_c).max(0.0)
+        }
     }
 }
 
@@ -162,6 +192,8 @@ impl BondSet {
             s_t: p.shear_stiffness,
             sigma_c: p.tensile_strength,
             tau_c: p.shear_strength,
+            m_p: p.plastic_moment,
+            u_p: 0.0,
             f_n: 0.0,
             f_t: [0.0; 3],
             m_n: 0.0,
@@ -203,6 +235,8 @@ impl BondSet {
                         s_t: p.shear_stiffness,
                         sigma_c: p.tensile_strength,
                         tau_c: p.shear_strength,
+                        m_p: p.plastic_moment,
+                        u_p: 0.0,
                         f_n: 0.0,
                         f_t: [0.0; 3],
                         m_n: 0.0,

@@ -1,0 +1,240 @@
+//! `touchdown scaling`: what a landing costs against the size of its bed. The 0.1 m footpad
+//! lands on three beds of one depth and growing width (3,000, 6,400 and 12,000 grains);
+//! each runs in a child process of its own, so that its peak memory is its own, and the
+//! table gives wall time and memory per size with their growth rates (the exponent `a` of
+//! cost ~ grains^a between neighbouring sizes).
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Instant;
+
+use clap::Args;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::coupling::Coupling;
+use crate::landing::{self, LandingConfig};
+use crate::scene::footpad::{self, BedSize, FootpadParams};
+use crate::world::World;
+
+/// Arguments of `touchdown scaling`.
+#[derive(Args, Debug)]
+pub struct ScalingArgs {
+    /// Simulated time of each landing, s (the footpad at 3.6 m/s has rebounded by 0.03 s).
+    #[arg(long, default_value_t = 0.03)]
+    duration: f64,
+    /// Communication step, s.
+    #[arg(long, default_value_t = 1e-4)]
+    h: f64,
+    /// Worker threads of each landing (0: all cores).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Folder of settled beds (built on first use: a few minutes for the largest).
+    #[arg(long, default_value = "target/fmu/beds")]
+    beds: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Run one size in this process and print its row (what the parent spawns).
+    #[arg(long, hide = true)]
+    one: Option<String>,
+}
+
+/// One bed size's figures.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Row {
+    size: String,
+    grains: usize,
+    container_radius_m: f64,
+    /// Building or loading the settled bed, s.
+    setup_s: f64,
+    /// The landing, s.
+    wall_s: f64,
+    /// Wall time per simulated second.
+    wall_per_sim_s: f64,
+    /// Peak resident memory of the process, MiB (Linux; 0 elsewhere).
+    peak_rss_mib: f64,
+    peak_overload_g: f64,
+    sinkage_m: f64,
+}
+
+const SIZES: [(&str, BedSize); 3] = [
+    ("full", BedSize::Full),
+    ("wide", BedSize::Wide),
+    ("large", BedSize::Large),
+];
+
+/// The process's peak resident set, MiB, from /proc (0 where there is none).
+fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
+    let size = SIZES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|s| s.1)
+        .ok_or_else(|| format!("--one: unknown size '{name}'"))?;
+    let p = FootpadParams {
+        size,
+        ..Default::default()
+    };
+    let pool = World::make_pool(a.threads).map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    let (w, spec) = pool
+        .install(|| footpad::cached(&p, Some(&a.beds)))
+        .map_err(|e| format!("the {name} bed: {e}"))?;
+    let path = a.beds.join(p.file_name());
+    if !path.exists() && std::fs::create_dir_all(&a.beds).is_ok() {
+        // Kept for the next run: the large bed takes minutes to settle.
+        let _ = std::fs::write(&path, footpad::save_bed(&p, &w, &spec));
+    }
+    let setup_s = t0.elapsed().as_secs_f64();
+    let grains = w.particles().len();
+    let container_radius_m = size.container_radius();
+    // The same lander as the footpad-regolith scene (its 0.1 m pad) on this bed.
+    let cfg = LandingConfig {
+        scene: "footpad-regolith".into(),
+        h: a.h,
+        duration: a.duration,
+        threads: a.threads,
+        // Every size runs the whole duration, rebound or not, so wall times compare.
+        until_rest: true,
+        ..Default::default()
+    };
+    let mut c = Coupling::new(w, spec).map_err(|e| e.to_string())?;
+    c.set_pool(Some(pool));
+    let t1 = Instant::now();
+    let l = landing::land(&cfg, c, |_| {})?;
+    let wall_s = t1.elapsed().as_secs_f64();
+    let s = l.summary();
+    Ok(Row {
+        size: name.into(),
+        grains,
+        container_radius_m,
+        setup_s,
+        wall_s,
+        wall_per_sim_s: wall_s / s.time_s.max(1e-12),
+        peak_rss_mib: peak_rss_mib(),
+        peak_overload_g: s.peak_overload_g,
+        sinkage_m: s.sinkage_m,
+    })
+}
+
+/// Exponent a of y ~ x^a between two points.
+fn exponent(x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+    (y1 / y0).ln() / (x1 / x0).ln()
+}
+
+pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
+    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1.0) {
+        return Err(format!(
+            "--duration must lie in (0, 1] s, got {}",
+            a.duration
+        ));
+    }
+    if let Some(name) = &a.one {
+        let row = one(&a, name)?;
+        super::print_json(&serde_json::to_value(row).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("own executable: {e}"))?;
+    let mut rows: Vec<Row> = Vec::new();
+    for (name, _) in SIZES {
+        if !a.json {
+            eprintln!("scaling: landing on the {name} bed (a new bed settles first)...");
+        }
+        let out = Command::new(&exe)
+            .args(["scaling", "--one", name, "--duration"])
+            .arg(a.duration.to_string())
+            .arg("--h")
+            .arg(a.h.to_string())
+            .arg("--threads")
+            .arg(a.threads.to_string())
+            .arg("--beds")
+            .arg(&a.beds)
+            .output()
+            .map_err(|e| format!("running {}: {e}", exe.display()))?;
+        if !out.status.success() {
+            return Err(format!(
+                "the {name} bed's landing failed: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+        }
+        let line = String::from_utf8_lossy(&out.stdout);
+        rows.push(
+            serde_json::from_str(line.trim())
+                .map_err(|e| format!("the {name} bed's row: {e}: {line}"))?,
+        );
+    }
+    let growth: Vec<_> = rows
+        .windows(2)
+        .map(|w| {
+            let (x0, x1) = (w[0].grains as f64, w[1].grains as f64);
+            json!({
+                "from": w[0].size,
+                "to": w[1].size,
+                "time_exponent": exponent(x0, w[0].wall_per_sim_s, x1, w[1].wall_per_sim_s),
+                "memory_exponent": exponent(x0, w[0].peak_rss_mib, x1, w[1].peak_rss_mib),
+            })
+        })
+        .collect();
+    if a.json {
+        super::print_json(&json!({
+            "rows": rows,
+            "growth": growth,
+            "duration_s": a.duration,
+            "h_s": a.h,
+            "threads": a.threads,
+        }));
+        return Ok(());
+    }
+    println!(
+        "scaling: the 0.1 m footpad at 3.6 m/s for {} s, h = {:e} s, {} thread(s)",
+        a.duration, a.h, a.threads
+    );
+    println!(
+        "{:>6} {:>7} {:>8} {:>9} {:>8} {:>12} {:>9} {:>8} {:>8}",
+        "bed",
+        "grains",
+        "radius m",
+        "setup s",
+        "wall s",
+        "wall/sim s",
+        "peak MiB",
+        "peak g",
+        "sink mm"
+    );
+    for r in &rows {
+        println!(
+            "{:>6} {:>7} {:>8.3} {:>9.2} {:>8.2} {:>12.1} {:>9.1} {:>8.2} {:>8.2}",
+            r.size,
+            r.grains,
+            r.container_radius_m,
+            r.setup_s,
+            r.wall_s,
+            r.wall_per_sim_s,
+            r.peak_rss_mib,
+            r.peak_overload_g,
+            r.sinkage_m * 1e3
+        );
+    }
+    for g in &growth {
+        println!(
+            "  {} -> {}: time ~ grains^{:.2}, memory ~ grains^{:.2}",
+            g["from"].as_str().unwrap_or(""),
+            g["to"].as_str().unwrap_or(""),
+            g["time_exponent"].as_f64().unwrap_or(f64::NAN),
+            g["memory_exponent"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    Ok(())
+}
