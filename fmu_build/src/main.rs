@@ -284,8 +284,9 @@ for tests. The beds for the default parameters ship under <code>resources/beds</
 seeds, slopes or gravities settle a new bed at initialization. In every scene the lander
 frame's origin lies on its axis 10 mm above its lowest point, and the input start values
 place the lander at rest with that point 0.5 mm above the highest grain under the footprint,
-for every slope. <code>buffer.stroke</code> is how far the median of the buffer's bottom layer
-has risen towards the plate; <code>buffer.energy</code> the crush work (the face's push along
+for every slope. <code>buffer.stroke</code> is the deepest crush so far: how far the median of
+the buffer's bottom layer has risen towards the plate at its highest (on a specimen, how far
+the platen's face centre went below its top); <code>buffer.energy</code> the crush work (the face's push along
 the lander axis times the crush, as a compression test measures it); <code>soil.energy</code>
 the rest of what the engine dissipated; <code>soil.sinkage</code> the depth of the
 footprint below the undisturbed surface, less the crush.

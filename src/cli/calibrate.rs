@@ -31,9 +31,12 @@ pub struct CalibrateArgs {
     /// Wall imperfection, in particle radii.
     #[arg(long, default_value_t = 0.05)]
     imperfection: f64,
-    /// Bisection steps.
+    /// Secant steps, at most (it stops once the mean misfit is under 1%).
     #[arg(long, default_value_t = 8)]
     iterations: usize,
+    /// Ductile bonds (plastic hinges at the foil's flow stress), as `compress --ductile`.
+    #[arg(long)]
+    ductile: bool,
     /// Where to write the calibrated material (TOML).
     #[arg(long, default_value = "results/calibrate/al5052-calibrated.toml")]
     out: PathBuf,
@@ -75,7 +78,10 @@ pub(super) fn run(a: CalibrateArgs) -> Result<(), String> {
         speed: a.speed,
         max_strain: a.strain,
         imperfection: a.imperfection,
-        base: FoilMaterial::al5052(),
+        base: FoilMaterial {
+            ductile: a.ductile,
+            ..FoilMaterial::al5052()
+        },
         iterations: a.iterations,
     };
     let (targets, checks) = ciepielewski_2022();

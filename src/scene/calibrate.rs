@@ -52,7 +52,7 @@ pub struct CalibrateSpec {
     pub imperfection: f64,
     /// The material whose bond strengths are scaled.
     pub base: FoilMaterial,
-    /// Bisection steps on the log of the strength scale.
+    /// Secant steps on the log of the strength scale.
     pub iterations: usize,
 }
 
@@ -165,19 +165,33 @@ pub fn calibrate(
         }
         Ok((sum / targets.len() as f64, sims))
     };
-    let (mut lo, mut hi) = (0.01f64.ln(), 4f64.ln());
+    // Secant steps on the mean log misfit against log k, from k = 1 with slope 1 (a crush
+    // stress in proportion to the strength, as a ductile lattice's is); a step that leaves
+    // [0.01, 4] or a flat secant falls back to halving towards the better end. Stops once
+    // the mean misfit is under 1%.
+    let (lo, hi) = (0.01f64.ln(), 4f64.ln());
     let mut best = (f64::INFINITY, 1.0, Vec::new());
+    let mut prev: Option<(f64, f64)> = None;
+    let mut x = 0.0f64;
     for _ in 0..spec.iterations.max(1) {
-        let mid = 0.5 * (lo + hi);
-        let (f, sims) = misfit(mid.exp(), progress)?;
+        let (f, sims) = misfit(x.exp(), progress)?;
         if f.abs() < best.0 {
-            best = (f.abs(), mid.exp(), sims);
+            best = (f.abs(), x.exp(), sims);
         }
-        if f > 0.0 {
-            hi = mid;
+        if f.abs() < 0.01 {
+            break;
+        }
+        let slope = match prev {
+            Some((x0, f0)) if (x - x0).abs() > 1e-12 => ((f - f0) / (x - x0)).clamp(0.2, 5.0),
+            _ => 1.0,
+        };
+        prev = Some((x, f));
+        let next = x - f / slope;
+        x = if next.is_finite() && (lo..=hi).contains(&next) {
+            next
         } else {
-            lo = mid;
-        }
+            0.5 * (x + best.1.ln())
+        };
     }
     let (_, k, sims) = best;
     let material = scaled(&spec.base, k);
