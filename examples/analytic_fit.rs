@@ -111,8 +111,8 @@ fn main() -> Result<(), String> {
 /// bearing law's k2 and k_unload set, as `touchdown land --fidelity analytic` runs it.
 fn analytic_landing(speed: f64, mass: f64, k2: f64, ku: f64) -> Result<(f64, f64, f64), String> {
     let scene = "footpad-regolith";
-    let (mut params, spec) =
-        analytic_scene(scene, &SceneParams::default()).map_err(|e| e.to_string())?;
+    let (legs, spec) = analytic_scene(scene, &SceneParams::default()).map_err(|e| e.to_string())?;
+    let mut params = legs[0]; // the footpad has one footprint
     params.bearing.k2 = k2;
     params.bearing.k_unload = ku;
     let model = AnalyticModel::new(params).map_err(|e| e.to_string())?;

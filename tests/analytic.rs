@@ -396,3 +396,50 @@ fn bearing_fit_of_a_small_dem_run() {
     assert!(f.p0 <= 0.02 * k * 0.025, "{f:?}");
     assert!(f.rms < 0.25 * pmax);
 }
+
+/// The four-leg lander at the analytic level: on flat ground its four identical feet, each
+/// its own footprint model, carry a quarter of the lander each, so its overload, sinkage
+/// and rebound are those of one tiny footpad carrying a quarter of the mass (by symmetry,
+/// to rounding: 1e-9), and it does not turn. On a 10 deg slope the up-slope feet touch
+/// first: the lander turns, and the landing still ends with it pushed up and out.
+#[test]
+fn four_legs_carry_a_quarter_each_and_turn_on_a_slope() {
+    use touchdown::landing::{self, LandingConfig};
+    let run = |scene: &str, mass: f64, slope: f64| {
+        let cfg = LandingConfig {
+            scene: scene.into(),
+            fidelity: touchdown::fidelity::Level::Analytic,
+            mass: Some(mass),
+            slope_deg: slope,
+            duration: 0.1,
+            ..Default::default()
+        };
+        landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {}).unwrap()
+    };
+    let m = 28.0;
+    let four = run("four-leg-lander", m, 0.0);
+    let one = run("footpad-regolith-tiny", m / 4.0, 0.0);
+    let (a, b) = (four.summary(), one.summary());
+    for (what, x, y) in [
+        ("peak overload", a.peak_overload_g, b.peak_overload_g),
+        ("sinkage", a.sinkage_m, b.sinkage_m),
+        ("rebound", a.rebound_speed_mps, b.rebound_speed_mps),
+    ] {
+        assert!(
+            (x / y - 1.0).abs() < 1e-9,
+            "{what}: four legs {x}, one foot {y}"
+        );
+    }
+    assert!(
+        a.peak_angular_acc_radps2 < 1e-6,
+        "{}",
+        a.peak_angular_acc_radps2
+    );
+    let sloped = run("four-leg-lander", m, 10.0).summary();
+    assert!(
+        sloped.peak_angular_acc_radps2 > 10.0,
+        "{}",
+        sloped.peak_angular_acc_radps2
+    );
+    assert!(sloped.peak_overload_g > 1.0 && sloped.rebound_speed_mps > 0.0);
+}

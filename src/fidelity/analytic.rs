@@ -193,6 +193,7 @@ const MAGIC: &[u8; 8] = b"TDANLYT\0";
 const VERSION: u32 = 2;
 
 /// The analytic contact model, stepped one communication step at a time.
+#[derive(Clone)]
 pub struct AnalyticModel {
     params: AnalyticParams,
     state: State,

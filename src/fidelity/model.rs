@@ -18,8 +18,8 @@ use crate::scene::footpad::LanderSpec;
 pub enum Model {
     /// The analytic laws, with the lander they stand for.
     Analytic {
-        /// The model.
-        model: Box<AnalyticModel>,
+        /// One model per footprint (the four-leg lander has four), their wrenches summed.
+        legs: Vec<AnalyticModel>,
         /// The lander of the scene (start pose, surface, footprint).
         spec: Box<LanderSpec>,
     },
@@ -46,8 +46,16 @@ const MAGIC: &[u8; 8] = b"TDMODEL\0";
 impl Model {
     /// The analytic level: `model` standing for the lander of `spec`.
     pub fn analytic(model: AnalyticModel, spec: LanderSpec) -> Self {
+        Self::analytic_legs(vec![model], spec)
+    }
+
+    /// The analytic level of a lander on several footprints, one model each (their pads
+    /// placed by [`super::AnalyticParams::pad_offset`]; torques are about the lander's
+    /// origin, so the wrenches add).
+    pub fn analytic_legs(legs: Vec<AnalyticModel>, spec: LanderSpec) -> Self {
+        assert!(!legs.is_empty(), "an analytic model has a footprint");
         Model::Analytic {
-            model: Box::new(model),
+            legs,
             spec: Box::new(spec),
         }
     }
@@ -65,7 +73,11 @@ impl Model {
         match level {
             Level::Analytic => {
                 let (params, spec) = analytic_scene(name, p)?;
-                Ok(Model::analytic(AnalyticModel::new(params)?, spec))
+                let legs = params
+                    .into_iter()
+                    .map(AnalyticModel::new)
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(Model::analytic_legs(legs, spec))
             }
             Level::Coarse | Level::Fine => {
                 let build = || catalog::build(name, p, beds);
@@ -106,7 +118,21 @@ impl Model {
         rate: Option<&TwistRate>,
     ) -> Result<Outputs, EngineError> {
         match self {
-            Model::Analytic { model, .. } => model.do_step(t, h, pose, twist, rate),
+            Model::Analytic { legs, .. } => {
+                // All legs or none: a refusal leaves every leg as it was.
+                let before = legs.clone();
+                let mut outs = Vec::with_capacity(legs.len());
+                for leg in legs.iter_mut() {
+                    match leg.do_step(t, h, pose, twist, rate) {
+                        Ok(o) => outs.push(o),
+                        Err(e) => {
+                            *legs = before;
+                            return Err(e);
+                        }
+                    }
+                }
+                Ok(sum_legs(&outs))
+            }
             Model::Dem(c) => c.do_step(t, h, pose, twist, rate),
         }
     }
@@ -114,7 +140,9 @@ impl Model {
     /// Outputs of the last step.
     pub fn outputs(&self) -> Outputs {
         match self {
-            Model::Analytic { model, .. } => model.outputs(),
+            Model::Analytic { legs, .. } => {
+                sum_legs(&legs.iter().map(|l| l.outputs()).collect::<Vec<_>>())
+            }
             Model::Dem(c) => c.outputs(),
         }
     }
@@ -122,7 +150,7 @@ impl Model {
     /// End of the last step, s.
     pub fn time(&self) -> f64 {
         match self {
-            Model::Analytic { model, .. } => model.time(),
+            Model::Analytic { legs, .. } => legs[0].time(),
             Model::Dem(c) => c.time(),
         }
     }
@@ -130,7 +158,7 @@ impl Model {
     /// The longest inner step, s: the DEM step, or the analytic sub-step limit.
     pub fn nominal_dt(&self) -> f64 {
         match self {
-            Model::Analytic { model, .. } => model.params().dt_max,
+            Model::Analytic { legs, .. } => legs[0].params().dt_max,
             Model::Dem(c) => c.nominal_dt(),
         }
     }
@@ -153,10 +181,11 @@ impl Model {
     /// The complete state, tagged with its level.
     pub fn save(&self) -> Vec<u8> {
         let saved = match self {
-            Model::Analytic { model, spec } => Saved {
+            Model::Analytic { legs, spec } => Saved {
                 level: Level::Analytic,
                 spec: Some((**spec).clone()),
-                inner: model.save(),
+                inner: postcard::to_allocvec(&legs.iter().map(|l| l.save()).collect::<Vec<_>>())
+                    .expect("leg states serialize"),
             },
             Model::Dem(c) => Saved {
                 level: Level::Coarse,
@@ -193,17 +222,49 @@ impl Model {
             )));
         }
         match s.level {
-            Level::Analytic => Ok(Model::analytic(
-                AnalyticModel::restore(&s.inner)?,
-                s.spec
-                    .ok_or_else(|| EngineError::Corrupt("analytic state has no lander".into()))?,
-            )),
+            Level::Analytic => {
+                let legs: Vec<Vec<u8>> = postcard::from_bytes(&s.inner)
+                    .map_err(|e| EngineError::Corrupt(format!("analytic legs: {e}")))?;
+                if legs.is_empty() {
+                    return Err(EngineError::Corrupt(
+                        "analytic state has no footprint".into(),
+                    ));
+                }
+                Ok(Model::analytic_legs(
+                    legs.iter()
+                        .map(|b| AnalyticModel::restore(b))
+                        .collect::<Result<Vec<_>, _>>()?,
+                    s.spec.ok_or_else(|| {
+                        EngineError::Corrupt("analytic state has no lander".into())
+                    })?,
+                ))
+            }
             Level::Coarse => Ok(Model::Dem(Box::new(Coupling::restore(&s.inner)?))),
             Level::Fine => Err(EngineError::Corrupt(
                 "a state of fidelity 'fine', which this build does not run".into(),
             )),
         }
     }
+}
+
+/// The wrench and diagnostics of several footprints as one lander's: forces, torques
+/// (all about the lander's origin) and energies add; the crush and the sinkage are the
+/// deepest leg's; the sub-steps the most any leg took.
+fn sum_legs(outs: &[Outputs]) -> Outputs {
+    let mut s = Outputs::default();
+    for o in outs {
+        for c in 0..3 {
+            s.force[c] += o.force[c];
+            s.torque[c] += o.torque[c];
+        }
+        s.stroke = s.stroke.max(o.stroke);
+        s.buffer_energy += o.buffer_energy;
+        s.soil_energy += o.soil_energy;
+        s.sinkage = s.sinkage.max(o.sinkage);
+        s.residual += o.residual;
+        s.substeps = s.substeps.max(o.substeps);
+    }
+    s
 }
 
 #[cfg(test)]

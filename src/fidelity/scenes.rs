@@ -7,14 +7,16 @@
 //!   area, the DEM lattice's gauge height) crushing by [`cobweb_crush_law`], on the same
 //!   regolith.
 //! - hex-block: the same crush law on a rigid floor (no soil), the block's whole-cell area.
-//! - four-leg-lander: refused (one footprint per analytic model; it has four feet).
+//! - four-leg-lander: four rigid pads of the tiny bed's radius at the feet, one model each
+//!   (pad offsets at +-0.12 m), on the footpad bearing law; their wrenches add.
 //!
 //! # The ground
 //! Each DEM scene puts the highest grain a vertically descending lander meets at the world
 //! origin ([`crate::scene::footpad::START_POS`] then leaves 0.5 mm of clearance). The
 //! analytic ground is a plane tilted by the slope, so the same rule puts its highest point
 //! under the footprint (the up-slope rim, radius R) at z = 0: the plane passes through
-//! `(0, 0, -R tan|slope|)`.
+//! `(0, 0, -R tan|slope|)`; with four feet, R is the reach of the up-slope feet's rims
+//! (0.12 + 0.03 m along the slope), as the DEM scene puts its highest grain under any foot.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -25,7 +27,7 @@ use crate::engine::EngineError;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
 use crate::scene::cobweb::Die;
 use crate::scene::footpad::{LanderSpec, PAD_HALF_HEIGHT, START_POS};
-use crate::scene::{cobweb_lander, hex_block, honeycomb};
+use crate::scene::{cobweb_lander, four_leg, hex_block, honeycomb};
 
 /// Probes of a round footprint of radius `r` at the lander's lowest face: its centre and
 /// 32 points of its rim, as the DEM scenes place them.
@@ -44,13 +46,16 @@ fn gauge(info: &honeycomb::HoneycombInfo) -> f64 {
     info.height - 2.0 * info.radius
 }
 
-/// The analytic model of scene `name` and the lander it couples to (a [`LanderSpec`]
-/// without bodies: the analytic model has none).
+/// The analytic model of scene `name`, one per footprint, and the lander it couples to (a
+/// [`LanderSpec`] without bodies: the analytic model has none).
 pub fn analytic_scene(
     name: &str,
     p: &SceneParams,
-) -> Result<(AnalyticParams, LanderSpec), EngineError> {
+) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
     let slope = p.slope_deg;
+    if catalog::kind(name)? == SceneKind::FourLeg {
+        return four_leg(p);
+    }
     let (mut params, bearing_area, probes) = match catalog::kind(name)? {
         SceneKind::Footpad(size) => {
             let r = size.pad_radius();
@@ -71,12 +76,7 @@ pub fn analytic_scene(
             let pad = size.pad_radius();
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
         }
-        SceneKind::FourLeg => {
-            return Err(EngineError::InvalidParameter(format!(
-                "scene '{name}' has no analytic level: the analytic model holds one footprint, \
-                 the four-leg lander four (run it at fidelity 'coarse')"
-            )))
-        }
+        SceneKind::FourLeg => unreachable!("handled above"),
         SceneKind::HexBlock => {
             let hc = honeycomb::build(&hex_block::block_spec())?;
             let info = &hc.info;
@@ -103,20 +103,64 @@ pub fn analytic_scene(
         -params.pad_radius * slope.to_radians().tan().abs(),
     ];
     params.validate()?;
+    let spec = lander(
+        slope,
+        params.surface_point,
+        params.surface_normal,
+        probes,
+        bearing_area,
+    );
+    Ok((vec![params], spec))
+}
+
+/// The lander spec of an analytic scene: the DEM scenes' start pose, the ground through
+/// `surface_point`.
+fn lander(
+    slope: f64,
+    surface_point: V3,
+    surface_normal: V3,
+    probes: Vec<V3>,
+    bearing_area: f64,
+) -> LanderSpec {
     let frame_rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), slope.to_radians());
-    let spec = LanderSpec {
+    LanderSpec {
         bodies: Vec::new(),
         start_pos: START_POS,
         start_rot: UnitQuaternion::identity(),
         frame_rot,
-        frame_pos: params.surface_point,
-        surface_point: params.surface_point,
-        surface_normal: params.surface_normal,
+        frame_pos: surface_point,
+        surface_point,
+        surface_normal,
         probes,
         buffer: None,
         bearing_area,
-    };
-    Ok((params, spec))
+    }
+}
+
+/// The four-leg lander: a footpad model per foot.
+fn four_leg(p: &SceneParams) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
+    let slope = p.slope_deg;
+    let r = four_leg::PAD_RADIUS;
+    let reach = four_leg::HALF_SPAN + r;
+    let surface_point = [0.0, 0.0, -reach * slope.to_radians().tan().abs()];
+    let mut legs = Vec::new();
+    let mut probes = Vec::new();
+    for f in four_leg::feet() {
+        let mut a = AnalyticParams::footpad(slope)?;
+        a.pad_radius = r;
+        a.pad_offset = [f[0], f[1], -PAD_HALF_HEIGHT];
+        a.surface_point = surface_point;
+        a.validate()?;
+        probes.extend(
+            round_probes(r)
+                .into_iter()
+                .map(|q| [q[0] + f[0], q[1] + f[1], q[2]]),
+        );
+        legs.push(a);
+    }
+    let normal = legs[0].surface_normal;
+    let area = 4.0 * std::f64::consts::PI * r * r;
+    Ok((legs, lander(slope, surface_point, normal, probes, area)))
 }
 
 #[cfg(test)]
@@ -129,22 +173,29 @@ mod tests {
     #[test]
     fn every_scene_starts_just_clear_of_the_ground() {
         for name in catalog::SCENES {
-            if *name == "four-leg-lander" {
-                let e = analytic_scene(name, &SceneParams::default()).unwrap_err();
-                assert!(e.to_string().contains("no analytic level"), "{e}");
-                continue;
-            }
             for slope in [0.0, 10.0] {
                 let p = SceneParams {
                     slope_deg: slope,
                     ..Default::default()
                 };
-                let (a, spec) = analytic_scene(name, &p).unwrap();
+                let (legs, spec) = analytic_scene(name, &p).unwrap();
                 assert_eq!(spec.start_pos, START_POS);
-                let face = [0.0, 0.0, START_POS[2] - PAD_HALF_HEIGHT];
-                let n = a.surface_normal;
-                let sin_t = (1.0 - n[2] * n[2]).sqrt();
-                let gap = (face[2] - a.surface_point[2]) * n[2] - a.pad_radius * sin_t;
+                // The nearest footprint's rim to the tilted ground.
+                let gap = legs
+                    .iter()
+                    .map(|a| {
+                        let n = a.surface_normal;
+                        let c = [
+                            a.pad_offset[0],
+                            a.pad_offset[1],
+                            START_POS[2] - PAD_HALF_HEIGHT,
+                        ];
+                        let sin_t = (1.0 - n[2] * n[2]).sqrt();
+                        let d =
+                            (c[0] - a.surface_point[0]) * n[0] + (c[2] - a.surface_point[2]) * n[2];
+                        d - a.pad_radius * sin_t
+                    })
+                    .fold(f64::INFINITY, f64::min);
                 let want = START_CLEARANCE * slope.to_radians().cos();
                 assert!(
                     (gap - want).abs() < 1e-12,
