@@ -233,3 +233,55 @@ fn analyse_finds_peak_plateau_and_densification() {
     assert!((s.densification_strain - best.0).abs() < 0.01);
     assert!(s.densification_reached);
 }
+
+/// The resolution's extremes: the coarsest lattice (one particle per cell side) and the
+/// finest allowed (64) carry the same elastic slope, E rho*/rho_s as in
+/// `elastic_slope_matches_analytic_stiffness`, within the same 2% (a perfect lattice, a
+/// slice of six layers so the finest stays small: 4,128 particles at a step of 4e-10 s);
+/// outside the range the spec is refused, naming the limit.
+#[test]
+fn the_elastic_slope_holds_at_both_resolution_extremes() {
+    let c = core_18();
+    let want = 70e9 * c.relative_density();
+    for n in [1usize, 64] {
+        let height = 6.0 * c.side() / n as f64;
+        let hs = HoneycombSpec::new(c.clone(), height, [6e-3, 6e-3], n);
+        let mut spec = CompressSpec::new(hs, 0.5, 0.01);
+        spec.samples = 50;
+        let o = CompressTest::new(spec).unwrap().run(&mut |_, _, _| {});
+        let pts: Vec<(f64, f64)> = o
+            .curve
+            .iter()
+            .filter(|p| p.strain > 0.002)
+            .map(|p| (p.strain, p.stress))
+            .collect();
+        let m = pts.len() as f64;
+        let (mx, my) = pts
+            .iter()
+            .fold((0.0, 0.0), |a, p| (a.0 + p.0 / m, a.1 + p.1 / m));
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+        let slope = sxy / sxx;
+        println!(
+            "{n} per side: {} particles, slope {slope:.4e} Pa vs {want:.4e}",
+            o.info.particles
+        );
+        assert!(o.curve.iter().all(|p| p.stress.is_finite()));
+        assert_eq!(o.bonds_broken, 0);
+        assert!(
+            (slope / want - 1.0).abs() < 0.02,
+            "{n} per side: slope {slope} vs {want}"
+        );
+    }
+    for n in [0usize, 65] {
+        let hs = HoneycombSpec::new(c.clone(), 1e-3, [6e-3, 6e-3], n);
+        let e = CompressTest::new(CompressSpec::new(hs, 0.5, 0.01))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains("resolution") || e.contains("per cell side"),
+            "{n}: {e}"
+        );
+    }
+}
