@@ -3,7 +3,8 @@
 //! `lander_body_xml`, since linking the crate here beside touchdown would give this binary
 //! two sets of fmi2* symbols), zips `target/fmu/LanderBody.fmu`, then
 //! `examples/landing/` with both FMUs into `target/fmu/landing.ssp` (the study's landing)
-//! and `target/fmu/landing-tiny.ssp` (the same on the tiny scene, for tests).
+//! and `target/fmu/landing-tiny.ssp` (the same on the tiny scene, for tests); the first is
+//! copied to `examples/landing.ssp` (ignored by git).
 
 use std::fs;
 use std::io::Write;
@@ -89,6 +90,12 @@ pub fn write(root: &Path, target: &Path, touchdown: &Path, update_xml: bool) -> 
         )?;
         println!("fmu_build: wrote {}", ssp.display());
     }
+    // The study's system also where the examples are (a build output, ignored by git: it
+    // holds the built FMUs).
+    let example = root.join("examples/landing.ssp");
+    fs::copy(out_dir.join("landing.ssp"), &example)
+        .map_err(|e| format!("{}: {e}", example.display()))?;
+    println!("fmu_build: wrote {}", example.display());
     Ok(())
 }
 

@@ -150,6 +150,8 @@ def test_study_ssp_agrees_with_land_py(tmp_path):
     stroke is the deepest crush so far: after the rebound the torn-off bottom layer stays on
     the ground, and the current crush figure fell with it by two thirds, differently in
     every run."""
+    example = ROOT / "examples" / "landing.ssp"
+    assert example.read_bytes() == (FMU_DIR / "landing.ssp").read_bytes(), "the packager copies it there"
     h = 1e-5
     d, s, l, *_ = compare("cobweb-lander", DURATION, h, tmp_path)
     assert l["stroke_m"] > 0.005, "the buffer crushed"
