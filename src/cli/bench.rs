@@ -174,6 +174,7 @@ fn bed(
     let n = w.particles().len();
     let rate = (n as f64 * steps as f64) / wall;
     let touching = w.touching_pairs();
+    let digest = state_digest(&w);
     let peer = if vs {
         Some(liggghts(anchors, steps, nthreads, json_out)?)
     } else {
@@ -191,6 +192,7 @@ fn bed(
             "list_entries_per_particle": w.contacts().list.len() as f64 / n as f64,
             "rebuilds": w.contacts().list.rebuilds - rebuilds0,
             "shares": shares(&c),
+            "state_digest": format!("{digest:016x}"),
         });
         if let Some(p) = peer {
             v["liggghts_particle_steps_per_s"] = json!(p);
@@ -214,6 +216,7 @@ fn bed(
             100.0 * s["integration"].as_f64().unwrap(),
             100.0 * s["bodies"].as_f64().unwrap()
         );
+        println!("  state digest {digest:016x} (equal digests: bit-identical runs)");
         if let Some(p) = peer {
             println!(
                 "  LIGGGHTS on {nthreads} core(s): {:.2} M particle-steps/s; ratio {:.2}",
@@ -223,6 +226,23 @@ fn bed(
         }
     }
     Ok(())
+}
+
+/// A hash of every particle's position, velocity and spin in id order, so two runs (other
+/// thread counts, other builds) can be compared bit for bit from the command line.
+fn state_digest(w: &World) -> u64 {
+    let ps = w.particles();
+    let mut order: Vec<usize> = (0..ps.len()).collect();
+    order.sort_unstable_by_key(|&i| ps.id[i]);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for i in order {
+        for v in [ps.pos[i], ps.vel[i], ps.omega[i]] {
+            for x in v {
+                h = (h ^ x.to_bits()).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+    }
+    h
 }
 
 /// Runs the anchor deck and returns its particle-steps per second on `ranks` ranks.

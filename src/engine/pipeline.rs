@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
-use super::contact::block::{Block, B as BLOCK};
+use super::contact::block::{Block, Side, B as BLOCK};
 use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
@@ -178,8 +178,13 @@ pub struct Pipeline {
     /// Contributions to particles beyond a chunk's window, sorted by particle at gather.
     spill: Vec<Spill>,
     pair_ledger: Vec<PairLedger>,
-    /// Whether each list entry touched this step; untouched entries' outputs are stale.
-    touch: Vec<bool>,
+    /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
+    /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
+    touch: Vec<u8>,
+    /// Centre and radius of each particle, packed for the pair loop, m.
+    xr: Vec<[f64; 4]>,
+    /// Motion of each particle, packed for the pair loop.
+    side: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
     pb_force: Vec<V3>,
@@ -278,6 +283,9 @@ impl Pipeline {
                 if let Some(e) = row.into_iter().find(|&e| list.j[e] as usize == j) {
                     let overlap = ps.radius[i] + ps.radius[j] - norm(sub(ps.pos[j], ps.pos[i]));
                     list.hist[e].offset = overlap.max(0.0);
+                    if let Some(t) = self.touch.get_mut(e) {
+                        *t |= OFFSET;
+                    }
                 }
             }
             s.bonds.rebuild_rows(s.particles.len());
@@ -386,7 +394,7 @@ impl Pipeline {
         if self.touch.len() != ne {
             // Unknown: assume touching so a separated pair's history is cleared.
             self.touch.clear();
-            self.touch.resize(ne, true);
+            self.touch.resize(ne, TOUCH | OFFSET);
         }
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
@@ -400,6 +408,9 @@ impl Pipeline {
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
         let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
+        pack(ps, &mut self.xr, &mut self.side);
+        let xr = &self.xr;
+        let side = &self.side;
         let parts: Vec<(Sums, Vec<Spill>)> = hist_chunks
             .into_par_iter()
             .zip(acc_chunks)
@@ -417,8 +428,33 @@ impl Pipeline {
                 let lo = c * CHUNK;
                 let hi = ((c + 1) * CHUNK).min(n);
                 let base = start[lo] as usize;
-                BLOCK_SCRATCH.with_borrow_mut(|blk| {
+                SCRATCH.with_borrow_mut(|sc| {
+                    let Scratch { blk, cand } = sc;
                     let blk: &mut Block = blk;
+                    // Pass 1, branch-free on the distance test (about half the entries touch,
+                    // which no predictor guesses): the touching entries, in entry order.
+                    cand.clear();
+                    cand.resize(start[hi] as usize - base, (0, 0));
+                    let mut cnt = 0;
+                    for i in lo..hi {
+                        let a = xr[i];
+                        for e in start[i] as usize..start[i + 1] as usize {
+                            let k = e - base;
+                            let b = xr[jlist[e] as usize];
+                            let reach = a[3] + b[3];
+                            let d2 = norm2([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
+                            // Coincident centres have no normal: treat as apart (bonded
+                            // lattices can hold such pairs; their bond carries them).
+                            let hit = (d2 < reach * reach) & (d2 != 0.0);
+                            cand[cnt] = (k as u32, i as u32);
+                            cnt += hit as usize;
+                            if !hit & (touch[k] != 0) {
+                                separate(&mut hist[k], touch[k]);
+                                touch[k] = 0;
+                            }
+                        }
+                    }
+                    // Pass 2: blocks of touching pairs.
                     let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
                     let mut used = 0;
                     let mut key = (u16::MAX, u16::MAX);
@@ -437,65 +473,40 @@ impl Pipeline {
                             )
                         };
                     }
-                    for i in lo..hi {
-                        let xi = ps.pos[i];
-                        let ri = ps.radius[i];
-                        let mat_i = ps.material[i];
-                        let side_i = (ps.vel[i], ps.omega[i], ri, ps.mass[i], ps.inertia[i]);
-                        for e in start[i] as usize..start[i + 1] as usize {
-                            let k = e - base;
-                            let j = jlist[e] as usize;
-                            let d = sub(ps.pos[j], xi);
-                            let rj = ps.radius[j];
-                            let reach = ri + rj;
-                            let d2 = norm2(d);
-                            // Coincident centres have no normal: treat as apart (bonded
-                            // lattices can hold such pairs; their bond carries them).
-                            if d2 >= reach * reach || d2 == 0.0 {
-                                let h = &mut hist[k];
-                                if touch[k] || (h.offset != 0.0 && h.offset.is_finite()) {
-                                    // Apart: history ends; a broken pair meets afresh next time.
-                                    // A bonded pair (infinite offset) keeps its mark.
-                                    let offset = if h.offset.is_infinite() {
-                                        h.offset
-                                    } else {
-                                        0.0
-                                    };
-                                    *h = ContactHistory {
-                                        offset,
-                                        ..Default::default()
-                                    };
-                                    touch[k] = false;
-                                }
-                                continue;
-                            }
-                            let off = hist[k].offset;
-                            if off > 0.0 && reach - d2.sqrt() <= off {
+                    for &(k, i) in &cand[..cnt] {
+                        let (k, i) = (k as usize, i as usize);
+                        let j = jlist[base + k] as usize;
+                        let off = hist[k].offset;
+                        if off > 0.0 {
+                            let (a, b) = (xr[i], xr[j]);
+                            let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                            if a[3] + b[3] - norm2(d).sqrt() <= off {
                                 // Bonded (infinite offset), or a broken pair still inside the
                                 // overlap it had when its bond broke: no contact force.
-                                touch[k] = false;
+                                touch[k] = OFFSET;
                                 continue;
                             }
-                            touch[k] = true;
-                            let side_j = (ps.vel[j], ps.omega[j], rj, ps.mass[j], ps.inertia[j]);
-                            let pair_key = (mat_i, ps.material[j]);
-                            if pair_key != key {
-                                if used > 0 {
-                                    flush!();
-                                    used = 0;
-                                }
-                                blk.set_params(mats.pair(pair_key.0, pair_key.1));
-                                key = pair_key;
-                            }
-                            blk.load(used, d, side_i, side_j, &hist[k]);
-                            lanes[used] = (k, i, j);
-                            used += 1;
-                            if used == BLOCK {
-                                // The history of a lane is read before its block computes, and
-                                // each entry belongs to one lane, so deferring the write is safe.
+                            touch[k] = TOUCH | OFFSET;
+                        } else {
+                            touch[k] = TOUCH;
+                        }
+                        let pair_key = (ps.material[i], ps.material[j]);
+                        if pair_key != key {
+                            if used > 0 {
                                 flush!();
                                 used = 0;
                             }
+                            blk.set_params(mats.pair(pair_key.0, pair_key.1));
+                            key = pair_key;
+                        }
+                        blk.load(used, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
+                        lanes[used] = (k, i, j);
+                        used += 1;
+                        if used == BLOCK {
+                            // The history of a lane is read before its block computes, and
+                            // each entry belongs to one lane, so deferring the write is safe.
+                            flush!();
+                            used = 0;
                         }
                     }
                     if used > 0 {
@@ -773,7 +784,7 @@ impl Pipeline {
                 for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                     let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                     for e in list.start[i] as usize..list.start[i + 1] as usize {
-                        if !touch[e] {
+                        if touch[e] & TOUCH == 0 {
                             continue;
                         }
                         let l = &led[e];
@@ -853,9 +864,64 @@ impl Pipeline {
 /// A pair force and torque for a particle outside the computing chunk's window.
 type Spill = (u32, V3, V3);
 
+/// A pair-loop scratch per worker thread: the block is 30 kB, too big to build on every call.
+struct Scratch {
+    blk: Box<Block>,
+    /// Touching entries of a chunk: (entry within the chunk, row particle).
+    cand: Vec<(u32, u32)>,
+}
+
 thread_local! {
-    /// One block per worker thread: it is 30 kB, too big to build on every call.
-    static BLOCK_SCRATCH: std::cell::RefCell<Box<Block>> = std::cell::RefCell::new(Block::new());
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch {
+        blk: Block::new(),
+        cand: Vec::new(),
+    });
+}
+
+/// Entry state bit: the pair touched at the last evaluation.
+const TOUCH: u8 = 1;
+/// Entry state bit: the pair's history may hold a finite, non-zero offset.
+const OFFSET: u8 = 2;
+
+/// Ends a pair's history when it parts (state `st`); a broken pair meets afresh next time,
+/// and a bonded pair (infinite offset) keeps its mark.
+#[inline]
+fn separate(h: &mut ContactHistory, st: u8) {
+    if st & TOUCH != 0 || (h.offset != 0.0 && h.offset.is_finite()) {
+        let offset = if h.offset.is_infinite() {
+            h.offset
+        } else {
+            0.0
+        };
+        *h = ContactHistory {
+            offset,
+            ..Default::default()
+        };
+    }
+}
+
+/// Packs centres, radii and motion for the pair loop.
+fn pack(ps: &ParticleSet, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
+    let n = ps.len();
+    xr.resize(n, [0.0; 4]);
+    side.resize(n, Side::default());
+    xr.par_chunks_mut(CHUNK)
+        .zip(side.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ci, (xs, ss))| {
+            let lo = ci * CHUNK;
+            for (k, (x, s)) in xs.iter_mut().zip(ss.iter_mut()).enumerate() {
+                let i = lo + k;
+                let p = ps.pos[i];
+                *x = [p[0], p[1], p[2], ps.radius[i]];
+                *s = Side {
+                    v: ps.vel[i],
+                    m: ps.mass[i],
+                    w: ps.omega[i],
+                    inertia: ps.inertia[i],
+                };
+            }
+        });
 }
 
 /// Where a chunk's pair forces go: a dense window over the chunk and the next one, and a

@@ -10,6 +10,20 @@ use crate::engine::vec3::V3;
 /// Pairs per block.
 pub(crate) const B: usize = 64;
 
+/// One particle's motion packed in a cache line, as the pair loop reads it for both sides.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub(crate) struct Side {
+    /// Velocity, m/s.
+    pub v: V3,
+    /// Mass, kg.
+    pub m: f64,
+    /// Angular velocity, rad/s.
+    pub w: V3,
+    /// Moment of inertia, kg m2.
+    pub inertia: f64,
+}
+
 /// Inputs and outputs of one block, one array per component so the loop vectorises.
 pub(crate) struct Block {
     // inputs
@@ -85,34 +99,38 @@ impl Block {
         })
     }
 
-    /// Loads lane `k` with one pair: `d = x_j - x_i` and the pair's state. All lanes of a
-    /// block share one material pair (see [`Block::set_params`]).
+    /// Loads lane `k` with one pair: centres and radii `a`, `b` (`d = x_b - x_a`), their
+    /// motion, and the pair's history. All lanes of a block share one material pair (see
+    /// [`Block::set_params`]).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn load(
         &mut self,
         k: usize,
-        d: V3,
-        (vi, wi, ri, mi, ii): (V3, V3, f64, f64, f64),
-        (vj, wj, rj, mj, ij): (V3, V3, f64, f64, f64),
+        a: &[f64; 4],
+        b: &[f64; 4],
+        sa: &Side,
+        sb: &Side,
         h: &ContactHistory,
     ) {
         for c in 0..3 {
-            self.d[c][k] = d[c];
-            self.vi[c][k] = vi[c];
-            self.vj[c][k] = vj[c];
-            self.wi[c][k] = wi[c];
-            self.wj[c][k] = wj[c];
+            self.d[c][k] = b[c] - a[c];
+            self.vi[c][k] = sa.v[c];
+            self.vj[c][k] = sb.v[c];
+            self.wi[c][k] = sa.w[c];
+            self.wj[c][k] = sb.w[c];
             self.xi[c][k] = h.xi[c];
             self.roll[c][k] = h.roll[c];
         }
-        self.ri[k] = ri;
+        self.ri[k] = a[3];
         self.off[k] = h.offset;
-        self.rj[k] = rj;
-        self.mi[k] = mi;
-        self.mj[k] = mj;
-        self.ii[k] = ii;
-        self.ij[k] = ij;
+        self.rj[k] = b[3];
+        self.mi[k] = sa.m;
+        self.mj[k] = sb.m;
+        // Only the spring-dashpot's damping reads the inertias.
+        if self.sd {
+            self.ii[k] = sa.inertia;
+            self.ij[k] = sb.inertia;
+        }
     }
 
     /// Sets the material-pair constants shared by every lane of the block.
@@ -352,14 +370,24 @@ mod tests {
             rolling_arm: arm,
         };
         b.set_params(&p);
-        let side = |w: V3| (w, [0.0, 0.0, 0.0], 0.001, 1e-5, 4e-12);
-        let (vi, _, ri, mi, ii) = side([0.0; 3]);
+        let (ri, mi, ii) = (0.001, 1e-5, 4e-12);
+        let a = Side {
+            v: [0.0; 3],
+            m: mi,
+            w: [0.0, 5.0, 0.0],
+            inertia: ii,
+        };
+        let bs = Side {
+            w: [0.0; 3],
+            ..a
+        };
         // Equal spheres 1 um overlapped along z; i spins about y.
         b.load(
             0,
-            [0.0, 0.0, 0.002 - 1e-6],
-            (vi, [0.0, 5.0, 0.0], ri, mi, ii),
-            ([0.0; 3], [0.0; 3], 0.001, 1e-5, 4e-12),
+            &[0.0, 0.0, 0.0, ri],
+            &[0.0, 0.0, 0.002 - 1e-6, ri],
+            &a,
+            &bs,
             &ContactHistory::default(),
         );
         b.compute(1e-7);
