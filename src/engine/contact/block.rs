@@ -164,6 +164,18 @@ impl Block {
     pub(crate) fn compute(&mut self, dt: f64) {
         #[cfg(target_arch = "x86_64")]
         {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F; Rust never fuses a multiply and an add on
+                // its own, so the 8-wide body rounds every operation as the scalar one does.
+                unsafe {
+                    if self.sd {
+                        compute_avx512::<true>(self, dt)
+                    } else {
+                        compute_avx512::<false>(self, dt)
+                    }
+                };
+                return;
+            }
             if std::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2; the body uses no other feature, and AVX2 without
                 // FMA rounds every operation exactly as the scalar build does.
@@ -188,6 +200,12 @@ impl Block {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn compute_avx2<const SD: bool>(b: &mut Block, dt: f64) {
+    compute_body::<SD>(b, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn compute_avx512<const SD: bool>(b: &mut Block, dt: f64) {
     compute_body::<SD>(b, dt)
 }
 
