@@ -175,8 +175,10 @@ impl Sums {
 pub struct Pipeline {
     /// Per-chunk force and torque accumulators covering the chunk and the next one.
     acc: Vec<[V3; 2]>,
-    /// Contributions to particles beyond a chunk's window, sorted by particle at gather.
-    spill: Vec<Spill>,
+    /// Per chunk, its contributions to particles beyond its window, sorted by particle.
+    spills: Vec<Vec<Spill>>,
+    /// True when `xr` and `side` hold the particles as they are now (packed by the drift).
+    packed: bool,
     pair_ledger: Vec<PairLedger>,
     /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
     /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
@@ -187,8 +189,6 @@ pub struct Pipeline {
     side: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
-    pb_force: Vec<V3>,
-    pb_torque: Vec<V3>,
     /// Stage timings.
     pub counters: Counters,
 }
@@ -248,7 +248,8 @@ impl Pipeline {
     pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
         let dt = st.dt;
         let t0 = Instant::now();
-        kick_drift(s.particles, dt);
+        kick_drift(s.particles, dt, &mut self.xr, &mut self.side);
+        self.packed = true;
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, 0.5 * dt);
             b.drift(dt);
@@ -319,6 +320,7 @@ impl Pipeline {
         let bonded = s.bonds.bonded_ids(ps);
         s.contacts.list.rebuild(ps, &old, &bonded);
         self.touch.clear();
+        self.packed = false;
         self.rebuild_body_candidates(s);
         s.contacts.stale = false;
         self.counters.rebuilds += 1;
@@ -408,22 +410,28 @@ impl Pipeline {
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
         let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
-        pack(ps, &mut self.xr, &mut self.side);
+        self.spills.truncate(nchunks);
+        self.spills.resize_with(nchunks, Vec::new);
+        if !std::mem::take(&mut self.packed) {
+            pack(ps, &mut self.xr, &mut self.side);
+        }
         let xr = &self.xr;
         let side = &self.side;
-        let parts: Vec<(Sums, Vec<Spill>)> = hist_chunks
+        let parts: Vec<Sums> = hist_chunks
             .into_par_iter()
             .zip(acc_chunks)
             .zip(led_chunks)
             .zip(touch_chunks)
+            .zip(self.spills.par_iter_mut())
             .enumerate()
-            .map(|(c, (((hist, acc), led), touch))| {
+            .map(|(c, ((((hist, acc), led), touch), spill))| {
                 let mut sums = Sums::default();
                 acc.fill([[0.0; 3]; 2]);
+                spill.clear();
                 let mut out = Accum {
                     lo: c * CHUNK,
                     acc,
-                    spill: Vec::new(),
+                    spill,
                 };
                 let lo = c * CHUNK;
                 let hi = ((c + 1) * CHUNK).min(n);
@@ -512,18 +520,13 @@ impl Pipeline {
                     if used > 0 {
                         flush!();
                     }
-                    (sums, out.spill)
+                    // Stable: a particle's spills keep their order of arrival.
+                    out.spill.sort_by_key(|x| x.0);
+                    sums
                 })
             })
             .collect();
-        let mut contact_sums = Sums::default();
-        self.spill.clear();
-        for (su, sp) in parts {
-            contact_sums = contact_sums.add(su);
-            self.spill.extend(sp);
-        }
-        // Stable: equal targets keep chunk order, so the sum order is fixed.
-        self.spill.sort_by_key(|x| x.0);
+        let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
         let t1 = Instant::now();
         self.counters.contacts += t1 - t0;
 
@@ -663,18 +666,12 @@ impl Pipeline {
             }
         }
         s.contacts.body = list;
-        self.pb_force.clear();
-        self.pb_force.resize(n, [0.0; 3]);
-        self.pb_torque.clear();
-        self.pb_torque.resize(n, [0.0; 3]);
         for b in &mut s.bodies.bodies {
             b.force = [0.0; 3];
             b.torque = [0.0; 3];
         }
         // Loads summed in contact order, which is fixed.
         for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
-            sub_assign(&mut self.pb_force[c.p as usize], o.f_b);
-            add_assign(&mut self.pb_torque[c.p as usize], o.t_p);
             let b = &mut s.bodies.bodies[c.body as usize];
             add_assign(&mut b.force, o.f_b);
             add_assign(&mut b.torque, o.t_b);
@@ -692,10 +689,10 @@ impl Pipeline {
         let t0 = Instant::now();
         let bonds = &*s.bonds;
         let acc = &self.acc;
-        let spill = &self.spill;
+        let spills = &self.spills;
         let bout = &self.bond_out;
-        let pbf = &self.pb_force;
-        let pbt = &self.pb_torque;
+        let body = &s.contacts.body;
+        let body_out = &self.body_out;
         let g = st.gravity;
         let c = st.global_damping;
         let ps = &mut *s.particles;
@@ -709,13 +706,29 @@ impl Pipeline {
             .enumerate()
             .for_each(|(ci, (((fs, ts), vs), ws))| {
                 let lo = ci * CHUNK;
-                let mut sp = spill.partition_point(|x| (x.0 as usize) < lo);
+                let hi = lo + fs.len();
+                // Each origin chunk's spills into this chunk, in chunk order.
+                let mut from: Vec<&[Spill]> = spills
+                    .iter()
+                    .filter_map(|v| {
+                        let a = v.partition_point(|x| (x.0 as usize) < lo);
+                        let b = v.partition_point(|x| (x.0 as usize) < hi);
+                        (a < b).then(|| &v[a..b])
+                    })
+                    .collect();
+                let mut bc = body.partition_point(|c| (c.p as usize) < lo);
                 for k in 0..fs.len() {
                     let i = lo + k;
-                    let mut f = pbf[i];
-                    let mut t = pbt[i];
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    // Body loads in contact order.
+                    while bc < body.len() && body[bc].p as usize == i {
+                        sub_assign(&mut f, body_out[bc].f_b);
+                        add_assign(&mut t, body_out[bc].t_p);
+                        bc += 1;
+                    }
                     // Pair forces in a fixed order: this chunk's window, the previous
-                    // chunk's, then spills (sorted by chunk of origin).
+                    // chunk's, then spills by chunk of origin.
                     let own = acc[ci * WINDOW + k];
                     add_assign(&mut f, own[0]);
                     add_assign(&mut t, own[1]);
@@ -724,10 +737,15 @@ impl Pipeline {
                         add_assign(&mut f, prev[0]);
                         add_assign(&mut t, prev[1]);
                     }
-                    while sp < spill.len() && spill[sp].0 as usize == i {
-                        add_assign(&mut f, spill[sp].1);
-                        add_assign(&mut t, spill[sp].2);
-                        sp += 1;
+                    for src in &mut from {
+                        while let Some((x, rest)) = src.split_first() {
+                            if x.0 as usize != i {
+                                break;
+                            }
+                            add_assign(&mut f, x.1);
+                            add_assign(&mut t, x.2);
+                            *src = rest;
+                        }
                     }
                     if has_bonds {
                         for &(b, is_j) in
@@ -929,7 +947,7 @@ fn pack(ps: &ParticleSet, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
 struct Accum<'a> {
     lo: usize,
     acc: &'a mut [[V3; 2]],
-    spill: Vec<Spill>,
+    spill: &'a mut Vec<Spill>,
 }
 
 impl Accum<'_> {
@@ -978,17 +996,29 @@ fn flush_block(
     }
 }
 
-/// First half-kick and drift of every particle (fixed ones drift with their set velocity).
-fn kick_drift(ps: &mut ParticleSet, dt: f64) {
+/// First half-kick and drift of every particle (fixed ones drift with their set velocity);
+/// packs the new state for the pair loop on the way, to save a pass over the particles.
+fn kick_drift(ps: &mut ParticleSet, dt: f64, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
     let half = 0.5 * dt;
-    let (force, torque, mass, inertia, flags) =
-        (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.flags);
+    let n = ps.len();
+    xr.resize(n, [0.0; 4]);
+    side.resize(n, Side::default());
+    let (force, torque, mass, inertia, flags, radius) = (
+        &ps.force,
+        &ps.torque,
+        &ps.mass,
+        &ps.inertia,
+        &ps.flags,
+        &ps.radius,
+    );
     ps.pos
         .par_chunks_mut(CHUNK)
         .zip(ps.vel.par_chunks_mut(CHUNK))
         .zip(ps.omega.par_chunks_mut(CHUNK))
+        .zip(xr.par_chunks_mut(CHUNK))
+        .zip(side.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(ci, ((xs, vs), ws))| {
+        .for_each(|(ci, ((((xs, vs), ws), xrs), ss))| {
             let lo = ci * CHUNK;
             for k in 0..xs.len() {
                 let i = lo + k;
@@ -997,6 +1027,14 @@ fn kick_drift(ps: &mut ParticleSet, dt: f64) {
                     ws[k] = add(ws[k], scale(torque[i], half / inertia[i]));
                 }
                 xs[k] = add(xs[k], scale(vs[k], dt));
+                let x = xs[k];
+                xrs[k] = [x[0], x[1], x[2], radius[i]];
+                ss[k] = Side {
+                    v: vs[k],
+                    m: mass[i],
+                    w: ws[k],
+                    inertia: inertia[i],
+                };
             }
         });
 }
