@@ -75,8 +75,19 @@ pub struct ContactSet {
 impl ContactSet {
     /// True when the particles or a body moved far enough that the lists may miss a contact.
     pub fn needs_rebuild(&self, ps: &ParticleSet, bodies: &BodySet) -> bool {
+        self.rebuild_due(ps, bodies, || self.list.needs_rebuild(ps))
+    }
+
+    /// [`ContactSet::needs_rebuild`] with the particles' skin test given (the drift does it
+    /// on its way).
+    fn rebuild_due(
+        &self,
+        ps: &ParticleSet,
+        bodies: &BodySet,
+        moved: impl FnOnce() -> bool,
+    ) -> bool {
         if self.stale
-            || self.list.needs_rebuild(ps)
+            || moved()
             || self.body_ref.len() != bodies.len()
             || self.cand_start.len() != ps.len() + 1
         {
@@ -248,7 +259,7 @@ impl Pipeline {
     pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
         let dt = st.dt;
         let t0 = Instant::now();
-        kick_drift(s.particles, dt, &mut self.xr, &mut self.side);
+        let moved = kick_drift(s.particles, dt, &s.contacts.list, &mut self.xr, &mut self.side);
         self.packed = true;
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, 0.5 * dt);
@@ -256,7 +267,7 @@ impl Pipeline {
         }
         let t1 = Instant::now();
         self.counters.integrate += t1 - t0;
-        if s.contacts.needs_rebuild(s.particles, s.bodies) {
+        if s.contacts.rebuild_due(s.particles, s.bodies, || moved) {
             self.rebuild(s);
         }
         self.counters.neighbours += t1.elapsed();
@@ -977,6 +988,8 @@ fn flush_block(
     sums: &mut Sums,
 ) {
     blk.compute(dt);
+    // Bounded by the block, so the lane reads need no checks.
+    let lanes = &lanes[..lanes.len().min(BLOCK)];
     for (l, &(k, i, j)) in lanes.iter().enumerate() {
         hist[k] = blk.history(l);
         let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
@@ -996,13 +1009,23 @@ fn flush_block(
     }
 }
 
-/// First half-kick and drift of every particle (fixed ones drift with their set velocity);
-/// packs the new state for the pair loop on the way, to save a pass over the particles.
-fn kick_drift(ps: &mut ParticleSet, dt: f64, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
+/// First half-kick and drift of every particle (fixed ones drift with their set velocity).
+/// On the way, to save passes over the particles: packs the new state for the pair loop,
+/// and answers the list's skin test (has a particle moved half a skin since the rebuild).
+fn kick_drift(
+    ps: &mut ParticleSet,
+    dt: f64,
+    list: &NeighborList,
+    xr: &mut Vec<[f64; 4]>,
+    side: &mut Vec<Side>,
+) -> bool {
     let half = 0.5 * dt;
     let n = ps.len();
     xr.resize(n, [0.0; 4]);
     side.resize(n, Side::default());
+    let listed = list.x_ref.len() == n && list.start.len() == n + 1;
+    let x_ref: &[V3] = if listed { &list.x_ref } else { &[] };
+    let lim = 0.25 * list.skin * list.skin;
     let (force, torque, mass, inertia, flags, radius) = (
         &ps.force,
         &ps.torque,
@@ -1011,15 +1034,17 @@ fn kick_drift(ps: &mut ParticleSet, dt: f64, xr: &mut Vec<[f64; 4]>, side: &mut 
         &ps.flags,
         &ps.radius,
     );
-    ps.pos
+    let moved = ps
+        .pos
         .par_chunks_mut(CHUNK)
         .zip(ps.vel.par_chunks_mut(CHUNK))
         .zip(ps.omega.par_chunks_mut(CHUNK))
         .zip(xr.par_chunks_mut(CHUNK))
         .zip(side.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(ci, ((((xs, vs), ws), xrs), ss))| {
+        .map(|(ci, ((((xs, vs), ws), xrs), ss))| {
             let lo = ci * CHUNK;
+            let mut moved = false;
             for k in 0..xs.len() {
                 let i = lo + k;
                 if flags[i] & FIXED == 0 {
@@ -1028,6 +1053,9 @@ fn kick_drift(ps: &mut ParticleSet, dt: f64, xr: &mut Vec<[f64; 4]>, side: &mut 
                 }
                 xs[k] = add(xs[k], scale(vs[k], dt));
                 let x = xs[k];
+                if let Some(r) = x_ref.get(i) {
+                    moved |= norm2(sub(x, *r)) > lim;
+                }
                 xrs[k] = [x[0], x[1], x[2], radius[i]];
                 ss[k] = Side {
                     v: vs[k],
@@ -1036,7 +1064,10 @@ fn kick_drift(ps: &mut ParticleSet, dt: f64, xr: &mut Vec<[f64; 4]>, side: &mut 
                     inertia: inertia[i],
                 };
             }
-        });
+            moved
+        })
+        .reduce(|| false, |a, b| a | b);
+    moved || !listed
 }
 
 /// Kinetic and gravitational potential energy of free particles and dynamic bodies.

@@ -112,6 +112,7 @@ impl Block {
         sb: &Side,
         h: &ContactHistory,
     ) {
+        assert!(k < B);
         for c in 0..3 {
             self.d[c][k] = b[c] - a[c];
             self.vi[c][k] = sa.v[c];
@@ -119,15 +120,17 @@ impl Block {
             self.wi[c][k] = sa.w[c];
             self.wj[c][k] = sb.w[c];
             self.xi[c][k] = h.xi[c];
-            self.roll[c][k] = h.roll[c];
         }
         self.ri[k] = a[3];
         self.off[k] = h.offset;
         self.rj[k] = b[3];
         self.mi[k] = sa.m;
         self.mj[k] = sb.m;
-        // Only the spring-dashpot's damping reads the inertias.
+        // Only the spring-dashpot reads a rolling history and the inertias.
         if self.sd {
+            for c in 0..3 {
+                self.roll[c][k] = h.roll[c];
+            }
             self.ii[k] = sa.inertia;
             self.ij[k] = sb.inertia;
         }
