@@ -204,9 +204,12 @@ fn bed(
         println!("bench bed: {n} spheres, {steps} steps on {nthreads} thread(s) in {wall:.2} s");
         println!("  {:.2} M particle-steps/s", rate / 1e6);
         println!(
-            "  {:.2} touching contacts and {:.2} list entries per particle; {} list rebuilds",
+            "  {:.2} touching contacts and {:.2} list entries per particle; {} wall contacts \
+             of {} particles near walls; {} list rebuilds",
             touching as f64 / n as f64,
             w.contacts().list.len() as f64 / n as f64,
+            w.contacts().body.len(),
+            w.contacts().cand_particles.len(),
             w.contacts().list.rebuilds - rebuilds0
         );
         println!(
