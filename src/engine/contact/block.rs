@@ -221,10 +221,168 @@ fn sel(mask: bool, a: f64, b: f64) -> f64 {
     }
 }
 
+/// The material-pair constants a kernel reads, taken out of the block before its loop.
+#[derive(Clone, Copy)]
+struct Consts {
+    e_star: f64,
+    g_star: f64,
+    beta: f64,
+    mu: f64,
+    mu_r: f64,
+    eta_r: f64,
+}
+
+/// One lane of the Hertz-Mindlin law once its geometry is known.
+struct Lane {
+    /// Unit normal from side a to side b.
+    n: [f64; 3],
+    delta: f64,
+    r_eff: f64,
+    m_eff: f64,
+    /// Velocity of b's contact point minus a's.
+    v: [f64; 3],
+    /// Angular velocity of a minus b.
+    w: [f64; 3],
+    xi: [f64; 3],
+    roll: [f64; 3],
+}
+
+/// What the law gives back for one lane: force on b, rolling torque on a, the ledger's
+/// parts, the new histories and the stored energies.
+struct LaneOut {
+    f: [f64; 3],
+    ra: [f64; 3],
+    damp: [f64; 3],
+    ts: [f64; 3],
+    xi: [f64; 3],
+    roll: [f64; 3],
+    u_n: f64,
+    u_t: f64,
+    u_r: f64,
+}
+
+const TINY: f64 = 1e-300;
+
+/// The law itself, branch-free; `i_eff` is read by the spring-dashpot rolling model only.
+#[inline(always)]
+fn core<const SD: bool>(c: Consts, l: &Lane, i_eff: impl FnOnce() -> f64, dt: f64) -> LaneOut {
+    const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
+    let [nx, ny, nz] = l.n;
+    let [vx, vy, vz] = l.v;
+    let (delta, r_eff) = (l.delta, l.r_eff);
+    let e_star = c.e_star;
+    let g_star = c.g_star;
+    let sqrt_rd = (r_eff * delta).sqrt();
+    let f_el = 4.0 / 3.0 * e_star * sqrt_rd * delta;
+    let damp = -TWO_SQRT_5_6 * c.beta * (sqrt_rd * l.m_eff).sqrt();
+    let vn = vx * nx + vy * ny + vz * nz;
+    let f_nd = -damp * (2.0 * e_star).sqrt() * vn;
+    let f_n = f_el + f_nd;
+    let (vtx, vty, vtz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+    let s_t = 8.0 * g_star * sqrt_rd;
+    // Tangential history, rotated into the tangent plane at its old length.
+    let [hx, hy, hz] = l.xi;
+    let hn = hx * nx + hy * ny + hz * nz;
+    let (px, py, pz) = (hx - hn * nx, hy - hn * ny, hz - hn * nz);
+    let s = ((hx * hx + hy * hy + hz * hz) / (px * px + py * py + pz * pz).max(TINY)).sqrt();
+    let xx = px * s + vtx * dt;
+    let xy = py * s + vty * dt;
+    let xz = pz * s + vtz * dt;
+    let c_t = damp * (8.0 * g_star).sqrt();
+    let (ftx, fty, ftz) = (
+        -s_t * xx - c_t * vtx,
+        -s_t * xy - c_t * vty,
+        -s_t * xz - c_t * vtz,
+    );
+    let cap = c.mu * f_n.max(0.0);
+    let ft2 = ftx * ftx + fty * fty + ftz * ftz;
+    let slide = ft2 > cap * cap;
+    let sc = cap / ft2.max(TINY).sqrt();
+    let tsx = sel(slide, ftx * sc, -s_t * xx);
+    let tsy = sel(slide, fty * sc, -s_t * xy);
+    let tsz = sel(slide, ftz * sc, -s_t * xz);
+    let tdx = sel(slide, 0.0, -c_t * vtx);
+    let tdy = sel(slide, 0.0, -c_t * vty);
+    let tdz = sel(slide, 0.0, -c_t * vtz);
+    let inv_st = 1.0 / s_t;
+    let xi = [
+        sel(slide, -tsx * inv_st, xx),
+        sel(slide, -tsy * inv_st, xy),
+        sel(slide, -tsz * inv_st, xz),
+    ];
+
+    // Rolling: relative rolling velocity in the tangent plane.
+    let [wrx, wry, wrz] = l.w;
+    let wrn = wrx * nx + wry * ny + wrz * nz;
+    let (wx, wy, wz) = (wrx - wrn * nx, wry - wrn * ny, wrz - wrn * nz);
+    let mu_r = c.mu_r;
+    let m_max = mu_r * r_eff * f_el;
+    let (ra, roll, u_r);
+    if SD {
+        // Spring-dashpot: k_r = 2.25 (F_el / delta) mu_r^2 R*^2.
+        let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
+        let [gx, gy, gz] = l.roll;
+        let gn = gx * nx + gy * ny + gz * nz;
+        let (qx, qy, qz) = (gx - gn * nx, gy - gn * ny, gz - gn * nz);
+        let qs = ((gx * gx + gy * gy + gz * gz) / (qx * qx + qy * qy + qz * qz).max(TINY)).sqrt();
+        let mx = qx * qs - wx * k_r * dt;
+        let my = qy * qs - wy * k_r * dt;
+        let mz = qz * qs - wz * k_r * dt;
+        let mn = (mx * mx + my * my + mz * mz).sqrt();
+        let plastic = mn > m_max;
+        let ms = m_max / mn.max(TINY);
+        let (sx, sy, sz) = (
+            sel(plastic, mx * ms, mx),
+            sel(plastic, my * ms, my),
+            sel(plastic, mz * ms, mz),
+        );
+        let c_r = sel(plastic, 0.0, c.eta_r * 2.0 * (i_eff() * k_r).sqrt());
+        ra = [sx - c_r * wx, sy - c_r * wy, sz - c_r * wz];
+        roll = [sx, sy, sz];
+        u_r = sel(
+            k_r > 0.0,
+            0.5 * (sx * sx + sy * sy + sz * sz) / k_r.max(TINY),
+            0.0,
+        );
+    } else {
+        // Constant directional torque against the rolling velocity.
+        let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
+        let cdt = -m_max / wnorm.max(TINY);
+        ra = [cdt * wx, cdt * wy, cdt * wz];
+        roll = [0.0; 3];
+        u_r = 0.0;
+    }
+
+    let dampx = nx * f_nd + tdx;
+    let dampy = ny * f_nd + tdy;
+    let dampz = nz * f_nd + tdz;
+    LaneOut {
+        f: [
+            nx * f_el + dampx + tsx,
+            ny * f_el + dampy + tsy,
+            nz * f_el + dampz + tsz,
+        ],
+        ra,
+        damp: [dampx, dampy, dampz],
+        ts: [tsx, tsy, tsz],
+        xi,
+        roll,
+        u_n: 8.0 / 15.0 * e_star * sqrt_rd * delta * delta,
+        u_t: 0.5 * (tsx * tsx + tsy * tsy + tsz * tsz) * inv_st,
+        u_r,
+    }
+}
+
 #[inline(always)]
 fn compute_body<const SD: bool>(b: &mut Block, dt: f64) {
-    const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
-    const TINY: f64 = 1e-300;
+    let c = Consts {
+        e_star: b.e_star,
+        g_star: b.g_star,
+        beta: b.beta,
+        mu: b.mu,
+        mu_r: b.mu_r,
+        eta_r: b.eta_r,
+    };
     for k in 0..B {
         let (dx, dy, dz) = (b.d[0][k], b.d[1][k], b.d[2][k]);
         let dist = (dx * dx + dy * dy + dz * dz).sqrt();
@@ -246,130 +404,43 @@ fn compute_body<const SD: bool>(b: &mut Block, dt: f64) {
         let vcjx = b.vj[0][k] - lj * (wjy * nz - wjz * ny);
         let vcjy = b.vj[1][k] - lj * (wjz * nx - wjx * nz);
         let vcjz = b.vj[2][k] - lj * (wjx * ny - wjy * nx);
-        let (vx, vy, vz) = (vcjx - vcix, vcjy - vciy, vcjz - vciz);
         let (mi, mj) = (b.mi[k], b.mj[k]);
-        let r_eff = ri * rj * inv_reach;
-        let m_eff = mi * mj / (mi + mj);
-        let e_star = b.e_star;
-        let g_star = b.g_star;
-        let sqrt_rd = (r_eff * delta).sqrt();
-        let f_el = 4.0 / 3.0 * e_star * sqrt_rd * delta;
-        let damp = -TWO_SQRT_5_6 * b.beta * (sqrt_rd * m_eff).sqrt();
-        let vn = vx * nx + vy * ny + vz * nz;
-        let f_nd = -damp * (2.0 * e_star).sqrt() * vn;
-        let f_n = f_el + f_nd;
-        let (vtx, vty, vtz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
-        let s_t = 8.0 * g_star * sqrt_rd;
-        // Tangential history, rotated into the tangent plane at its old length.
-        let (hx, hy, hz) = (b.xi[0][k], b.xi[1][k], b.xi[2][k]);
-        let hn = hx * nx + hy * ny + hz * nz;
-        let (px, py, pz) = (hx - hn * nx, hy - hn * ny, hz - hn * nz);
-        let s = ((hx * hx + hy * hy + hz * hz) / (px * px + py * py + pz * pz).max(TINY)).sqrt();
-        let xx = px * s + vtx * dt;
-        let xy = py * s + vty * dt;
-        let xz = pz * s + vtz * dt;
-        let c_t = damp * (8.0 * g_star).sqrt();
-        let (ftx, fty, ftz) = (
-            -s_t * xx - c_t * vtx,
-            -s_t * xy - c_t * vty,
-            -s_t * xz - c_t * vtz,
-        );
-        let cap = b.mu * f_n.max(0.0);
-        let ft2 = ftx * ftx + fty * fty + ftz * ftz;
-        let slide = ft2 > cap * cap;
-        let sc = cap / ft2.max(TINY).sqrt();
-        let tsx = sel(slide, ftx * sc, -s_t * xx);
-        let tsy = sel(slide, fty * sc, -s_t * xy);
-        let tsz = sel(slide, ftz * sc, -s_t * xz);
-        let tdx = sel(slide, 0.0, -c_t * vtx);
-        let tdy = sel(slide, 0.0, -c_t * vty);
-        let tdz = sel(slide, 0.0, -c_t * vtz);
-        let inv_st = 1.0 / s_t;
-        b.xi[0][k] = sel(slide, -tsx * inv_st, xx);
-        b.xi[1][k] = sel(slide, -tsy * inv_st, xy);
-        b.xi[2][k] = sel(slide, -tsz * inv_st, xz);
-
-        // Rolling: relative rolling velocity in the tangent plane.
-        let (wrx, wry, wrz) = (wix - wjx, wiy - wjy, wiz - wjz);
-        let wrn = wrx * nx + wry * ny + wrz * nz;
-        let (wx, wy, wz) = (wrx - wrn * nx, wry - wrn * ny, wrz - wrn * nz);
-        let mu_r = b.mu_r;
-        let m_max = mu_r * r_eff * f_el;
-        let (rax, ray, raz);
-        if SD {
-            // Spring-dashpot: k_r = 2.25 (F_el / delta) mu_r^2 R*^2.
-            let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
-            let (gx, gy, gz) = (b.roll[0][k], b.roll[1][k], b.roll[2][k]);
-            let gn = gx * nx + gy * ny + gz * nz;
-            let (qx, qy, qz) = (gx - gn * nx, gy - gn * ny, gz - gn * nz);
-            let qs =
-                ((gx * gx + gy * gy + gz * gz) / (qx * qx + qy * qy + qz * qz).max(TINY)).sqrt();
-            let mx = qx * qs - wx * k_r * dt;
-            let my = qy * qs - wy * k_r * dt;
-            let mz = qz * qs - wz * k_r * dt;
-            let mn = (mx * mx + my * my + mz * mz).sqrt();
-            let plastic = mn > m_max;
-            let ms = m_max / mn.max(TINY);
-            let (sx, sy, sz) = (
-                sel(plastic, mx * ms, mx),
-                sel(plastic, my * ms, my),
-                sel(plastic, mz * ms, mz),
-            );
+        let lane = Lane {
+            n: [nx, ny, nz],
+            delta,
+            r_eff: ri * rj * inv_reach,
+            m_eff: mi * mj / (mi + mj),
+            v: [vcjx - vcix, vcjy - vciy, vcjz - vciz],
+            w: [wix - wjx, wiy - wjy, wiz - wjz],
+            xi: [b.xi[0][k], b.xi[1][k], b.xi[2][k]],
+            roll: [b.roll[0][k], b.roll[1][k], b.roll[2][k]],
+        };
+        let i_eff = || {
             let (ii, ij) = (b.ii[k], b.ij[k]);
-            let i_eff = 1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj));
-            let c_r = sel(plastic, 0.0, b.eta_r * 2.0 * (i_eff * k_r).sqrt());
-            rax = sx - c_r * wx;
-            ray = sy - c_r * wy;
-            raz = sz - c_r * wz;
-            b.roll[0][k] = sx;
-            b.roll[1][k] = sy;
-            b.roll[2][k] = sz;
-            b.u_r[k] = sel(
-                k_r > 0.0,
-                0.5 * (sx * sx + sy * sy + sz * sz) / k_r.max(TINY),
-                0.0,
-            );
-        } else {
-            // Constant directional torque against the rolling velocity.
-            let wnorm = (wx * wx + wy * wy + wz * wz).sqrt();
-            let cdt = -m_max / wnorm.max(TINY);
-            rax = cdt * wx;
-            ray = cdt * wy;
-            raz = cdt * wz;
-            b.roll[0][k] = 0.0;
-            b.roll[1][k] = 0.0;
-            b.roll[2][k] = 0.0;
-            b.u_r[k] = 0.0;
+            1.0 / (1.0 / (ii + mi * ri * ri) + 1.0 / (ij + mj * rj * rj))
+        };
+        let o = core::<SD>(c, &lane, i_eff, dt);
+        for a in 0..3 {
+            b.xi[a][k] = o.xi[a];
+            b.roll[a][k] = o.roll[a];
+            b.f[a][k] = o.f[a];
+            b.damp[a][k] = o.damp[a];
+            b.ts[a][k] = o.ts[a];
+            b.ra[a][k] = o.ra[a];
         }
-
-        let dampx = nx * f_nd + tdx;
-        let dampy = ny * f_nd + tdy;
-        let dampz = nz * f_nd + tdz;
-        let fx = nx * f_el + dampx + tsx;
-        let fy = ny * f_el + dampy + tsy;
-        let fz = nz * f_el + dampz + tsz;
-        b.f[0][k] = fx;
-        b.f[1][k] = fy;
-        b.f[2][k] = fz;
+        let [fx, fy, fz] = o.f;
         // Torques: (-l n) x F on each side, plus the rolling torque (opposite on j).
         let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
+        let [rax, ray, raz] = o.ra;
         b.ti[0][k] = -li * cx + rax;
         b.ti[1][k] = -li * cy + ray;
         b.ti[2][k] = -li * cz + raz;
         b.tj[0][k] = -lj * cx - rax;
         b.tj[1][k] = -lj * cy - ray;
         b.tj[2][k] = -lj * cz - raz;
-        b.damp[0][k] = dampx;
-        b.damp[1][k] = dampy;
-        b.damp[2][k] = dampz;
-        b.ts[0][k] = tsx;
-        b.ts[1][k] = tsy;
-        b.ts[2][k] = tsz;
-        b.ra[0][k] = rax;
-        b.ra[1][k] = ray;
-        b.ra[2][k] = raz;
-        b.u_n[k] = 8.0 / 15.0 * e_star * sqrt_rd * delta * delta;
-        b.u_t[k] = 0.5 * (tsx * tsx + tsy * tsy + tsz * tsz) * inv_st;
+        b.u_n[k] = o.u_n;
+        b.u_t[k] = o.u_t;
+        b.u_r[k] = o.u_r;
     }
 }
 
