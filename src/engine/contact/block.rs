@@ -3,7 +3,7 @@
 //! times as much per contact in its chain of square roots and divisions). Same formulas;
 //! pairs go through one path or the other depending only on the scene, never on threads.
 
-use super::hertz_mindlin::ContactHistory;
+use super::hertz_mindlin::{ContactHistory, ContactKinematics, ContactOutput};
 use crate::engine::material::{PairParams, RollingModel};
 use crate::engine::vec3::V3;
 
@@ -218,6 +218,197 @@ fn sel(mask: bool, a: f64, b: f64) -> f64 {
         a
     } else {
         b
+    }
+}
+
+/// Inputs and outputs of a block of particle-body contacts: side a is the particle, side b
+/// the body, and the geometry comes ready from the body's surface (normal, overlap).
+pub(crate) struct WallBlock {
+    // inputs
+    pub n: [[f64; B]; 3],
+    pub delta: [f64; B],
+    pub r_eff: [f64; B],
+    pub m_eff: [f64; B],
+    pub i_eff: [f64; B],
+    pub v: [[f64; B]; 3],
+    pub w: [[f64; B]; 3],
+    pub xi: [[f64; B]; 3],
+    pub roll: [[f64; B]; 3],
+    consts: Consts,
+    sd: bool,
+    // outputs
+    pub f: [[f64; B]; 3],
+    pub ra: [[f64; B]; 3],
+    pub damp: [[f64; B]; 3],
+    pub ts: [[f64; B]; 3],
+    pub u_n: [f64; B],
+    pub u_t: [f64; B],
+    pub u_r: [f64; B],
+}
+
+impl WallBlock {
+    pub(crate) fn new() -> Box<Self> {
+        // Lanes past the loaded ones are computed too: keep them finite.
+        Box::new(Self {
+            n: [[1.0; B], [0.0; B], [0.0; B]],
+            delta: [1e-9; B],
+            r_eff: [1.0; B],
+            m_eff: [1.0; B],
+            i_eff: [1.0; B],
+            v: [[0.0; B]; 3],
+            w: [[0.0; B]; 3],
+            xi: [[0.0; B]; 3],
+            roll: [[0.0; B]; 3],
+            consts: Consts {
+                e_star: 0.0,
+                g_star: 0.0,
+                beta: 0.0,
+                mu: 0.0,
+                mu_r: 0.0,
+                eta_r: 0.0,
+            },
+            sd: false,
+            f: [[0.0; B]; 3],
+            ra: [[0.0; B]; 3],
+            damp: [[0.0; B]; 3],
+            ts: [[0.0; B]; 3],
+            u_n: [0.0; B],
+            u_t: [0.0; B],
+            u_r: [0.0; B],
+        })
+    }
+
+    /// Sets the material-pair constants shared by every lane. A body's rolling torque has
+    /// no lever-arm factor: that choice is between particles.
+    pub(crate) fn set_params(&mut self, p: &PairParams) {
+        self.consts = Consts {
+            e_star: p.e_star,
+            g_star: p.g_star,
+            beta: p.beta,
+            mu: p.mu,
+            mu_r: if p.rolling == RollingModel::None {
+                0.0
+            } else {
+                p.mu_r
+            },
+            eta_r: p.rolling_damping,
+        };
+        self.sd = p.rolling == RollingModel::SpringDashpot;
+    }
+
+    /// Loads lane `k` with one contact and its history.
+    #[inline(always)]
+    pub(crate) fn load(&mut self, k: usize, kin: &ContactKinematics, h: &ContactHistory) {
+        assert!(k < B);
+        for c in 0..3 {
+            self.n[c][k] = kin.n[c];
+            self.v[c][k] = kin.v_rel[c];
+            self.w[c][k] = kin.w_rel[c];
+            self.xi[c][k] = h.xi[c];
+            self.roll[c][k] = h.roll[c];
+        }
+        self.delta[k] = kin.delta;
+        self.r_eff[k] = kin.r_eff;
+        self.m_eff[k] = kin.m_eff;
+        self.i_eff[k] = kin.i_eff;
+    }
+
+    /// What lane `k` gives after [`WallBlock::compute`], as the scalar law reports it; its
+    /// new history goes into `h`.
+    #[inline(always)]
+    pub(crate) fn output(&self, k: usize, h: &mut ContactHistory) -> ContactOutput {
+        let g = |a: &[[f64; B]; 3]| [a[0][k], a[1][k], a[2][k]];
+        h.xi = g(&self.xi);
+        h.roll = g(&self.roll);
+        ContactOutput {
+            force_b: g(&self.f),
+            roll_a: g(&self.ra),
+            f_damp: g(&self.damp),
+            f_spring_t: g(&self.ts),
+            u_normal: self.u_n[k],
+            u_tangential: self.u_t[k],
+            u_rolling: self.u_r[k],
+        }
+    }
+
+    /// Evaluates every lane, advancing histories by `dt`.
+    pub(crate) fn compute(&mut self, dt: f64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F; as for the pair kernel, the rounding is the
+                // scalar one.
+                unsafe {
+                    if self.sd {
+                        walls_avx512::<true>(self, dt)
+                    } else {
+                        walls_avx512::<false>(self, dt)
+                    }
+                };
+                return;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2; as for the pair kernel, the rounding is the
+                // scalar one.
+                unsafe {
+                    if self.sd {
+                        walls_avx2::<true>(self, dt)
+                    } else {
+                        walls_avx2::<false>(self, dt)
+                    }
+                };
+                return;
+            }
+        }
+        if self.sd {
+            walls_body::<true>(self, dt)
+        } else {
+            walls_body::<false>(self, dt)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn walls_avx2<const SD: bool>(b: &mut WallBlock, dt: f64) {
+    walls_body::<SD>(b, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn walls_avx512<const SD: bool>(b: &mut WallBlock, dt: f64) {
+    walls_body::<SD>(b, dt)
+}
+
+#[inline(always)]
+fn walls_body<const SD: bool>(b: &mut WallBlock, dt: f64) {
+    let c = b.consts;
+    for k in 0..B {
+        let g = |a: &[[f64; B]; 3]| [a[0][k], a[1][k], a[2][k]];
+        let lane = Lane {
+            n: g(&b.n),
+            // An overlap the surface reports is positive; the floor only keeps 0/0 out.
+            delta: b.delta[k].max(TINY),
+            r_eff: b.r_eff[k],
+            m_eff: b.m_eff[k],
+            v: g(&b.v),
+            w: g(&b.w),
+            xi: g(&b.xi),
+            roll: g(&b.roll),
+        };
+        let i_eff = b.i_eff[k];
+        let o = core::<SD>(c, &lane, || i_eff, dt);
+        for a in 0..3 {
+            b.xi[a][k] = o.xi[a];
+            b.roll[a][k] = o.roll[a];
+            b.f[a][k] = o.f[a];
+            b.ra[a][k] = o.ra[a];
+            b.damp[a][k] = o.damp[a];
+            b.ts[a][k] = o.ts[a];
+        }
+        b.u_n[k] = o.u_n;
+        b.u_t[k] = o.u_t;
+        b.u_r[k] = o.u_r;
     }
 }
 
