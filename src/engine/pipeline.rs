@@ -1047,7 +1047,12 @@ fn flush_block(
     // Bounded by the block, so the lane reads need no checks.
     let lanes = &lanes[..lanes.len().min(BLOCK)];
     for (l, &(k, i, j)) in lanes.iter().enumerate() {
-        hist[k] = blk.history(l);
+        // The offset stays, and a constant-torque pair keeps no rolling history.
+        let h = &mut hist[k];
+        h.xi = [blk.xi[0][l], blk.xi[1][l], blk.xi[2][l]];
+        if blk.sd {
+            h.roll = [blk.roll[0][l], blk.roll[1][l], blk.roll[2][l]];
+        }
         let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
         let f = g(&blk.f);
         out.add(i, scale(f, -1.0), g(&blk.ti));

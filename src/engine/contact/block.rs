@@ -153,16 +153,6 @@ impl Block {
         self.sd = p.rolling == RollingModel::SpringDashpot;
     }
 
-    /// History of lane `k` after [`Block::compute`].
-    #[inline(always)]
-    pub(crate) fn history(&self, k: usize) -> ContactHistory {
-        ContactHistory {
-            xi: [self.xi[0][k], self.xi[1][k], self.xi[2][k]],
-            roll: [self.roll[0][k], self.roll[1][k], self.roll[2][k]],
-            offset: self.off[k],
-        }
-    }
-
     /// Evaluates every lane, advancing histories by `dt`.
     pub(crate) fn compute(&mut self, dt: f64) {
         #[cfg(target_arch = "x86_64")]
