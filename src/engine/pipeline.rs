@@ -194,6 +194,8 @@ pub struct Pipeline {
     /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
     /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
     touch: Vec<u8>,
+    /// Row particle of each list entry (valid while `touch` is).
+    owner: Vec<u32>,
     /// Centre and radius of each particle, packed for the pair loop, m.
     xr: Vec<[f64; 4]>,
     /// Motion of each particle, packed for the pair loop.
@@ -408,6 +410,11 @@ impl Pipeline {
             // Unknown: assume touching so a separated pair's history is cleared.
             self.touch.clear();
             self.touch.resize(ne, TOUCH | OFFSET);
+            self.owner.clear();
+            for i in 0..n {
+                let row = list.start[i + 1] - list.start[i];
+                self.owner.extend(std::iter::repeat_n(i as u32, row as usize));
+            }
         }
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
@@ -428,6 +435,7 @@ impl Pipeline {
         }
         let xr = &self.xr;
         let side = &self.side;
+        let owner = &self.owner;
         let parts: Vec<Sums> = hist_chunks
             .into_par_iter()
             .zip(acc_chunks)
@@ -452,27 +460,17 @@ impl Pipeline {
                     let blk: &mut Block = blk;
                     // Pass 1, branch-free on the distance test (about half the entries touch,
                     // which no predictor guesses): the touching entries, in entry order.
+                    let end = start[hi] as usize;
                     cand.clear();
-                    cand.resize(start[hi] as usize - base, (0, 0));
-                    let mut cnt = 0;
-                    for i in lo..hi {
-                        let a = xr[i];
-                        for e in start[i] as usize..start[i + 1] as usize {
-                            let k = e - base;
-                            let b = xr[jlist[e] as usize];
-                            let reach = a[3] + b[3];
-                            let d2 = norm2([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
-                            // Coincident centres have no normal: treat as apart (bonded
-                            // lattices can hold such pairs; their bond carries them).
-                            let hit = (d2 < reach * reach) & (d2 != 0.0);
-                            cand[cnt] = (k as u32, i as u32);
-                            cnt += hit as usize;
-                            if !hit & (touch[k] != 0) {
-                                separate(&mut hist[k], touch[k]);
-                                touch[k] = 0;
-                            }
-                        }
-                    }
+                    cand.resize(end - base, 0);
+                    let cnt = touching(
+                        xr,
+                        &jlist[base..end],
+                        &owner[base..end],
+                        touch,
+                        hist,
+                        cand,
+                    );
                     // Pass 2: blocks of touching pairs.
                     let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
                     let mut used = 0;
@@ -492,8 +490,8 @@ impl Pipeline {
                             )
                         };
                     }
-                    for &(k, i) in &cand[..cnt] {
-                        let (k, i) = (k as usize, i as usize);
+                    for &ki in &cand[..cnt] {
+                        let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
                         let j = jlist[base + k] as usize;
                         let off = hist[k].offset;
                         if off > 0.0 {
@@ -936,8 +934,8 @@ type Spill = (u32, V3, V3);
 struct Scratch {
     blk: Box<Block>,
     wall: Box<WallBlock>,
-    /// Touching entries of a chunk: (entry within the chunk, row particle).
-    cand: Vec<(u32, u32)>,
+    /// Touching entries of a chunk: entry within the chunk | row particle << 32.
+    cand: Vec<u64>,
 }
 
 thread_local! {
@@ -983,6 +981,99 @@ fn separate(h: &mut ContactHistory, st: u8) {
             ..Default::default()
         };
     }
+}
+
+/// Pass 1 of the pair loop over one chunk's entries (partners `jl`, rows `own`): writes the
+/// touching ones to `cand` (entry | row << 32) in entry order and returns their count;
+/// ends the history of entries that parted.
+fn touching(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut [ContactHistory],
+    cand: &mut [u64],
+) -> usize {
+    let len = jl.len();
+    assert!(own.len() == len && touch.len() == len && hist.len() == len && cand.len() == len);
+    let (mut cnt, mut done) = (0, 0);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") && xr.len() < (i32::MAX / 4) as usize {
+            // SAFETY: the CPU has AVX-512F; every index read is a list entry's particle,
+            // below xr.len() (checked for the gather's 32-bit offsets), and `cand`, `touch`
+            // and `hist` hold `len` entries, as asserted.
+            (cnt, done) = unsafe { touching_avx512(xr, jl, own, touch, hist, cand) };
+        }
+    }
+    for k in done..len {
+        let (a, b) = (xr[own[k] as usize], xr[jl[k] as usize]);
+        let reach = a[3] + b[3];
+        let d2 = norm2([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
+        // Coincident centres have no normal: treat as apart (bonded lattices can hold such
+        // pairs; their bond carries them).
+        let hit = (d2 < reach * reach) & (d2 != 0.0);
+        cand[cnt] = k as u64 | (own[k] as u64) << 32;
+        cnt += hit as usize;
+        if !hit & (touch[k] != 0) {
+            separate(&mut hist[k], touch[k]);
+            touch[k] = 0;
+        }
+    }
+    cnt
+}
+
+/// [`touching`] eight entries at a time, for the whole groups of eight; returns the count
+/// and how many entries it did. The same comparisons in the same order as the scalar loop.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn touching_avx512(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut [ContactHistory],
+    cand: &mut [u64],
+) -> (usize, usize) {
+    use std::arch::x86_64::*;
+    let len = jl.len() / 8 * 8;
+    let xp = xr.as_ptr().cast::<f64>();
+    let four = _mm256_set1_epi32(4);
+    let iota = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+    let mut cnt = 0;
+    for g in (0..len).step_by(8) {
+        let j = _mm256_mullo_epi32(_mm256_loadu_si256(jl.as_ptr().add(g).cast()), four);
+        let i32s = _mm256_loadu_si256(own.as_ptr().add(g).cast());
+        let i = _mm256_mullo_epi32(i32s, four);
+        let at = |idx: __m256i, c: i32| {
+            _mm512_i32gather_pd::<8>(_mm256_add_epi32(idx, _mm256_set1_epi32(c)), xp.cast())
+        };
+        let dx = _mm512_sub_pd(at(j, 0), at(i, 0));
+        let dy = _mm512_sub_pd(at(j, 1), at(i, 1));
+        let dz = _mm512_sub_pd(at(j, 2), at(i, 2));
+        let reach = _mm512_add_pd(at(i, 3), at(j, 3));
+        let d2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+            _mm512_mul_pd(dz, dz),
+        );
+        let hit = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(reach, reach))
+            & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(d2, _mm512_setzero_pd());
+        let packed = _mm512_or_si512(
+            _mm512_add_epi64(_mm512_set1_epi64(g as i64), iota),
+            _mm512_slli_epi64::<32>(_mm512_cvtepu32_epi64(i32s)),
+        );
+        _mm512_mask_compressstoreu_epi64(cand.as_mut_ptr().add(cnt).cast(), hit, packed);
+        cnt += hit.count_ones() as usize;
+        let t = _mm512_cvtepu8_epi64(_mm_loadl_epi64(touch.as_ptr().add(g).cast()));
+        let mut parted = _mm512_test_epi64_mask(t, t) & !hit;
+        while parted != 0 {
+            let k = g + parted.trailing_zeros() as usize;
+            separate(&mut hist[k], touch[k]);
+            touch[k] = 0;
+            parted &= parted - 1;
+        }
+    }
+    (cnt, len)
 }
 
 /// Packs centres, radii and motion for the pair loop.
