@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
-use super::contact::block::{Block, Side, WallBlock, B as BLOCK};
-use super::contact::{ContactHistory, ContactKinematics};
+use super::contact::block::{Block, Side, B as BLOCK};
+use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
 use super::neighbor::{spatial_order, NeighborList};
@@ -456,7 +456,7 @@ impl Pipeline {
                 let hi = ((c + 1) * CHUNK).min(n);
                 let base = start[lo] as usize;
                 SCRATCH.with_borrow_mut(|sc| {
-                    let Scratch { blk, cand, .. } = sc;
+                    let Scratch { blk, cand } = sc;
                     let blk: &mut Block = blk;
                     // Pass 1, branch-free on the distance test (about half the entries touch,
                     // which no predictor guesses): the touching entries, in entry order.
@@ -591,37 +591,67 @@ impl Pipeline {
                 .cand_particles
                 .par_chunks(BODY_CHUNK)
                 .map(|chunk| {
-                    let mut contacts = Vec::with_capacity(chunk.len());
-                    let mut outs = Vec::with_capacity(chunk.len());
+                    let mut contacts = Vec::new();
+                    let mut outs = Vec::new();
                     let mut sums = Sums::default();
                     let mut hits: Vec<MeshHit> = Vec::new();
                     let mut pts: Vec<SurfacePoint> = Vec::new();
-                    SCRATCH.with_borrow_mut(|sc| {
-                        let wb: &mut WallBlock = &mut sc.wall;
-                        let mut lanes = [WallLane::default(); BLOCK];
-                        let mut used = 0;
-                        let mut key = (u16::MAX, u16::MAX);
-                        // Computes the gathered lanes and books their results in order.
-                        let mut flush = |wb: &mut WallBlock, lanes: &[WallLane]| {
-                            wb.compute(dt);
-                            for (l, ln) in lanes.iter().enumerate() {
-                                let mut h = ContactHistory {
-                                    offset: ln.offset,
-                                    ..Default::default()
+                    contacts.reserve(chunk.len());
+                    outs.reserve(chunk.len());
+                    // Old contacts are sorted by particle, as the chunk is: walk them along.
+                    let mut from = old.partition_point(|o| o.p < chunk[0]);
+                    for &i in chunk {
+                        while from < old.len() && old[from].p < i {
+                            from += 1;
+                        }
+                        let mut to = from;
+                        while to < old.len() && old[to].p == i {
+                            to += 1;
+                        }
+                        let mine = &old[from..to];
+                        let i = i as usize;
+                        let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                        let (m, inertia) = (ps.mass[i], ps.inertia[i]);
+                        for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize] {
+                            let bi = bi as usize;
+                            let b = &bodies.bodies[bi];
+                            pts.clear();
+                            b.shape
+                                .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                            for sp in &pts {
+                                let arm = sub(sp.point, x);
+                                let vb = b.point_velocity(sp.point);
+                                let vp = add(v, cross(w, arm));
+                                let mb = b.mass();
+                                let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
+                                let kin = ContactKinematics {
+                                    n: sp.n,
+                                    delta: sp.delta,
+                                    r_eff: r,
+                                    m_eff,
+                                    i_eff: inertia + m * r * r,
+                                    v_rel: sub(vb, vp),
+                                    w_rel: sub(w, b.omega),
                                 };
-                                let o = wb.output(l, &mut h);
-                                let b = &bodies.bodies[ln.body as usize];
+                                let key = (bi as u16, sp.feature);
+                                let mut h = mine
+                                    .iter()
+                                    .find(|o| (o.body, o.feature) == key)
+                                    .map(|o| o.hist)
+                                    .unwrap_or_default();
+                                let p = mats.pair(ps.material[i], b.material);
+                                let o = hertz_mindlin(p, &kin, &mut h, dt);
                                 let fp = scale(o.force_b, -1.0);
-                                let tp = add(cross(ln.arm, fp), o.roll_a);
-                                let tb = sub(cross(sub(ln.point, b.pos), o.force_b), o.roll_a);
+                                let tp = add(cross(arm, fp), o.roll_a);
+                                let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
                                 contacts.push(BodyContact {
-                                    p: ln.p,
-                                    body: ln.body,
-                                    feature: ln.feature,
+                                    p: i as u32,
+                                    body: bi as u16,
+                                    feature: sp.feature,
                                     hist: h,
                                 });
                                 outs.push(BodyOut {
-                                    point: ln.point,
+                                    point: sp.point,
                                     f_b: o.force_b,
                                     t_b: tb,
                                     t_p: tp,
@@ -633,77 +663,8 @@ impl Pipeline {
                                 sums.u_t += o.u_tangential;
                                 sums.u_r += o.u_rolling;
                             }
-                        };
-                        // Old contacts are sorted by particle, as the chunk is: walk them along.
-                        let mut from = old.partition_point(|o| o.p < chunk[0]);
-                        for &i in chunk {
-                            while from < old.len() && old[from].p < i {
-                                from += 1;
-                            }
-                            let mut to = from;
-                            while to < old.len() && old[to].p == i {
-                                to += 1;
-                            }
-                            let mine = &old[from..to];
-                            let i = i as usize;
-                            let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                            let (m, inertia) = (ps.mass[i], ps.inertia[i]);
-                            for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize]
-                            {
-                                let b = &bodies.bodies[bi as usize];
-                                pts.clear();
-                                b.shape
-                                    .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
-                                for sp in &pts {
-                                    let arm = sub(sp.point, x);
-                                    let vb = b.point_velocity(sp.point);
-                                    let vp = add(v, cross(w, arm));
-                                    let mb = b.mass();
-                                    let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
-                                    let kin = ContactKinematics {
-                                        n: sp.n,
-                                        delta: sp.delta,
-                                        r_eff: r,
-                                        m_eff,
-                                        i_eff: inertia + m * r * r,
-                                        v_rel: sub(vb, vp),
-                                        w_rel: sub(w, b.omega),
-                                    };
-                                    let h = mine
-                                        .iter()
-                                        .find(|o| (o.body, o.feature) == (bi, sp.feature))
-                                        .map(|o| o.hist)
-                                        .unwrap_or_default();
-                                    let pair_key = (ps.material[i], b.material);
-                                    if pair_key != key {
-                                        if used > 0 {
-                                            flush(wb, &lanes[..used]);
-                                            used = 0;
-                                        }
-                                        wb.set_params(mats.pair(pair_key.0, pair_key.1));
-                                        key = pair_key;
-                                    }
-                                    wb.load(used, &kin, &h);
-                                    lanes[used] = WallLane {
-                                        p: i as u32,
-                                        body: bi,
-                                        feature: sp.feature,
-                                        point: sp.point,
-                                        arm,
-                                        offset: h.offset,
-                                    };
-                                    used += 1;
-                                    if used == BLOCK {
-                                        flush(wb, &lanes[..used]);
-                                        used = 0;
-                                    }
-                                }
-                            }
                         }
-                        if used > 0 {
-                            flush(wb, &lanes[..used]);
-                        }
-                    });
+                    }
                     (contacts, outs, sums)
                 })
                 .collect();
@@ -933,7 +894,6 @@ type Spill = (u32, V3, V3);
 /// A pair-loop scratch per worker thread: the block is 30 kB, too big to build on every call.
 struct Scratch {
     blk: Box<Block>,
-    wall: Box<WallBlock>,
     /// Touching entries of a chunk: entry within the chunk | row particle << 32.
     cand: Vec<u64>,
 }
@@ -941,7 +901,6 @@ struct Scratch {
 thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch {
         blk: Block::new(),
-        wall: WallBlock::new(),
         cand: Vec::new(),
     });
 }
@@ -949,17 +908,6 @@ thread_local! {
 /// Particles near bodies per parallel work unit: few enough particles are near a wall that
 /// the pair chunk would leave a thread idle.
 const BODY_CHUNK: usize = 128;
-
-/// What a wall lane needs besides the law's inputs to book its result.
-#[derive(Clone, Copy, Default)]
-struct WallLane {
-    p: u32,
-    body: u16,
-    feature: u32,
-    point: V3,
-    arm: V3,
-    offset: f64,
-}
 
 /// Entry state bit: the pair touched at the last evaluation.
 const TOUCH: u8 = 1;
@@ -1013,7 +961,7 @@ fn touching(
         // Coincident centres have no normal: treat as apart (bonded lattices can hold such
         // pairs; their bond carries them).
         let hit = (d2 < reach * reach) & (d2 != 0.0);
-        cand[cnt] = k as u64 | (own[k] as u64) << 32;
+        cand[cnt] = k as u64 | ((own[k] as u64) << 32);
         cnt += hit as usize;
         if !hit & (touch[k] != 0) {
             separate(&mut hist[k], touch[k]);
