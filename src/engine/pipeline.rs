@@ -194,8 +194,10 @@ pub struct Pipeline {
     /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
     /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
     touch: Vec<u8>,
-    /// Row particle of each list entry (valid while `touch` is).
+    /// Row particle of each list entry.
     owner: Vec<u32>,
+    /// The list rebuild `owner` was made for.
+    owner_of: Option<u64>,
     /// Centre and radius of each particle, packed for the pair loop, m.
     xr: Vec<[f64; 4]>,
     /// Motion of each particle, packed for the pair loop.
@@ -261,7 +263,13 @@ impl Pipeline {
     pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
         let dt = st.dt;
         let t0 = Instant::now();
-        let moved = kick_drift(s.particles, dt, &s.contacts.list, &mut self.xr, &mut self.side);
+        let moved = kick_drift(
+            s.particles,
+            dt,
+            &s.contacts.list,
+            &mut self.xr,
+            &mut self.side,
+        );
         self.packed = true;
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, 0.5 * dt);
@@ -406,15 +414,22 @@ impl Pipeline {
         let ne = list.j.len();
         self.acc.resize(nchunks * WINDOW, [[0.0; 3]; 2]);
         self.pair_ledger.resize(ne, PairLedger::default());
-        if self.touch.len() != ne {
+        let fresh = self.touch.len() != ne;
+        if fresh {
             // Unknown: assume touching so a separated pair's history is cleared.
             self.touch.clear();
             self.touch.resize(ne, TOUCH | OFFSET);
+        }
+        // The rows are a function of the list alone: made again with it (a rebuild clears
+        // `touch`), never trusted across lists.
+        if fresh || self.owner.len() != ne || self.owner_of != Some(list.rebuilds) {
             self.owner.clear();
             for i in 0..n {
                 let row = list.start[i + 1] - list.start[i];
-                self.owner.extend(std::iter::repeat_n(i as u32, row as usize));
+                self.owner
+                    .extend(std::iter::repeat_n(i as u32, row as usize));
             }
+            self.owner_of = Some(list.rebuilds);
         }
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
@@ -463,14 +478,7 @@ impl Pipeline {
                     let end = start[hi] as usize;
                     cand.clear();
                     cand.resize(end - base, 0);
-                    let cnt = touching(
-                        xr,
-                        &jlist[base..end],
-                        &owner[base..end],
-                        touch,
-                        hist,
-                        cand,
-                    );
+                    let cnt = touching(xr, &jlist[base..end], &owner[base..end], touch, hist, cand);
                     // Pass 2: blocks of touching pairs.
                     let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
                     let mut used = 0;

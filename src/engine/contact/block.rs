@@ -459,10 +459,7 @@ mod tests {
             w: [0.0, 5.0, 0.0],
             inertia: ii,
         };
-        let bs = Side {
-            w: [0.0; 3],
-            ..a
-        };
+        let bs = Side { w: [0.0; 3], ..a };
         // Equal spheres 1 um overlapped along z; i spins about y.
         b.load(
             0,
