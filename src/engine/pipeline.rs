@@ -451,101 +451,205 @@ impl Pipeline {
         let xr = &self.xr;
         let side = &self.side;
         let owner = &self.owner;
-        let parts: Vec<Sums> = hist_chunks
-            .into_par_iter()
-            .zip(acc_chunks)
-            .zip(led_chunks)
-            .zip(touch_chunks)
-            .zip(self.spills.par_iter_mut())
-            .enumerate()
-            .map(|(c, ((((hist, acc), led), touch), spill))| {
-                let mut sums = Sums::default();
-                acc.fill([[0.0; 3]; 2]);
-                spill.clear();
-                let mut out = Accum {
-                    lo: c * CHUNK,
-                    acc,
-                    spill,
-                };
-                let lo = c * CHUNK;
-                let hi = ((c + 1) * CHUNK).min(n);
-                let base = start[lo] as usize;
-                SCRATCH.with_borrow_mut(|sc| {
-                    let Scratch { blk, cand } = sc;
-                    let blk: &mut Block = blk;
-                    // Pass 1, branch-free on the distance test (about half the entries touch,
-                    // which no predictor guesses): the touching entries, in entry order.
-                    let end = start[hi] as usize;
-                    cand.clear();
-                    cand.resize(end - base, 0);
-                    let cnt = touching(xr, &jlist[base..end], &owner[base..end], touch, hist, cand);
-                    // Pass 2: blocks of touching pairs.
-                    let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
-                    let mut used = 0;
-                    let mut key = (u16::MAX, u16::MAX);
-                    // Computes the gathered lanes and writes their results back.
-                    macro_rules! flush {
-                        () => {
-                            flush_block(
-                                blk,
-                                &lanes[..used],
-                                hist,
-                                &mut out,
-                                led,
-                                keep_ledger,
-                                dt,
-                                &mut sums,
-                            )
-                        };
-                    }
-                    for &ki in &cand[..cnt] {
-                        let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
-                        let j = jlist[base + k] as usize;
-                        let off = hist[k].offset;
-                        if off > 0.0 {
-                            let (a, b) = (xr[i], xr[j]);
-                            let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                            if a[3] + b[3] - norm2(d).sqrt() <= off {
-                                // Bonded (infinite offset), or a broken pair still inside the
-                                // overlap it had when its bond broke: no contact force.
-                                touch[k] = OFFSET;
-                                continue;
+        // Particle-body contacts, only for particles that have a body within a skin. They
+        // run beside the pairs, so a thread that finishes its pair chunks takes them up
+        // (alone, as a stage of their own, they were too short to wake the other thread).
+        let bodies = &*s.bodies;
+        let old = &s.contacts.body;
+        let (cand_particles, cand, cand_start) = (
+            &s.contacts.cand_particles,
+            &s.contacts.cand,
+            &s.contacts.cand_start,
+        );
+        let body_pass = || {
+            let t = Instant::now();
+            let r: Option<Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)>> = (!cand_particles
+                .is_empty())
+            .then(|| {
+                cand_particles
+                    .par_chunks(BODY_CHUNK)
+                    .map(|chunk| {
+                        let mut contacts = Vec::new();
+                        let mut outs = Vec::new();
+                        let mut sums = Sums::default();
+                        let mut hits: Vec<MeshHit> = Vec::new();
+                        let mut pts: Vec<SurfacePoint> = Vec::new();
+                        contacts.reserve(chunk.len());
+                        outs.reserve(chunk.len());
+                        // Old contacts are sorted by particle, as the chunk is: walk them along.
+                        let mut from = old.partition_point(|o| o.p < chunk[0]);
+                        for &i in chunk {
+                            while from < old.len() && old[from].p < i {
+                                from += 1;
                             }
-                            touch[k] = TOUCH | OFFSET;
-                        } else {
-                            touch[k] = TOUCH;
+                            let mut to = from;
+                            while to < old.len() && old[to].p == i {
+                                to += 1;
+                            }
+                            let mine = &old[from..to];
+                            let i = i as usize;
+                            let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                            let (m, inertia) = (ps.mass[i], ps.inertia[i]);
+                            for &bi in &cand[cand_start[i] as usize..cand_start[i + 1] as usize] {
+                                let bi = bi as usize;
+                                let b = &bodies.bodies[bi];
+                                pts.clear();
+                                b.shape
+                                    .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                                for sp in &pts {
+                                    let arm = sub(sp.point, x);
+                                    let vb = b.point_velocity(sp.point);
+                                    let vp = add(v, cross(w, arm));
+                                    let mb = b.mass();
+                                    let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
+                                    let kin = ContactKinematics {
+                                        n: sp.n,
+                                        delta: sp.delta,
+                                        r_eff: r,
+                                        m_eff,
+                                        i_eff: inertia + m * r * r,
+                                        v_rel: sub(vb, vp),
+                                        w_rel: sub(w, b.omega),
+                                    };
+                                    let key = (bi as u16, sp.feature);
+                                    let mut h = mine
+                                        .iter()
+                                        .find(|o| (o.body, o.feature) == key)
+                                        .map(|o| o.hist)
+                                        .unwrap_or_default();
+                                    let p = mats.pair(ps.material[i], b.material);
+                                    let o = hertz_mindlin(p, &kin, &mut h, dt);
+                                    let fp = scale(o.force_b, -1.0);
+                                    let tp = add(cross(arm, fp), o.roll_a);
+                                    let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
+                                    contacts.push(BodyContact {
+                                        p: i as u32,
+                                        body: bi as u16,
+                                        feature: sp.feature,
+                                        hist: h,
+                                    });
+                                    outs.push(BodyOut {
+                                        point: sp.point,
+                                        f_b: o.force_b,
+                                        t_b: tb,
+                                        t_p: tp,
+                                        roll_a: o.roll_a,
+                                        damp: o.f_damp,
+                                        ts: o.f_spring_t,
+                                    });
+                                    sums.u_n += o.u_normal;
+                                    sums.u_t += o.u_tangential;
+                                    sums.u_r += o.u_rolling;
+                                }
+                            }
                         }
-                        let pair_key = (ps.material[i], ps.material[j]);
-                        if pair_key != key {
-                            if used > 0 {
+                        (contacts, outs, sums)
+                    })
+                    .collect()
+            });
+            (r, t.elapsed())
+        };
+        let pair_pass = || {
+            hist_chunks
+                .into_par_iter()
+                .zip(acc_chunks)
+                .zip(led_chunks)
+                .zip(touch_chunks)
+                .zip(self.spills.par_iter_mut())
+                .enumerate()
+                .map(|(c, ((((hist, acc), led), touch), spill))| {
+                    let mut sums = Sums::default();
+                    acc.fill([[0.0; 3]; 2]);
+                    spill.clear();
+                    let mut out = Accum {
+                        lo: c * CHUNK,
+                        acc,
+                        spill,
+                    };
+                    let lo = c * CHUNK;
+                    let hi = ((c + 1) * CHUNK).min(n);
+                    let base = start[lo] as usize;
+                    SCRATCH.with_borrow_mut(|sc| {
+                        let Scratch { blk, cand } = sc;
+                        let blk: &mut Block = blk;
+                        // Pass 1, branch-free on the distance test (about half the entries touch,
+                        // which no predictor guesses): the touching entries, in entry order.
+                        let end = start[hi] as usize;
+                        cand.clear();
+                        cand.resize(end - base, 0);
+                        let cnt =
+                            touching(xr, &jlist[base..end], &owner[base..end], touch, hist, cand);
+                        // Pass 2: blocks of touching pairs.
+                        let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
+                        let mut used = 0;
+                        let mut key = (u16::MAX, u16::MAX);
+                        // Computes the gathered lanes and writes their results back.
+                        macro_rules! flush {
+                            () => {
+                                flush_block(
+                                    blk,
+                                    &lanes[..used],
+                                    hist,
+                                    &mut out,
+                                    led,
+                                    keep_ledger,
+                                    dt,
+                                    &mut sums,
+                                )
+                            };
+                        }
+                        for &ki in &cand[..cnt] {
+                            let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
+                            let j = jlist[base + k] as usize;
+                            let off = hist[k].offset;
+                            if off > 0.0 {
+                                let (a, b) = (xr[i], xr[j]);
+                                let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                                if a[3] + b[3] - norm2(d).sqrt() <= off {
+                                    // Bonded (infinite offset), or a broken pair still inside the
+                                    // overlap it had when its bond broke: no contact force.
+                                    touch[k] = OFFSET;
+                                    continue;
+                                }
+                                touch[k] = TOUCH | OFFSET;
+                            } else {
+                                touch[k] = TOUCH;
+                            }
+                            let pair_key = (ps.material[i], ps.material[j]);
+                            if pair_key != key {
+                                if used > 0 {
+                                    flush!();
+                                    used = 0;
+                                }
+                                blk.set_params(mats.pair(pair_key.0, pair_key.1));
+                                key = pair_key;
+                            }
+                            blk.load(used, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
+                            lanes[used] = (k, i, j);
+                            used += 1;
+                            if used == BLOCK {
+                                // The history of a lane is read before its block computes, and
+                                // each entry belongs to one lane, so deferring the write is safe.
                                 flush!();
                                 used = 0;
                             }
-                            blk.set_params(mats.pair(pair_key.0, pair_key.1));
-                            key = pair_key;
                         }
-                        blk.load(used, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
-                        lanes[used] = (k, i, j);
-                        used += 1;
-                        if used == BLOCK {
-                            // The history of a lane is read before its block computes, and
-                            // each entry belongs to one lane, so deferring the write is safe.
+                        if used > 0 {
                             flush!();
-                            used = 0;
                         }
-                    }
-                    if used > 0 {
-                        flush!();
-                    }
-                    // Stable: a particle's spills keep their order of arrival.
-                    out.spill.sort_by_key(|x| x.0);
-                    sums
+                        // Stable: a particle's spills keep their order of arrival.
+                        out.spill.sort_by_key(|x| x.0);
+                        sums
+                    })
                 })
-            })
-            .collect();
+                .collect::<Vec<Sums>>()
+        };
+        let (parts, (body_results, body_time)) = rayon::join(pair_pass, body_pass);
         let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
         let t1 = Instant::now();
-        self.counters.contacts += t1 - t0;
+        // On one thread the two passes run one after the other; on more they overlap and
+        // the pairs are booked the rest of the wall time.
+        self.counters.contacts += (t1 - t0).saturating_sub(body_time);
 
         // Bonds.
         let nb = s.bonds.bonds.len();
@@ -587,95 +691,11 @@ impl Pipeline {
         let t2 = Instant::now();
         self.counters.bonds += t2 - t1;
 
-        // Particle-body contacts, only for particles that have a body within a skin.
+        // The body contacts in order, and their loads.
         let mut body_sums = Sums::default();
         self.body_out.clear();
         let mut list = Vec::new();
-        if !s.contacts.cand_particles.is_empty() {
-            let bodies = &*s.bodies;
-            let old = &s.contacts.body;
-            let c = &*s.contacts;
-            let results: Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)> = c
-                .cand_particles
-                .par_chunks(BODY_CHUNK)
-                .map(|chunk| {
-                    let mut contacts = Vec::new();
-                    let mut outs = Vec::new();
-                    let mut sums = Sums::default();
-                    let mut hits: Vec<MeshHit> = Vec::new();
-                    let mut pts: Vec<SurfacePoint> = Vec::new();
-                    contacts.reserve(chunk.len());
-                    outs.reserve(chunk.len());
-                    // Old contacts are sorted by particle, as the chunk is: walk them along.
-                    let mut from = old.partition_point(|o| o.p < chunk[0]);
-                    for &i in chunk {
-                        while from < old.len() && old[from].p < i {
-                            from += 1;
-                        }
-                        let mut to = from;
-                        while to < old.len() && old[to].p == i {
-                            to += 1;
-                        }
-                        let mine = &old[from..to];
-                        let i = i as usize;
-                        let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                        let (m, inertia) = (ps.mass[i], ps.inertia[i]);
-                        for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize] {
-                            let bi = bi as usize;
-                            let b = &bodies.bodies[bi];
-                            pts.clear();
-                            b.shape
-                                .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
-                            for sp in &pts {
-                                let arm = sub(sp.point, x);
-                                let vb = b.point_velocity(sp.point);
-                                let vp = add(v, cross(w, arm));
-                                let mb = b.mass();
-                                let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
-                                let kin = ContactKinematics {
-                                    n: sp.n,
-                                    delta: sp.delta,
-                                    r_eff: r,
-                                    m_eff,
-                                    i_eff: inertia + m * r * r,
-                                    v_rel: sub(vb, vp),
-                                    w_rel: sub(w, b.omega),
-                                };
-                                let key = (bi as u16, sp.feature);
-                                let mut h = mine
-                                    .iter()
-                                    .find(|o| (o.body, o.feature) == key)
-                                    .map(|o| o.hist)
-                                    .unwrap_or_default();
-                                let p = mats.pair(ps.material[i], b.material);
-                                let o = hertz_mindlin(p, &kin, &mut h, dt);
-                                let fp = scale(o.force_b, -1.0);
-                                let tp = add(cross(arm, fp), o.roll_a);
-                                let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
-                                contacts.push(BodyContact {
-                                    p: i as u32,
-                                    body: bi as u16,
-                                    feature: sp.feature,
-                                    hist: h,
-                                });
-                                outs.push(BodyOut {
-                                    point: sp.point,
-                                    f_b: o.force_b,
-                                    t_b: tb,
-                                    t_p: tp,
-                                    roll_a: o.roll_a,
-                                    damp: o.f_damp,
-                                    ts: o.f_spring_t,
-                                });
-                                sums.u_n += o.u_normal;
-                                sums.u_t += o.u_tangential;
-                                sums.u_r += o.u_rolling;
-                            }
-                        }
-                    }
-                    (contacts, outs, sums)
-                })
-                .collect();
+        if let Some(results) = body_results {
             for (c, o, su) in results {
                 list.extend(c);
                 self.body_out.extend(o);
@@ -697,7 +717,7 @@ impl Pipeline {
             b.impulse = add(b.impulse, scale(b.force, dt));
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
-        self.counters.bodies += t2.elapsed();
+        self.counters.bodies += body_time + t2.elapsed();
         contact_sums.add(bond_sums).add(body_sums)
     }
 
