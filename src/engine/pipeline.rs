@@ -463,9 +463,7 @@ impl Pipeline {
         );
         let body_pass = || {
             let t = Instant::now();
-            let r: Option<Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)>> = (!cand_particles
-                .is_empty())
-            .then(|| {
+            let r: Option<Vec<BodyPart>> = (!cand_particles.is_empty()).then(|| {
                 cand_particles
                     .par_chunks(BODY_CHUNK)
                     .map(|chunk| {
@@ -915,6 +913,9 @@ impl Pipeline {
         l.settle_derived();
     }
 }
+
+/// One chunk's body contacts, their outputs and sums, in order.
+type BodyPart = (Vec<BodyContact>, Vec<BodyOut>, Sums);
 
 /// A pair force and torque for a particle outside the computing chunk's window.
 type Spill = (u32, V3, V3);
