@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
-use super::contact::block::{Block, B as BLOCK};
+use super::contact::block::{Block, Side, B as BLOCK};
 use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
@@ -75,8 +75,19 @@ pub struct ContactSet {
 impl ContactSet {
     /// True when the particles or a body moved far enough that the lists may miss a contact.
     pub fn needs_rebuild(&self, ps: &ParticleSet, bodies: &BodySet) -> bool {
+        self.rebuild_due(ps, bodies, || self.list.needs_rebuild(ps))
+    }
+
+    /// [`ContactSet::needs_rebuild`] with the particles' skin test given (the drift does it
+    /// on its way).
+    fn rebuild_due(
+        &self,
+        ps: &ParticleSet,
+        bodies: &BodySet,
+        moved: impl FnOnce() -> bool,
+    ) -> bool {
         if self.stale
-            || self.list.needs_rebuild(ps)
+            || moved()
             || self.body_ref.len() != bodies.len()
             || self.cand_start.len() != ps.len() + 1
         {
@@ -175,15 +186,24 @@ impl Sums {
 pub struct Pipeline {
     /// Per-chunk force and torque accumulators covering the chunk and the next one.
     acc: Vec<[V3; 2]>,
-    /// Contributions to particles beyond a chunk's window, sorted by particle at gather.
-    spill: Vec<Spill>,
+    /// Per chunk, its contributions to particles beyond its window, sorted by particle.
+    spills: Vec<Vec<Spill>>,
+    /// True when `xr` and `side` hold the particles as they are now (packed by the drift).
+    packed: bool,
     pair_ledger: Vec<PairLedger>,
-    /// Whether each list entry touched this step; untouched entries' outputs are stale.
-    touch: Vec<bool>,
+    /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
+    /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
+    touch: Vec<u8>,
+    /// Row particle of each list entry.
+    owner: Vec<u32>,
+    /// The list rebuild `owner` was made for.
+    owner_of: Option<u64>,
+    /// Centre and radius of each particle, packed for the pair loop, m.
+    xr: Vec<[f64; 4]>,
+    /// Motion of each particle, packed for the pair loop.
+    side: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
-    pb_force: Vec<V3>,
-    pb_torque: Vec<V3>,
     /// Stage timings.
     pub counters: Counters,
 }
@@ -243,14 +263,21 @@ impl Pipeline {
     pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
         let dt = st.dt;
         let t0 = Instant::now();
-        kick_drift(s.particles, dt);
+        let moved = kick_drift(
+            s.particles,
+            dt,
+            &s.contacts.list,
+            &mut self.xr,
+            &mut self.side,
+        );
+        self.packed = true;
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, 0.5 * dt);
             b.drift(dt);
         }
         let t1 = Instant::now();
         self.counters.integrate += t1 - t0;
-        if s.contacts.needs_rebuild(s.particles, s.bodies) {
+        if s.contacts.rebuild_due(s.particles, s.bodies, || moved) {
             self.rebuild(s);
         }
         self.counters.neighbours += t1.elapsed();
@@ -278,6 +305,9 @@ impl Pipeline {
                 if let Some(e) = row.into_iter().find(|&e| list.j[e] as usize == j) {
                     let overlap = ps.radius[i] + ps.radius[j] - norm(sub(ps.pos[j], ps.pos[i]));
                     list.hist[e].offset = overlap.max(0.0);
+                    if let Some(t) = self.touch.get_mut(e) {
+                        *t |= OFFSET;
+                    }
                 }
             }
             s.bonds.rebuild_rows(s.particles.len());
@@ -311,6 +341,7 @@ impl Pipeline {
         let bonded = s.bonds.bonded_ids(ps);
         s.contacts.list.rebuild(ps, &old, &bonded);
         self.touch.clear();
+        self.packed = false;
         self.rebuild_body_candidates(s);
         s.contacts.stale = false;
         self.counters.rebuilds += 1;
@@ -383,10 +414,22 @@ impl Pipeline {
         let ne = list.j.len();
         self.acc.resize(nchunks * WINDOW, [[0.0; 3]; 2]);
         self.pair_ledger.resize(ne, PairLedger::default());
-        if self.touch.len() != ne {
+        let fresh = self.touch.len() != ne;
+        if fresh {
             // Unknown: assume touching so a separated pair's history is cleared.
             self.touch.clear();
-            self.touch.resize(ne, true);
+            self.touch.resize(ne, TOUCH | OFFSET);
+        }
+        // The rows are a function of the list alone: made again with it (a rebuild clears
+        // `touch`), never trusted across lists.
+        if fresh || self.owner.len() != ne || self.owner_of != Some(list.rebuilds) {
+            self.owner.clear();
+            for i in 0..n {
+                let row = list.start[i + 1] - list.start[i];
+                self.owner
+                    .extend(std::iter::repeat_n(i as u32, row as usize));
+            }
+            self.owner_of = Some(list.rebuilds);
         }
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
@@ -400,85 +443,177 @@ impl Pipeline {
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
         let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
-        let parts: Vec<(Sums, Vec<Spill>)> = hist_chunks
-            .into_par_iter()
-            .zip(acc_chunks)
-            .zip(led_chunks)
-            .zip(touch_chunks)
-            .enumerate()
-            .map(|(c, (((hist, acc), led), touch))| {
-                let mut sums = Sums::default();
-                acc.fill([[0.0; 3]; 2]);
-                let mut out = Accum {
-                    lo: c * CHUNK,
-                    acc,
-                    spill: Vec::new(),
-                };
-                let lo = c * CHUNK;
-                let hi = ((c + 1) * CHUNK).min(n);
-                let base = start[lo] as usize;
-                BLOCK_SCRATCH.with_borrow_mut(|blk| {
-                    let blk: &mut Block = blk;
-                    let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
-                    let mut used = 0;
-                    let mut key = (u16::MAX, u16::MAX);
-                    // Computes the gathered lanes and writes their results back.
-                    macro_rules! flush {
-                        () => {
-                            flush_block(
-                                blk,
-                                &lanes[..used],
-                                hist,
-                                &mut out,
-                                led,
-                                keep_ledger,
-                                dt,
-                                &mut sums,
-                            )
-                        };
-                    }
-                    for i in lo..hi {
-                        let xi = ps.pos[i];
-                        let ri = ps.radius[i];
-                        let mat_i = ps.material[i];
-                        let side_i = (ps.vel[i], ps.omega[i], ri, ps.mass[i], ps.inertia[i]);
-                        for e in start[i] as usize..start[i + 1] as usize {
-                            let k = e - base;
-                            let j = jlist[e] as usize;
-                            let d = sub(ps.pos[j], xi);
-                            let rj = ps.radius[j];
-                            let reach = ri + rj;
-                            let d2 = norm2(d);
-                            // Coincident centres have no normal: treat as apart (bonded
-                            // lattices can hold such pairs; their bond carries them).
-                            if d2 >= reach * reach || d2 == 0.0 {
-                                let h = &mut hist[k];
-                                if touch[k] || (h.offset != 0.0 && h.offset.is_finite()) {
-                                    // Apart: history ends; a broken pair meets afresh next time.
-                                    // A bonded pair (infinite offset) keeps its mark.
-                                    let offset = if h.offset.is_infinite() {
-                                        h.offset
-                                    } else {
-                                        0.0
+        self.spills.truncate(nchunks);
+        self.spills.resize_with(nchunks, Vec::new);
+        if !std::mem::take(&mut self.packed) {
+            pack(ps, &mut self.xr, &mut self.side);
+        }
+        let xr = &self.xr;
+        let side = &self.side;
+        let owner = &self.owner;
+        // Particle-body contacts, only for particles that have a body within a skin. They
+        // run beside the pairs, so a thread that finishes its pair chunks takes them up
+        // (alone, as a stage of their own, they were too short to wake the other thread).
+        let bodies = &*s.bodies;
+        let old = &s.contacts.body;
+        let (cand_particles, cand, cand_start) = (
+            &s.contacts.cand_particles,
+            &s.contacts.cand,
+            &s.contacts.cand_start,
+        );
+        let body_pass = || {
+            let t = Instant::now();
+            let r: Option<Vec<BodyPart>> = (!cand_particles.is_empty()).then(|| {
+                cand_particles
+                    .par_chunks(BODY_CHUNK)
+                    .map(|chunk| {
+                        let mut contacts = Vec::new();
+                        let mut outs = Vec::new();
+                        let mut sums = Sums::default();
+                        let mut hits: Vec<MeshHit> = Vec::new();
+                        let mut pts: Vec<SurfacePoint> = Vec::new();
+                        contacts.reserve(chunk.len());
+                        outs.reserve(chunk.len());
+                        // Old contacts are sorted by particle, as the chunk is: walk them along.
+                        let mut from = old.partition_point(|o| o.p < chunk[0]);
+                        for &i in chunk {
+                            while from < old.len() && old[from].p < i {
+                                from += 1;
+                            }
+                            let mut to = from;
+                            while to < old.len() && old[to].p == i {
+                                to += 1;
+                            }
+                            let mine = &old[from..to];
+                            let i = i as usize;
+                            let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                            let (m, inertia) = (ps.mass[i], ps.inertia[i]);
+                            for &bi in &cand[cand_start[i] as usize..cand_start[i + 1] as usize] {
+                                let bi = bi as usize;
+                                let b = &bodies.bodies[bi];
+                                pts.clear();
+                                b.shape
+                                    .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                                for sp in &pts {
+                                    let arm = sub(sp.point, x);
+                                    let vb = b.point_velocity(sp.point);
+                                    let vp = add(v, cross(w, arm));
+                                    let mb = b.mass();
+                                    let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
+                                    let kin = ContactKinematics {
+                                        n: sp.n,
+                                        delta: sp.delta,
+                                        r_eff: r,
+                                        m_eff,
+                                        i_eff: inertia + m * r * r,
+                                        v_rel: sub(vb, vp),
+                                        w_rel: sub(w, b.omega),
                                     };
-                                    *h = ContactHistory {
-                                        offset,
-                                        ..Default::default()
-                                    };
-                                    touch[k] = false;
+                                    let key = (bi as u16, sp.feature);
+                                    let mut h = mine
+                                        .iter()
+                                        .find(|o| (o.body, o.feature) == key)
+                                        .map(|o| o.hist)
+                                        .unwrap_or_default();
+                                    let p = mats.pair(ps.material[i], b.material);
+                                    let o = hertz_mindlin(p, &kin, &mut h, dt);
+                                    let fp = scale(o.force_b, -1.0);
+                                    let tp = add(cross(arm, fp), o.roll_a);
+                                    let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
+                                    contacts.push(BodyContact {
+                                        p: i as u32,
+                                        body: bi as u16,
+                                        feature: sp.feature,
+                                        hist: h,
+                                    });
+                                    outs.push(BodyOut {
+                                        point: sp.point,
+                                        f_b: o.force_b,
+                                        t_b: tb,
+                                        t_p: tp,
+                                        roll_a: o.roll_a,
+                                        damp: o.f_damp,
+                                        ts: o.f_spring_t,
+                                    });
+                                    sums.u_n += o.u_normal;
+                                    sums.u_t += o.u_tangential;
+                                    sums.u_r += o.u_rolling;
                                 }
-                                continue;
                             }
+                        }
+                        (contacts, outs, sums)
+                    })
+                    .collect()
+            });
+            (r, t.elapsed())
+        };
+        let pair_pass = || {
+            hist_chunks
+                .into_par_iter()
+                .zip(acc_chunks)
+                .zip(led_chunks)
+                .zip(touch_chunks)
+                .zip(self.spills.par_iter_mut())
+                .enumerate()
+                .map(|(c, ((((hist, acc), led), touch), spill))| {
+                    let mut sums = Sums::default();
+                    acc.fill([[0.0; 3]; 2]);
+                    spill.clear();
+                    let mut out = Accum {
+                        lo: c * CHUNK,
+                        acc,
+                        spill,
+                    };
+                    let lo = c * CHUNK;
+                    let hi = ((c + 1) * CHUNK).min(n);
+                    let base = start[lo] as usize;
+                    SCRATCH.with_borrow_mut(|sc| {
+                        let Scratch { blk, cand } = sc;
+                        let blk: &mut Block = blk;
+                        // Pass 1, branch-free on the distance test (about half the entries touch,
+                        // which no predictor guesses): the touching entries, in entry order.
+                        let end = start[hi] as usize;
+                        cand.clear();
+                        cand.resize(end - base, 0);
+                        let cnt =
+                            touching(xr, &jlist[base..end], &owner[base..end], touch, hist, cand);
+                        // Pass 2: blocks of touching pairs.
+                        let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
+                        let mut used = 0;
+                        let mut key = (u16::MAX, u16::MAX);
+                        // Computes the gathered lanes and writes their results back.
+                        macro_rules! flush {
+                            () => {
+                                flush_block(
+                                    blk,
+                                    &lanes[..used],
+                                    hist,
+                                    &mut out,
+                                    led,
+                                    keep_ledger,
+                                    dt,
+                                    &mut sums,
+                                )
+                            };
+                        }
+                        for &ki in &cand[..cnt] {
+                            let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
+                            let j = jlist[base + k] as usize;
                             let off = hist[k].offset;
-                            if off > 0.0 && reach - d2.sqrt() <= off {
-                                // Bonded (infinite offset), or a broken pair still inside the
-                                // overlap it had when its bond broke: no contact force.
-                                touch[k] = false;
-                                continue;
+                            if off > 0.0 {
+                                let (a, b) = (xr[i], xr[j]);
+                                let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                                if a[3] + b[3] - norm2(d).sqrt() <= off {
+                                    // Bonded (infinite offset), or a broken pair still inside the
+                                    // overlap it had when its bond broke: no contact force.
+                                    touch[k] = OFFSET;
+                                    continue;
+                                }
+                                touch[k] = TOUCH | OFFSET;
+                            } else {
+                                touch[k] = TOUCH;
                             }
-                            touch[k] = true;
-                            let side_j = (ps.vel[j], ps.omega[j], rj, ps.mass[j], ps.inertia[j]);
-                            let pair_key = (mat_i, ps.material[j]);
+                            let pair_key = (ps.material[i], ps.material[j]);
                             if pair_key != key {
                                 if used > 0 {
                                     flush!();
@@ -487,7 +622,7 @@ impl Pipeline {
                                 blk.set_params(mats.pair(pair_key.0, pair_key.1));
                                 key = pair_key;
                             }
-                            blk.load(used, d, side_i, side_j, &hist[k]);
+                            blk.load(used, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
                             lanes[used] = (k, i, j);
                             used += 1;
                             if used == BLOCK {
@@ -497,24 +632,22 @@ impl Pipeline {
                                 used = 0;
                             }
                         }
-                    }
-                    if used > 0 {
-                        flush!();
-                    }
-                    (sums, out.spill)
+                        if used > 0 {
+                            flush!();
+                        }
+                        // Stable: a particle's spills keep their order of arrival.
+                        out.spill.sort_by_key(|x| x.0);
+                        sums
+                    })
                 })
-            })
-            .collect();
-        let mut contact_sums = Sums::default();
-        self.spill.clear();
-        for (su, sp) in parts {
-            contact_sums = contact_sums.add(su);
-            self.spill.extend(sp);
-        }
-        // Stable: equal targets keep chunk order, so the sum order is fixed.
-        self.spill.sort_by_key(|x| x.0);
+                .collect::<Vec<Sums>>()
+        };
+        let (parts, (body_results, body_time)) = rayon::join(pair_pass, body_pass);
+        let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
         let t1 = Instant::now();
-        self.counters.contacts += t1 - t0;
+        // On one thread the two passes run one after the other; on more they overlap and
+        // the pairs are booked the rest of the wall time.
+        self.counters.contacts += (t1 - t0).saturating_sub(body_time);
 
         // Bonds.
         let nb = s.bonds.bonds.len();
@@ -556,95 +689,11 @@ impl Pipeline {
         let t2 = Instant::now();
         self.counters.bonds += t2 - t1;
 
-        // Particle-body contacts, only for particles that have a body within a skin.
+        // The body contacts in order, and their loads.
         let mut body_sums = Sums::default();
         self.body_out.clear();
         let mut list = Vec::new();
-        if !s.contacts.cand_particles.is_empty() {
-            let bodies = &*s.bodies;
-            let old = &s.contacts.body;
-            let c = &*s.contacts;
-            let results: Vec<(Vec<BodyContact>, Vec<BodyOut>, Sums)> = c
-                .cand_particles
-                .par_chunks(CHUNK)
-                .map(|chunk| {
-                    let mut contacts = Vec::new();
-                    let mut outs = Vec::new();
-                    let mut sums = Sums::default();
-                    let mut hits: Vec<MeshHit> = Vec::new();
-                    let mut pts: Vec<SurfacePoint> = Vec::new();
-                    contacts.reserve(chunk.len());
-                    outs.reserve(chunk.len());
-                    // Old contacts are sorted by particle, as the chunk is: walk them along.
-                    let mut from = old.partition_point(|o| o.p < chunk[0]);
-                    for &i in chunk {
-                        while from < old.len() && old[from].p < i {
-                            from += 1;
-                        }
-                        let mut to = from;
-                        while to < old.len() && old[to].p == i {
-                            to += 1;
-                        }
-                        let mine = &old[from..to];
-                        let i = i as usize;
-                        let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                        let (m, inertia) = (ps.mass[i], ps.inertia[i]);
-                        for &bi in &c.cand[c.cand_start[i] as usize..c.cand_start[i + 1] as usize] {
-                            let bi = bi as usize;
-                            let b = &bodies.bodies[bi];
-                            pts.clear();
-                            b.shape
-                                .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
-                            for sp in &pts {
-                                let arm = sub(sp.point, x);
-                                let vb = b.point_velocity(sp.point);
-                                let vp = add(v, cross(w, arm));
-                                let mb = b.mass();
-                                let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
-                                let kin = ContactKinematics {
-                                    n: sp.n,
-                                    delta: sp.delta,
-                                    r_eff: r,
-                                    m_eff,
-                                    i_eff: inertia + m * r * r,
-                                    v_rel: sub(vb, vp),
-                                    w_rel: sub(w, b.omega),
-                                };
-                                let key = (bi as u16, sp.feature);
-                                let mut h = mine
-                                    .iter()
-                                    .find(|o| (o.body, o.feature) == key)
-                                    .map(|o| o.hist)
-                                    .unwrap_or_default();
-                                let p = mats.pair(ps.material[i], b.material);
-                                let o = hertz_mindlin(p, &kin, &mut h, dt);
-                                let fp = scale(o.force_b, -1.0);
-                                let tp = add(cross(arm, fp), o.roll_a);
-                                let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
-                                contacts.push(BodyContact {
-                                    p: i as u32,
-                                    body: bi as u16,
-                                    feature: sp.feature,
-                                    hist: h,
-                                });
-                                outs.push(BodyOut {
-                                    point: sp.point,
-                                    f_b: o.force_b,
-                                    t_b: tb,
-                                    t_p: tp,
-                                    roll_a: o.roll_a,
-                                    damp: o.f_damp,
-                                    ts: o.f_spring_t,
-                                });
-                                sums.u_n += o.u_normal;
-                                sums.u_t += o.u_tangential;
-                                sums.u_r += o.u_rolling;
-                            }
-                        }
-                    }
-                    (contacts, outs, sums)
-                })
-                .collect();
+        if let Some(results) = body_results {
             for (c, o, su) in results {
                 list.extend(c);
                 self.body_out.extend(o);
@@ -652,18 +701,12 @@ impl Pipeline {
             }
         }
         s.contacts.body = list;
-        self.pb_force.clear();
-        self.pb_force.resize(n, [0.0; 3]);
-        self.pb_torque.clear();
-        self.pb_torque.resize(n, [0.0; 3]);
         for b in &mut s.bodies.bodies {
             b.force = [0.0; 3];
             b.torque = [0.0; 3];
         }
         // Loads summed in contact order, which is fixed.
         for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
-            sub_assign(&mut self.pb_force[c.p as usize], o.f_b);
-            add_assign(&mut self.pb_torque[c.p as usize], o.t_p);
             let b = &mut s.bodies.bodies[c.body as usize];
             add_assign(&mut b.force, o.f_b);
             add_assign(&mut b.torque, o.t_b);
@@ -672,7 +715,7 @@ impl Pipeline {
             b.impulse = add(b.impulse, scale(b.force, dt));
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
-        self.counters.bodies += t2.elapsed();
+        self.counters.bodies += body_time + t2.elapsed();
         contact_sums.add(bond_sums).add(body_sums)
     }
 
@@ -681,10 +724,10 @@ impl Pipeline {
         let t0 = Instant::now();
         let bonds = &*s.bonds;
         let acc = &self.acc;
-        let spill = &self.spill;
+        let spills = &self.spills;
         let bout = &self.bond_out;
-        let pbf = &self.pb_force;
-        let pbt = &self.pb_torque;
+        let body = &s.contacts.body;
+        let body_out = &self.body_out;
         let g = st.gravity;
         let c = st.global_damping;
         let ps = &mut *s.particles;
@@ -698,13 +741,29 @@ impl Pipeline {
             .enumerate()
             .for_each(|(ci, (((fs, ts), vs), ws))| {
                 let lo = ci * CHUNK;
-                let mut sp = spill.partition_point(|x| (x.0 as usize) < lo);
+                let hi = lo + fs.len();
+                // Each origin chunk's spills into this chunk, in chunk order.
+                let mut from: Vec<&[Spill]> = spills
+                    .iter()
+                    .filter_map(|v| {
+                        let a = v.partition_point(|x| (x.0 as usize) < lo);
+                        let b = v.partition_point(|x| (x.0 as usize) < hi);
+                        (a < b).then(|| &v[a..b])
+                    })
+                    .collect();
+                let mut bc = body.partition_point(|c| (c.p as usize) < lo);
                 for k in 0..fs.len() {
                     let i = lo + k;
-                    let mut f = pbf[i];
-                    let mut t = pbt[i];
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    // Body loads in contact order.
+                    while bc < body.len() && body[bc].p as usize == i {
+                        sub_assign(&mut f, body_out[bc].f_b);
+                        add_assign(&mut t, body_out[bc].t_p);
+                        bc += 1;
+                    }
                     // Pair forces in a fixed order: this chunk's window, the previous
-                    // chunk's, then spills (sorted by chunk of origin).
+                    // chunk's, then spills by chunk of origin.
                     let own = acc[ci * WINDOW + k];
                     add_assign(&mut f, own[0]);
                     add_assign(&mut t, own[1]);
@@ -713,10 +772,15 @@ impl Pipeline {
                         add_assign(&mut f, prev[0]);
                         add_assign(&mut t, prev[1]);
                     }
-                    while sp < spill.len() && spill[sp].0 as usize == i {
-                        add_assign(&mut f, spill[sp].1);
-                        add_assign(&mut t, spill[sp].2);
-                        sp += 1;
+                    for src in &mut from {
+                        while let Some((x, rest)) = src.split_first() {
+                            if x.0 as usize != i {
+                                break;
+                            }
+                            add_assign(&mut f, x.1);
+                            add_assign(&mut t, x.2);
+                            *src = rest;
+                        }
                     }
                     if has_bonds {
                         for &(b, is_j) in
@@ -773,7 +837,7 @@ impl Pipeline {
                 for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                     let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                     for e in list.start[i] as usize..list.start[i + 1] as usize {
-                        if !touch[e] {
+                        if touch[e] & TOUCH == 0 {
                             continue;
                         }
                         let l = &led[e];
@@ -850,12 +914,167 @@ impl Pipeline {
     }
 }
 
+/// One chunk's body contacts, their outputs and sums, in order.
+type BodyPart = (Vec<BodyContact>, Vec<BodyOut>, Sums);
+
 /// A pair force and torque for a particle outside the computing chunk's window.
 type Spill = (u32, V3, V3);
 
+/// A pair-loop scratch per worker thread: the block is 30 kB, too big to build on every call.
+struct Scratch {
+    blk: Box<Block>,
+    /// Touching entries of a chunk: entry within the chunk | row particle << 32.
+    cand: Vec<u64>,
+}
+
 thread_local! {
-    /// One block per worker thread: it is 30 kB, too big to build on every call.
-    static BLOCK_SCRATCH: std::cell::RefCell<Box<Block>> = std::cell::RefCell::new(Block::new());
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch {
+        blk: Block::new(),
+        cand: Vec::new(),
+    });
+}
+
+/// Particles near bodies per parallel work unit: few enough particles are near a wall that
+/// the pair chunk would leave a thread idle.
+const BODY_CHUNK: usize = 128;
+
+/// Entry state bit: the pair touched at the last evaluation.
+const TOUCH: u8 = 1;
+/// Entry state bit: the pair's history may hold a finite, non-zero offset.
+const OFFSET: u8 = 2;
+
+/// Ends a pair's history when it parts (state `st`); a broken pair meets afresh next time,
+/// and a bonded pair (infinite offset) keeps its mark.
+#[inline]
+fn separate(h: &mut ContactHistory, st: u8) {
+    if st & TOUCH != 0 || (h.offset != 0.0 && h.offset.is_finite()) {
+        let offset = if h.offset.is_infinite() {
+            h.offset
+        } else {
+            0.0
+        };
+        *h = ContactHistory {
+            offset,
+            ..Default::default()
+        };
+    }
+}
+
+/// Pass 1 of the pair loop over one chunk's entries (partners `jl`, rows `own`): writes the
+/// touching ones to `cand` (entry | row << 32) in entry order and returns their count;
+/// ends the history of entries that parted.
+fn touching(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut [ContactHistory],
+    cand: &mut [u64],
+) -> usize {
+    let len = jl.len();
+    assert!(own.len() == len && touch.len() == len && hist.len() == len && cand.len() == len);
+    let (mut cnt, mut done) = (0, 0);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") && xr.len() < (i32::MAX / 4) as usize {
+            // SAFETY: the CPU has AVX-512F; every index read is a list entry's particle,
+            // below xr.len() (checked for the gather's 32-bit offsets), and `cand`, `touch`
+            // and `hist` hold `len` entries, as asserted.
+            (cnt, done) = unsafe { touching_avx512(xr, jl, own, touch, hist, cand) };
+        }
+    }
+    for k in done..len {
+        let (a, b) = (xr[own[k] as usize], xr[jl[k] as usize]);
+        let reach = a[3] + b[3];
+        let d2 = norm2([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
+        // Coincident centres have no normal: treat as apart (bonded lattices can hold such
+        // pairs; their bond carries them).
+        let hit = (d2 < reach * reach) & (d2 != 0.0);
+        cand[cnt] = k as u64 | ((own[k] as u64) << 32);
+        cnt += hit as usize;
+        if !hit & (touch[k] != 0) {
+            separate(&mut hist[k], touch[k]);
+            touch[k] = 0;
+        }
+    }
+    cnt
+}
+
+/// [`touching`] eight entries at a time, for the whole groups of eight; returns the count
+/// and how many entries it did. The same comparisons in the same order as the scalar loop.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn touching_avx512(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut [ContactHistory],
+    cand: &mut [u64],
+) -> (usize, usize) {
+    use std::arch::x86_64::*;
+    let len = jl.len() / 8 * 8;
+    let xp = xr.as_ptr().cast::<f64>();
+    let four = _mm256_set1_epi32(4);
+    let iota = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+    let mut cnt = 0;
+    for g in (0..len).step_by(8) {
+        let j = _mm256_mullo_epi32(_mm256_loadu_si256(jl.as_ptr().add(g).cast()), four);
+        let i32s = _mm256_loadu_si256(own.as_ptr().add(g).cast());
+        let i = _mm256_mullo_epi32(i32s, four);
+        let at = |idx: __m256i, c: i32| {
+            _mm512_i32gather_pd::<8>(_mm256_add_epi32(idx, _mm256_set1_epi32(c)), xp.cast())
+        };
+        let dx = _mm512_sub_pd(at(j, 0), at(i, 0));
+        let dy = _mm512_sub_pd(at(j, 1), at(i, 1));
+        let dz = _mm512_sub_pd(at(j, 2), at(i, 2));
+        let reach = _mm512_add_pd(at(i, 3), at(j, 3));
+        let d2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+            _mm512_mul_pd(dz, dz),
+        );
+        let hit = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(reach, reach))
+            & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(d2, _mm512_setzero_pd());
+        let packed = _mm512_or_si512(
+            _mm512_add_epi64(_mm512_set1_epi64(g as i64), iota),
+            _mm512_slli_epi64::<32>(_mm512_cvtepu32_epi64(i32s)),
+        );
+        _mm512_mask_compressstoreu_epi64(cand.as_mut_ptr().add(cnt).cast(), hit, packed);
+        cnt += hit.count_ones() as usize;
+        let t = _mm512_cvtepu8_epi64(_mm_loadl_epi64(touch.as_ptr().add(g).cast()));
+        let mut parted = _mm512_test_epi64_mask(t, t) & !hit;
+        while parted != 0 {
+            let k = g + parted.trailing_zeros() as usize;
+            separate(&mut hist[k], touch[k]);
+            touch[k] = 0;
+            parted &= parted - 1;
+        }
+    }
+    (cnt, len)
+}
+
+/// Packs centres, radii and motion for the pair loop.
+fn pack(ps: &ParticleSet, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
+    let n = ps.len();
+    xr.resize(n, [0.0; 4]);
+    side.resize(n, Side::default());
+    xr.par_chunks_mut(CHUNK)
+        .zip(side.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ci, (xs, ss))| {
+            let lo = ci * CHUNK;
+            for (k, (x, s)) in xs.iter_mut().zip(ss.iter_mut()).enumerate() {
+                let i = lo + k;
+                let p = ps.pos[i];
+                *x = [p[0], p[1], p[2], ps.radius[i]];
+                *s = Side {
+                    v: ps.vel[i],
+                    m: ps.mass[i],
+                    w: ps.omega[i],
+                    inertia: ps.inertia[i],
+                };
+            }
+        });
 }
 
 /// Where a chunk's pair forces go: a dense window over the chunk and the next one, and a
@@ -863,7 +1082,7 @@ thread_local! {
 struct Accum<'a> {
     lo: usize,
     acc: &'a mut [[V3; 2]],
-    spill: Vec<Spill>,
+    spill: &'a mut Vec<Spill>,
 }
 
 impl Accum<'_> {
@@ -893,8 +1112,15 @@ fn flush_block(
     sums: &mut Sums,
 ) {
     blk.compute(dt);
+    // Bounded by the block, so the lane reads need no checks.
+    let lanes = &lanes[..lanes.len().min(BLOCK)];
     for (l, &(k, i, j)) in lanes.iter().enumerate() {
-        hist[k] = blk.history(l);
+        // The offset stays, and a constant-torque pair keeps no rolling history.
+        let h = &mut hist[k];
+        h.xi = [blk.xi[0][l], blk.xi[1][l], blk.xi[2][l]];
+        if blk.sd {
+            h.roll = [blk.roll[0][l], blk.roll[1][l], blk.roll[2][l]];
+        }
         let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
         let f = g(&blk.f);
         out.add(i, scale(f, -1.0), g(&blk.ti));
@@ -913,17 +1139,41 @@ fn flush_block(
 }
 
 /// First half-kick and drift of every particle (fixed ones drift with their set velocity).
-fn kick_drift(ps: &mut ParticleSet, dt: f64) {
+/// On the way, to save passes over the particles: packs the new state for the pair loop,
+/// and answers the list's skin test (has a particle moved half a skin since the rebuild).
+fn kick_drift(
+    ps: &mut ParticleSet,
+    dt: f64,
+    list: &NeighborList,
+    xr: &mut Vec<[f64; 4]>,
+    side: &mut Vec<Side>,
+) -> bool {
     let half = 0.5 * dt;
-    let (force, torque, mass, inertia, flags) =
-        (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.flags);
-    ps.pos
+    let n = ps.len();
+    xr.resize(n, [0.0; 4]);
+    side.resize(n, Side::default());
+    let listed = list.x_ref.len() == n && list.start.len() == n + 1;
+    let x_ref: &[V3] = if listed { &list.x_ref } else { &[] };
+    let lim = 0.25 * list.skin * list.skin;
+    let (force, torque, mass, inertia, flags, radius) = (
+        &ps.force,
+        &ps.torque,
+        &ps.mass,
+        &ps.inertia,
+        &ps.flags,
+        &ps.radius,
+    );
+    let moved = ps
+        .pos
         .par_chunks_mut(CHUNK)
         .zip(ps.vel.par_chunks_mut(CHUNK))
         .zip(ps.omega.par_chunks_mut(CHUNK))
+        .zip(xr.par_chunks_mut(CHUNK))
+        .zip(side.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(ci, ((xs, vs), ws))| {
+        .map(|(ci, ((((xs, vs), ws), xrs), ss))| {
             let lo = ci * CHUNK;
+            let mut moved = false;
             for k in 0..xs.len() {
                 let i = lo + k;
                 if flags[i] & FIXED == 0 {
@@ -931,8 +1181,22 @@ fn kick_drift(ps: &mut ParticleSet, dt: f64) {
                     ws[k] = add(ws[k], scale(torque[i], half / inertia[i]));
                 }
                 xs[k] = add(xs[k], scale(vs[k], dt));
+                let x = xs[k];
+                if let Some(r) = x_ref.get(i) {
+                    moved |= norm2(sub(x, *r)) > lim;
+                }
+                xrs[k] = [x[0], x[1], x[2], radius[i]];
+                ss[k] = Side {
+                    v: vs[k],
+                    m: mass[i],
+                    w: ws[k],
+                    inertia: inertia[i],
+                };
             }
-        });
+            moved
+        })
+        .reduce(|| false, |a, b| a | b);
+    moved || !listed
 }
 
 /// Kinetic and gravitational potential energy of free particles and dynamic bodies.
