@@ -367,9 +367,12 @@ fn crush_fit_of_a_small_dem_run_keeps_the_analysed_plateau() {
 /// Pinned: p0 = 0 (the free line's intercept is negative), k = 1.1406e7 Pa/m from
 /// `touchdown penetrate --resolution 5 --pad-radius 0.05 --bed-radius 0.09 --bed-depth 0.05
 /// --max-sinkage 0.025 --json` and `analytic_fit penetrate` (2026-12-13). The engine is
-/// deterministic, so a drift means the bed or the contact law changed: 2% lets rounding-
-/// level changes pass and catches a change of the regolith. The line must also describe
-/// the curve: rms under 25% of the largest pressure.
+/// deterministic, so a drift means the bed or the contact law changed. A pour is chaotic,
+/// though: a last-bit change in the wall law (a vectorised wall kernel, tried and reverted)
+/// moved this k by 25%, so the pin flags any change to the arithmetic of the pour, not only
+/// a change of the regolith; re-pin it (with the command above) when such a change is meant,
+/// and look at the stored constants in src/fidelity/params.rs then. The line must also
+/// describe the curve: rms under 25% of the largest pressure.
 #[test]
 fn bearing_fit_of_a_small_dem_run() {
     let spec = PenetrateSpec {
