@@ -41,8 +41,8 @@ pub const TEAR: f64 = 0.25;
 /// dM_n = -w_n S_t J dt, dM_t = -w_t S_n (J/2) dt; breaks when
 /// sigma = -F_n/A + 2|M_t| R_B/J >= sigma_c or tau = |F_t|/A + |M_n| R_B/J >= tau_c.
 /// A ductile bond (finite M_p) instead caps each part at its yield: |M_t| <= M_p (a plastic
-/// hinge), tension and compression at sigma_c A, shear at tau_c A, twist at tau_c J / R_B; the elastic
-/// energy of each excess, x^2 - y^2 over twice the stiffness, is dissipated, and the bond
+/// hinge), tension and compression at sigma_c A, shear at tau_c A, twist at tau_c J / R_B;
+/// the elastic energy of each excess, x^2 - y^2 over twice the stiffness, is dissipated, and the bond
 /// tears once its plastic stretch and slip (not its squash) reach [`TEAR`] of its length.
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -90,7 +90,7 @@ pub fn bond_forces(
 
     let mut plastic = 0.0;
     let bend = norm(b.m_t);
-    if b.m_p.is_finite() {
+    let broken = if b.m_p.is_finite() {
         // Ductile: every component is capped at its yield (tension sigma_c A, shear
         // tau_c A, twist tau_c J / R_B, bending M_p) and the excess elastic energy is
         // dissipated; stretch and slip past yield accumulate until the foil tears.
@@ -126,33 +126,13 @@ pub fn bond_forces(
                 cap(bend, b.m_p, 0.5 * b.s_n * jp, &mut plastic) / bend,
             );
         }
-        if b.u_p >= TEAR * (ri + rj) {
-            let released = bond_energy(b) + plastic;
-            b.intact = false;
-            b.f_n = 0.0;
-            b.f_t = [0.0; 3];
-            b.m_n = 0.0;
-            b.m_t = [0.0; 3];
-            return BondOutput {
-                released,
-                broke: true,
-                ..Default::default()
-            };
-        }
-        let f_j = add(scale(n, b.f_n), b.f_t);
-        let m_j = add(scale(n, b.m_n), b.m_t);
-        return BondOutput {
-            f_j,
-            t_i: sub(cross(scale(n, li), scale(f_j, -1.0)), m_j),
-            t_j: add(cross(scale(n, -lj), f_j), m_j),
-            energy: bond_energy(b),
-            released: plastic,
-            broke: false,
-        };
-    }
-    let sigma = -b.f_n / a + 2.0 * bend * b.radius / jp;
-    let tau = norm(b.f_t) / a + b.m_n.abs() * b.radius / jp;
-    if sigma >= b.sigma_c || tau >= b.tau_c {
+        b.u_p >= TEAR * (ri + rj)
+    } else {
+        let sigma = -b.f_n / a + 2.0 * bend * b.radius / jp;
+        let tau = norm(b.f_t) / a + b.m_n.abs() * b.radius / jp;
+        sigma >= b.sigma_c || tau >= b.tau_c
+    };
+    if broken {
         let released = bond_energy(b) + plastic;
         b.intact = false;
         b.f_n = 0.0;
