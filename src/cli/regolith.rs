@@ -36,6 +36,10 @@ pub struct ReposeArgs {
     /// Rolling friction coefficient (the study's 0.2; change it only to study sensitivity).
     #[arg(long, default_value_t = 0.2)]
     rolling_friction: f64,
+    /// Sliding (static) friction coefficient between grains (the study's 0.44; change it
+    /// only to study sensitivity).
+    #[arg(long, default_value_t = 0.44)]
+    friction: f64,
     /// Rolling model between grains: sd (elastic-plastic spring-dashpot) or cdt (constant torque).
     #[arg(long, default_value = "sd")]
     rolling_model: String,
@@ -116,6 +120,10 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
     }
     let mut material = regolith_material();
     material.rolling_friction = a.rolling_friction;
+    if !(a.friction.is_finite() && a.friction > 0.0) {
+        return Err(format!("--friction must be positive, got {}", a.friction));
+    }
+    material.friction = a.friction;
     material.rolling_model = match a.rolling_model.as_str() {
         "sd" => RollingModel::SpringDashpot,
         "cdt" => RollingModel::ConstantTorque,
@@ -169,6 +177,7 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "grain_radius_m": spec.radius,
             "rolling_model": a.rolling_model,
             "rolling_friction": a.rolling_friction,
+            "friction": a.friction,
             "rolling_arm": a.rolling_arm,
             "sim_time_s": res.sim_time_s,
             "wall_s": wall,
