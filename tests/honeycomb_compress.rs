@@ -3,9 +3,25 @@
 
 use std::process::Command;
 
-use touchdown::scene::compress::{CompressSpec, CompressTest, Direction};
+use touchdown::scene::compress::{CompressSpec, CompressTest, CurvePoint, Direction};
 use touchdown::scene::core::Core;
 use touchdown::scene::honeycomb::HoneycombSpec;
+
+/// Least-squares slope of stress against strain past 0.2% strain (past the start-up wave).
+fn elastic_slope(curve: &[CurvePoint]) -> f64 {
+    let pts: Vec<(f64, f64)> = curve
+        .iter()
+        .filter(|p| p.strain > 0.002)
+        .map(|p| (p.strain, p.stress))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    sxy / sxx
+}
 
 fn core_18() -> Core {
     "1/8-.001".parse().unwrap()
@@ -26,18 +42,7 @@ fn elastic_slope_matches_analytic_stiffness() {
     spec.samples = 50;
     let mut test = CompressTest::new(spec).unwrap();
     let o = test.run(&mut |_, _, _| {});
-    let pts: Vec<(f64, f64)> = o
-        .curve
-        .iter()
-        .filter(|p| p.strain > 0.002)
-        .map(|p| (p.strain, p.stress))
-        .collect();
-    let n = pts.len() as f64;
-    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-    let (mx, my) = (sx / n, sy / n);
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-    let slope = sxy / sxx;
+    let slope = elastic_slope(&o.curve);
     // The same in force per displacement against the lattice's own count of bonds.
     let k = slope * o.area / o.gauge;
     println!(
@@ -249,19 +254,7 @@ fn the_elastic_slope_holds_at_both_resolution_extremes() {
         let mut spec = CompressSpec::new(hs, 0.5, 0.01);
         spec.samples = 50;
         let o = CompressTest::new(spec).unwrap().run(&mut |_, _, _| {});
-        let pts: Vec<(f64, f64)> = o
-            .curve
-            .iter()
-            .filter(|p| p.strain > 0.002)
-            .map(|p| (p.strain, p.stress))
-            .collect();
-        let m = pts.len() as f64;
-        let (mx, my) = pts
-            .iter()
-            .fold((0.0, 0.0), |a, p| (a.0 + p.0 / m, a.1 + p.1 / m));
-        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-        let slope = sxy / sxx;
+        let slope = elastic_slope(&o.curve);
         println!(
             "{n} per side: {} particles, slope {slope:.4e} Pa vs {want:.4e}",
             o.info.particles

@@ -182,24 +182,29 @@ mod tests {
         }
     }
 
-    /// Bends a bond by turning particle j about y at `w` (rad/s) for `n` steps of `dt`;
-    /// returns the bending moment and the energy dissipated.
-    fn bend(b: &mut Bond, w: f64, n: usize, dt: f64) -> (f64, f64) {
+    /// One step of turning particle j about y at `w` (rad/s) against a fixed i.
+    fn turn(b: &mut Bond, w: f64, dt: f64) -> BondOutput {
         let r = 1e-4;
+        bond_forces(
+            b,
+            [0.0; 3],
+            [0.0, 0.0, 2.0 * r],
+            [0.0; 3],
+            [0.0; 3],
+            [0.0; 3],
+            [0.0, w, 0.0],
+            r,
+            r,
+            dt,
+        )
+    }
+
+    /// Bends a bond for `n` steps of `dt` at `w`; returns the bending moment and the energy
+    /// dissipated.
+    fn bend(b: &mut Bond, w: f64, n: usize, dt: f64) -> (f64, f64) {
         let mut dissipated = 0.0;
         for _ in 0..n {
-            let o = bond_forces(
-                b,
-                [0.0; 3],
-                [0.0, 0.0, 2.0 * r],
-                [0.0; 3],
-                [0.0; 3],
-                [0.0; 3],
-                [0.0, w, 0.0],
-                r,
-                r,
-                dt,
-            );
+            let o = turn(b, w, dt);
             assert!(!o.broke);
             dissipated += o.released;
         }
@@ -231,22 +236,7 @@ mod tests {
         // A brittle bond of the same strength snaps instead: sigma_c on the bending stress.
         let mut s = bond(f64::INFINITY);
         s.sigma_c = 2.0 * m_p * s.radius / s.polar_moment();
-        let r = 1e-4;
-        let broke = (0..1000).any(|_| {
-            bond_forces(
-                &mut s,
-                [0.0; 3],
-                [0.0, 0.0, 2.0 * r],
-                [0.0; 3],
-                [0.0; 3],
-                [0.0; 3],
-                [0.0, w, 0.0],
-                r,
-                r,
-                dt,
-            )
-            .broke
-        });
+        let broke = (0..1000).any(|_| turn(&mut s, w, dt).broke);
         assert!(broke);
     }
 }
