@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{7545b88a-c0fb-cd56-96c4-549918e64e8d}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{1dea35fe-4ce5-c2b3-041e-8eae315a1de6}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -145,7 +145,7 @@
       <Integer/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="particles.active" valueReference="202" description="Particles the engine integrates" causality="output" variability="discrete">
+    <ScalarVariable name="particles.active" valueReference="202" description="Particles the engine integrates (neither fixed nor asleep)" causality="output" variability="discrete">
       <Integer/>
     </ScalarVariable>
     <!-- index 27 -->

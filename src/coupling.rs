@@ -10,7 +10,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::engine::body::Motion;
-use crate::engine::particles::{ParticleSet, FIXED};
+use crate::engine::particles::{ParticleSet, ASLEEP, FIXED};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::scene::footpad::{LanderSpec, StrokeFrame};
@@ -228,6 +228,14 @@ impl Coupling {
     /// The scene's lander.
     pub fn spec(&self) -> &LanderSpec {
         &self.spec
+    }
+
+    /// Lets the loose grains sleep (see [`World::sleep_loose_grains`]); `None`: off.
+    pub fn set_sleep(
+        &mut self,
+        sleep: Option<crate::engine::pipeline::Sleep>,
+    ) -> Result<(), EngineError> {
+        self.world.sleep_loose_grains(sleep)
     }
 
     /// Runs the world's parallel loops on `pool` (see [`World::set_pool`]).
@@ -547,7 +555,7 @@ impl Coupling {
                 .particles()
                 .flags
                 .iter()
-                .filter(|&&f| f & FIXED == 0)
+                .filter(|&&f| f & (FIXED | ASLEEP) == 0)
                 .count() as u64,
             substeps,
             residual: l.residual() - self.books.residual0 - self.books.jump_work,

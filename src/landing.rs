@@ -126,6 +126,9 @@ pub struct LandingConfig {
     pub until_rest: bool,
     /// Folder of settled beds to read (and to keep new ones in), if any.
     pub beds: Option<std::path::PathBuf>,
+    /// Let the bed's grains sleep where they are still (DEM levels), with these settings;
+    /// `None`: off.
+    pub sleep: Option<crate::engine::pipeline::Sleep>,
 }
 
 impl Default for LandingConfig {
@@ -144,6 +147,7 @@ impl Default for LandingConfig {
             threads: 0,
             until_rest: false,
             beds: None,
+            sleep: None,
         }
     }
 }
@@ -172,6 +176,13 @@ impl LandingConfig {
                 "--speed must lie in [0, {}] m/s (downwards), got {}",
                 MAX_TOUCHDOWN_SPEED, self.speed
             ));
+        }
+        if let Some(sl) = &self.sleep {
+            if self.fidelity == Level::Analytic {
+                return Err("--sleep: the analytic level has no grains to put to sleep".into());
+            }
+            sl.validate()
+                .map_err(|e| format!("--sleep-speed / --sleep-steps: {e}"))?;
         }
         let vh = self.vel_h[0].hypot(self.vel_h[1]);
         if !(vh.is_finite() && vh <= MAX_HORIZONTAL_SPEED) {
@@ -398,6 +409,9 @@ pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
         .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     c.set_pool(Some(pool));
+    if cfg.sleep.is_some() {
+        c.set_sleep(cfg.sleep).map_err(|e| format!("sleep: {e}"))?;
+    }
     Ok(c)
 }
 

@@ -10,14 +10,14 @@ use crate::engine::ledger::EnergyLedger;
 use crate::engine::material::MaterialTable;
 use crate::engine::neighbor::NeighborList;
 use crate::engine::particles::ParticleSet;
-use crate::engine::pipeline::{ContactSet, Counters, Pipeline, Sets, StepSettings};
+use crate::engine::pipeline::{ContactSet, Counters, Pipeline, Sets, Sleep, StepSettings};
 use crate::engine::timestep::{StepLimits, DEFAULT_SAFETY};
 use crate::engine::vec3::V3;
 use crate::engine::EngineError;
 
 /// Magic and version that open every saved world.
 const SNAPSHOT_MAGIC: &[u8; 8] = b"TDWORLD\0";
-const SNAPSHOT_VERSION: u32 = 2;
+const SNAPSHOT_VERSION: u32 = 3;
 
 /// Settings a world is built with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,6 +36,8 @@ pub struct WorldSettings {
     pub global_damping: f64,
     /// Keep the energy ledger.
     pub ledger: bool,
+    /// Put still grains to sleep ([`crate::engine::particles::SLEEPY`] ones); `None`: never.
+    pub sleep: Option<Sleep>,
 }
 
 impl Default for WorldSettings {
@@ -48,6 +50,7 @@ impl Default for WorldSettings {
             skin: None,
             global_damping: 0.0,
             ledger: true,
+            sleep: None,
         }
     }
 }
@@ -109,6 +112,9 @@ impl World {
                 "global_damping must be >= 0".into(),
             ));
         }
+        if let Some(sl) = &settings.sleep {
+            sl.validate()?;
+        }
         let limits = StepLimits::compute(&particles, &materials, &bonds, settings.max_impact_speed);
         let (dt, warning) = limits.choose(settings.safety, settings.dt)?;
         if let Some(w) = &warning {
@@ -126,6 +132,14 @@ impl World {
             return Err(EngineError::InvalidParameter(format!(
                 "skin must be positive, got {skin}"
             )));
+        }
+        let mut particles = particles;
+        if settings.sleep.is_none() {
+            // Sleeping off: no grain is held at rest by a mark from an earlier world.
+            use crate::engine::particles::{ASLEEP, WAKE};
+            for f in &mut particles.flags {
+                *f &= !(ASLEEP | WAKE);
+            }
         }
         let mut bonds = bonds;
         bonds.rebuild_rows(particles.len());
@@ -180,6 +194,7 @@ impl World {
             gravity: self.st.settings.gravity,
             global_damping: self.st.settings.global_damping,
             ledger: self.st.settings.ledger,
+            sleep: self.st.settings.sleep,
         }
     }
 
@@ -213,7 +228,7 @@ impl World {
                 st.primed = true;
             }
             for _ in 0..n {
-                pipeline.step(&mut sets, &settings);
+                pipeline.step(&mut sets, &settings, st.steps);
                 st.steps += 1;
                 st.time += settings.dt;
             }
@@ -313,6 +328,7 @@ impl World {
             ps.inertia[i] = particles.inertia[k];
             ps.omega[i] = particles.omega[k];
             ps.flags[i] = particles.flags[k];
+            ps.quiet[i] = particles.quiet[k];
             ps.ext_force[i] = particles.ext_force[k];
         }
         let mut bs = st.bonds.clone();
@@ -362,6 +378,46 @@ impl World {
         self.st.settings.gravity = g;
         self.st.ledger = EnergyLedger::default();
         self.st.primed = false;
+        Ok(())
+    }
+
+    /// Turns sleeping on (with these settings) or off. Off wakes every sleeping grain, which
+    /// then moves again from rest.
+    pub fn set_sleep(&mut self, sleep: Option<Sleep>) -> Result<(), EngineError> {
+        if let Some(sl) = &sleep {
+            sl.validate()?;
+        }
+        if sleep.is_none() {
+            let ps = &mut self.st.particles;
+            for (f, q) in ps.flags.iter_mut().zip(ps.quiet.iter_mut()) {
+                *f &= !(crate::engine::particles::ASLEEP | crate::engine::particles::WAKE);
+                *q = 0;
+            }
+        }
+        self.st.settings.sleep = sleep;
+        Ok(())
+    }
+
+    /// Sleeping on for the loose grains (particles neither fixed nor held by an intact
+    /// bond: a bed, and the debris a broken buffer sheds), with these settings; `None`
+    /// turns it off and wakes every grain.
+    pub fn sleep_loose_grains(&mut self, sleep: Option<Sleep>) -> Result<(), EngineError> {
+        use crate::engine::particles::{ASLEEP, FIXED, SLEEPY, WAKE};
+        self.set_sleep(sleep)?;
+        let ps = &mut self.st.particles;
+        let mut bonded = vec![false; ps.len()];
+        for b in self.st.bonds.bonds.iter().filter(|b| b.intact) {
+            bonded[b.i as usize] = true;
+            bonded[b.j as usize] = true;
+        }
+        for (i, &held) in bonded.iter().enumerate() {
+            if sleep.is_some() && !held && ps.flags[i] & FIXED == 0 {
+                ps.flags[i] |= SLEEPY;
+            } else {
+                ps.flags[i] &= !(SLEEPY | ASLEEP | WAKE);
+                ps.quiet[i] = 0;
+            }
+        }
         Ok(())
     }
 

@@ -46,6 +46,17 @@ pub struct LandArgs {
     /// Go on through rebounds until the lander rests (or the duration ends).
     #[arg(long)]
     until_rest: bool,
+    /// Let still grains of the bed sleep (not computed until something moving reaches
+    /// them): faster on large beds; see the README for what it changes.
+    #[arg(long)]
+    sleep: bool,
+    /// With --sleep: the speed below which a grain counts as still, m/s (it wakes when a
+    /// touching grain or body moves at twice this).
+    #[arg(long, default_value_t = 1e-2)]
+    sleep_speed: f64,
+    /// With --sleep: steps in a row still before a grain sleeps.
+    #[arg(long, default_value_t = 20)]
+    sleep_steps: u16,
     /// Seed of the bed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -63,6 +74,8 @@ pub struct LandArgs {
     json: bool,
 }
 
+use crate::engine::pipeline::Sleep;
+
 pub(super) fn run(a: LandArgs) -> Result<(), String> {
     let fidelity = Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))?;
     let cfg = LandingConfig {
@@ -79,6 +92,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         threads: a.threads,
         until_rest: a.until_rest,
         beds: Some(a.beds.clone()),
+        sleep: a.sleep.then(|| Sleep::at(a.sleep_speed, a.sleep_steps)),
     };
     cfg.validate()?;
     let out = a.out.clone().unwrap_or_else(|| {

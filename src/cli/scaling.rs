@@ -32,6 +32,10 @@ pub struct ScalingArgs {
     /// Folder of settled beds (built on first use: a few minutes for the largest).
     #[arg(long, default_value = "target/fmu/beds")]
     beds: PathBuf,
+    /// Also land on each bed with sleeping grains (`land --sleep`), and give the time saved
+    /// and how far the peak overload and sinkage moved.
+    #[arg(long)]
+    sleep: bool,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -56,6 +60,10 @@ struct Row {
     peak_rss_mib: f64,
     peak_overload_g: f64,
     sinkage_m: f64,
+    /// Landed with sleeping grains.
+    sleep: bool,
+    /// Grains asleep at the end.
+    asleep_end: usize,
 }
 
 const SIZES: [(&str, BedSize); 3] = [
@@ -112,9 +120,18 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     };
     let mut c = Coupling::new(w, spec).map_err(|e| e.to_string())?;
     c.set_pool(Some(pool));
+    if a.sleep {
+        c.set_sleep(Some(crate::engine::pipeline::Sleep::default()))
+            .map_err(|e| e.to_string())?;
+    }
     let t1 = Instant::now();
-    let l = landing::land(&cfg, c, |_| {})?;
+    let mut model = crate::fidelity::Model::from(c);
+    let l = landing::land_on(&cfg, &mut model, |_| {})?;
     let wall_s = t1.elapsed().as_secs_f64();
+    let asleep_end = match &model {
+        crate::fidelity::Model::Dem(c) => c.world().particles().asleep(),
+        _ => 0,
+    };
     let s = l.summary();
     Ok(Row {
         size: name.into(),
@@ -126,6 +143,8 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
         peak_rss_mib: peak_rss_mib(),
         peak_overload_g: s.peak_overload_g,
         sinkage_m: s.sinkage_m,
+        sleep: a.sleep,
+        asleep_end,
     })
 }
 
@@ -148,32 +167,45 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
     }
     let exe = std::env::current_exe().map_err(|e| format!("own executable: {e}"))?;
     let mut rows: Vec<Row> = Vec::new();
+    let mut slept: Vec<Row> = Vec::new();
     for (name, _) in SIZES {
-        if !a.json {
-            eprintln!("scaling: landing on the {name} bed (a new bed settles first)...");
+        for sleep in [false, true].into_iter().filter(|&z| z <= a.sleep) {
+            if !a.json {
+                eprintln!(
+                    "scaling: landing on the {name} bed{} (a new bed settles first)...",
+                    if sleep { ", sleeping grains" } else { "" }
+                );
+            }
+            let mut cmd = Command::new(&exe);
+            cmd.args(["scaling", "--one", name, "--duration"])
+                .arg(a.duration.to_string())
+                .arg("--h")
+                .arg(a.h.to_string())
+                .arg("--threads")
+                .arg(a.threads.to_string())
+                .arg("--beds")
+                .arg(&a.beds);
+            if sleep {
+                cmd.arg("--sleep");
+            }
+            let out = cmd
+                .output()
+                .map_err(|e| format!("running {}: {e}", exe.display()))?;
+            if !out.status.success() {
+                return Err(format!(
+                    "the {name} bed's landing failed: {}",
+                    String::from_utf8_lossy(&out.stderr).trim()
+                ));
+            }
+            let line = String::from_utf8_lossy(&out.stdout);
+            let row: Row = serde_json::from_str(line.trim())
+                .map_err(|e| format!("the {name} bed's row: {e}: {line}"))?;
+            if sleep {
+                slept.push(row);
+            } else {
+                rows.push(row);
+            }
         }
-        let out = Command::new(&exe)
-            .args(["scaling", "--one", name, "--duration"])
-            .arg(a.duration.to_string())
-            .arg("--h")
-            .arg(a.h.to_string())
-            .arg("--threads")
-            .arg(a.threads.to_string())
-            .arg("--beds")
-            .arg(&a.beds)
-            .output()
-            .map_err(|e| format!("running {}: {e}", exe.display()))?;
-        if !out.status.success() {
-            return Err(format!(
-                "the {name} bed's landing failed: {}",
-                String::from_utf8_lossy(&out.stderr).trim()
-            ));
-        }
-        let line = String::from_utf8_lossy(&out.stdout);
-        rows.push(
-            serde_json::from_str(line.trim())
-                .map_err(|e| format!("the {name} bed's row: {e}: {line}"))?,
-        );
     }
     let growth: Vec<_> = rows
         .windows(2)
@@ -190,6 +222,7 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
     if a.json {
         super::print_json(&json!({
             "rows": rows,
+            "sleeping": slept,
             "growth": growth,
             "duration_s": a.duration,
             "h_s": a.h,
@@ -226,6 +259,24 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
             r.peak_overload_g,
             r.sinkage_m * 1e3
         );
+    }
+    if !slept.is_empty() {
+        println!("with sleeping grains (--sleep), against the same landing awake:");
+        println!(
+            "{:>6} {:>8} {:>8} {:>10} {:>10} {:>12}",
+            "bed", "wall s", "speedup", "peak g %", "sink %", "asleep end"
+        );
+        for (r, z) in rows.iter().zip(&slept) {
+            println!(
+                "{:>6} {:>8.2} {:>8.2} {:>+10.3} {:>+10.3} {:>12}",
+                z.size,
+                z.wall_s,
+                r.wall_s / z.wall_s,
+                100.0 * (z.peak_overload_g / r.peak_overload_g - 1.0),
+                100.0 * (z.sinkage_m / r.sinkage_m - 1.0),
+                z.asleep_end
+            );
+        }
     }
     for g in &growth {
         println!(

@@ -28,6 +28,9 @@ pub struct EnergyLedger {
     pub bond_breakage: f64,
     /// Dissipated by the optional background (global) damping.
     pub global_damping: f64,
+    /// Kinetic energy taken from grains as they were put to sleep (their last, residual
+    /// motion: zero when sleeping is off).
+    pub sleep: f64,
     /// Work done on the particles by kinematic bodies and fixed particles.
     pub work_bodies: f64,
     /// Work done by external loads on particles and dynamic bodies.
@@ -53,7 +56,12 @@ impl EnergyLedger {
 
     /// Everything dissipated so far.
     pub fn dissipated(&self) -> f64 {
-        self.damping + self.friction + self.rolling + self.bond_breakage + self.global_damping
+        self.damping
+            + self.friction
+            + self.rolling
+            + self.bond_breakage
+            + self.global_damping
+            + self.sleep
     }
 
     /// Energy put in: the initial total plus the work of bodies and external loads.

@@ -7,6 +7,17 @@ use super::EngineError;
 
 /// Particle flag: held in place (velocity and spin kept as set, never integrated).
 pub const FIXED: u8 = 1;
+/// Particle flag: may be put to sleep when it has been still for a while (loose grains of a
+/// bed; bonded or fixed particles never are). Sleeping is on only where the world's
+/// [`crate::engine::pipeline::Sleep`] settings are set.
+pub const SLEEPY: u8 = 2;
+/// Particle flag: asleep. At rest (velocity and spin exactly zero), not integrated, and its
+/// contacts with other sleeping particles are not evaluated (their forces and energy stay as
+/// they were when both fell asleep).
+pub const ASLEEP: u8 = 4;
+/// Particle flag: asleep, and a moving neighbour or body has asked it to wake at the next
+/// step.
+pub const WAKE: u8 = 8;
 
 /// Spheres, one entry per array index. Indices change when the engine re-sorts
 /// particles for locality; `id` does not.
@@ -34,8 +45,10 @@ pub struct ParticleSet {
     pub inertia: Vec<f64>,
     /// Material id in the world's material table.
     pub material: Vec<u16>,
-    /// Bit flags, see [`FIXED`].
+    /// Bit flags, see [`FIXED`], [`SLEEPY`], [`ASLEEP`], [`WAKE`].
     pub flags: Vec<u8>,
+    /// Steps in a row a [`SLEEPY`] particle has been still (below the sleep speed).
+    pub quiet: Vec<u16>,
     next_id: u32,
 }
 
@@ -88,6 +101,7 @@ impl ParticleSet {
         self.inertia.push(0.4 * m * r * r);
         self.material.push(material);
         self.flags.push(0);
+        self.quiet.push(0);
         Ok(self.len() - 1)
     }
 
@@ -114,6 +128,12 @@ impl ParticleSet {
         apply(&mut self.inertia, perm);
         apply(&mut self.material, perm);
         apply(&mut self.flags, perm);
+        apply(&mut self.quiet, perm);
+    }
+
+    /// Number of particles asleep.
+    pub fn asleep(&self) -> usize {
+        self.flags.iter().filter(|&&f| f & ASLEEP != 0).count()
     }
 
     /// Largest radius, m (0 when empty).
@@ -136,6 +156,7 @@ impl ParticleSet {
             self.inertia.len(),
             self.material.len(),
             self.flags.len(),
+            self.quiet.len(),
         ];
         if lens.iter().any(|&l| l != n) {
             return Err(EngineError::Corrupt(

@@ -5,6 +5,7 @@
 //! reduced in chunk order, and forces are computed per pair and then gathered per particle
 //! in a fixed order, so the bits do not depend on the number of threads.
 
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -17,7 +18,7 @@ use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
 use super::neighbor::{spatial_order, NeighborList};
-use super::particles::{ParticleSet, FIXED};
+use super::particles::{ParticleSet, ASLEEP, FIXED, SLEEPY, WAKE};
 use super::vec3::*;
 
 /// Particles per parallel work unit. Fixed, so results do not depend on the thread count.
@@ -38,6 +39,77 @@ pub struct StepSettings {
     pub global_damping: f64,
     /// Keep the energy ledger (costs one extra pass over the contacts).
     pub ledger: bool,
+    /// Sleeping of still grains; `None`: off.
+    pub sleep: Option<Sleep>,
+}
+
+/// When loose grains ([`SLEEPY`]) sleep and wake.
+///
+/// A grain whose centre and rim both move slower than `speed` for `steps` steps in a row
+/// falls asleep: its velocity and spin are set to zero (that kinetic energy is booked as
+/// [`EnergyLedger::sleep`]), it is no longer integrated, and its contacts with other
+/// sleeping grains are not evaluated (they hold the forces they had, as a settled bed
+/// does). It wakes when a touching grain that is awake, or a body surface touching it,
+/// moves faster than `wake_speed`: the request is made while the forces are computed and
+/// takes effect at the next step, so waking spreads one contact layer per step, faster than
+/// any elastic wave the time step resolves. Pairs of one sleeping and one awake grain are
+/// evaluated in full, the sleeping one acting as a fixed support.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sleep {
+    /// Speed below which a grain counts as still (its centre's speed, and its spin times
+    /// its radius), m/s.
+    pub speed: f64,
+    /// Steps in a row still before a grain falls asleep.
+    pub steps: u16,
+    /// Speed of a touching awake grain or body surface that wakes a sleeping grain, m/s.
+    pub wake_speed: f64,
+}
+
+impl Default for Sleep {
+    fn default() -> Self {
+        // A grain at 1 cm/s moves 0.25 mm, a twentieth of the beds' 5 mm grain radius, in
+        // the 25 ms of a landing's impact; measured on the footpad landings, these settings move the
+        // peak overload and sinkage by less than 0.1% (README, "Sleeping grains").
+        Self {
+            speed: 1e-3,
+            steps: 20,
+            wake_speed: 2e-3,
+        }
+    }
+}
+
+impl Sleep {
+    /// Grains still below `speed` (m/s) for `steps` steps sleep; they wake at twice that.
+    pub fn at(speed: f64, steps: u16) -> Self {
+        Self {
+            speed,
+            steps,
+            wake_speed: 2.0 * speed,
+        }
+    }
+
+    /// Ok for positive, finite speeds (the wake speed not below the sleep speed) and at
+    /// least one step.
+    pub fn validate(&self) -> Result<(), super::EngineError> {
+        if !(self.speed.is_finite() && self.speed > 0.0) {
+            return Err(super::EngineError::InvalidParameter(format!(
+                "sleep speed must be positive and finite, got {}",
+                self.speed
+            )));
+        }
+        if !(self.wake_speed.is_finite() && self.wake_speed >= self.speed) {
+            return Err(super::EngineError::InvalidParameter(format!(
+                "sleep wake_speed must be finite and at least the sleep speed {}, got {}",
+                self.speed, self.wake_speed
+            )));
+        }
+        if self.steps == 0 {
+            return Err(super::EngineError::InvalidParameter(
+                "sleep steps must be at least 1".into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A contact between a particle and a body, kept from step to step for its history.
@@ -204,6 +276,10 @@ pub struct Pipeline {
     side: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
+    /// Per particle: a moving neighbour or body asked this sleeping grain to wake. Set from
+    /// any thread during the force pass (every writer writes `true`, so the result does not
+    /// depend on their order) and folded into [`WAKE`] by the gather.
+    wake: Vec<AtomicBool>,
     /// Stage timings.
     pub counters: Counters,
 }
@@ -244,8 +320,8 @@ impl Pipeline {
         if s.contacts.needs_rebuild(s.particles, s.bodies) {
             self.rebuild(s);
         }
-        let sums = self.forces(s, st, 0.0);
-        self.gather(s, st, 0.0);
+        let sums = self.forces(s, st, 0.0, true);
+        self.gather(s, st, 0.0, true);
         let l = &mut *s.ledger;
         l.elastic_normal = sums.u_n;
         l.elastic_tangential = sums.u_t;
@@ -259,13 +335,15 @@ impl Pipeline {
         l.initial = l.mechanical();
     }
 
-    /// Advances the sets by one step of `st.dt`.
-    pub fn step(&mut self, s: &mut Sets, st: &StepSettings) {
+    /// Advances the sets by one step of `st.dt`; `index` counts the steps taken before it
+    /// (it picks the steps on which sleeping grains are checked, see [`Sleep`]).
+    pub fn step(&mut self, s: &mut Sets, st: &StepSettings, index: u64) {
         let dt = st.dt;
         let t0 = Instant::now();
         let moved = kick_drift(
             s.particles,
             dt,
+            st.sleep.is_some(),
             &s.contacts.list,
             &mut self.xr,
             &mut self.side,
@@ -281,10 +359,16 @@ impl Pipeline {
             self.rebuild(s);
         }
         self.counters.neighbours += t1.elapsed();
-        let sums = self.forces(s, st, dt);
-        self.gather(s, st, dt);
+        // Every `steps` steps the pairs of sleeping grains are evaluated too, so each
+        // sleeping grain's whole force is known and a grain loaded slowly wakes.
+        let check = st
+            .sleep
+            .is_some_and(|sl| index.is_multiple_of(sl.steps as u64));
+        let sums = self.forces(s, st, dt, check);
+        let slept = self.gather(s, st, dt, check);
         let t2 = Instant::now();
         let l = &mut *s.ledger;
+        l.sleep += slept;
         l.elastic_normal = sums.u_n;
         l.elastic_tangential = sums.u_t;
         l.elastic_rolling = sums.u_r;
@@ -404,8 +488,9 @@ impl Pipeline {
             .collect();
     }
 
-    /// Computes pair, bond and body forces into scratch; advances histories by `dt`.
-    fn forces(&mut self, s: &mut Sets, st: &StepSettings, dt: f64) -> Sums {
+    /// Computes pair, bond and body forces into scratch; advances histories by `dt`. With
+    /// `all`, pairs of sleeping grains too.
+    fn forces(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, all: bool) -> Sums {
         let t0 = Instant::now();
         let keep_ledger = st.ledger;
         let n = s.particles.len();
@@ -448,6 +533,14 @@ impl Pipeline {
         if !std::mem::take(&mut self.packed) {
             pack(ps, &mut self.xr, &mut self.side);
         }
+        let sleep = st.sleep;
+        if sleep.is_some() && self.wake.len() != n {
+            self.wake.clear();
+            self.wake.resize_with(n, || AtomicBool::new(false));
+        }
+        let wake = &self.wake;
+        let flags = &ps.flags;
+        let wake2 = sleep.map_or(f64::INFINITY, |sl| sl.wake_speed * sl.wake_speed);
         let xr = &self.xr;
         let side = &self.side;
         let owner = &self.owner;
@@ -497,6 +590,12 @@ impl Pipeline {
                                 for sp in &pts {
                                     let arm = sub(sp.point, x);
                                     let vb = b.point_velocity(sp.point);
+                                    if sleep.is_some()
+                                        && flags[i] & ASLEEP != 0
+                                        && norm2(vb) > wake2
+                                    {
+                                        wake[i].store(true, Relaxed);
+                                    }
                                     let vp = add(v, cross(w, arm));
                                     let mb = b.mass();
                                     let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
@@ -557,6 +656,9 @@ impl Pipeline {
                 .enumerate()
                 .map(|(c, ((((hist, acc), led), touch), spill))| {
                     let mut sums = Sums::default();
+                    // Pairs of sleeping grains, summed apart so the order of the block
+                    // flushes does not mix with theirs.
+                    let mut frozen = Sums::default();
                     acc.fill([[0.0; 3]; 2]);
                     spill.clear();
                     let mut out = Accum {
@@ -600,6 +702,28 @@ impl Pipeline {
                             let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
                             let j = jlist[base + k] as usize;
                             let off = hist[k].offset;
+                            if sleep.is_some() {
+                                let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
+                                if si && sj && off == 0.0 && !all {
+                                    // Both at rest: the contact holds what it held.
+                                    if keep_ledger {
+                                        let p = mats.pair(ps.material[i], ps.material[j]);
+                                        let (un, ut, ur) =
+                                            frozen_energy(p, &xr[i], &xr[j], &hist[k]);
+                                        frozen.u_n += un;
+                                        frozen.u_t += ut;
+                                        frozen.u_r += ur;
+                                    }
+                                    touch[k] = TOUCH;
+                                    continue;
+                                }
+                                if si != sj {
+                                    let (asleep, awake) = if si { (i, j) } else { (j, i) };
+                                    if faster(&side[awake], xr[awake][3], wake2) {
+                                        wake[asleep].store(true, Relaxed);
+                                    }
+                                }
+                            }
                             if off > 0.0 {
                                 let (a, b) = (xr[i], xr[j]);
                                 let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
@@ -637,7 +761,7 @@ impl Pipeline {
                         }
                         // Stable: a particle's spills keep their order of arrival.
                         out.spill.sort_by_key(|x| x.0);
-                        sums
+                        sums.add(frozen)
                     })
                 })
                 .collect::<Vec<Sums>>()
@@ -719,8 +843,12 @@ impl Pipeline {
         contact_sums.add(bond_sums).add(body_sums)
     }
 
-    /// Sums every particle's force in a fixed order and applies the second half-kick.
-    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64) {
+    /// Sums every particle's force in a fixed order and applies the second half-kick; puts
+    /// still grains to sleep and passes wake requests on. Returns the kinetic energy the
+    /// grains put to sleep had, J.
+    /// With `whole` (the forces included the pairs of sleeping grains), a sleeping grain
+    /// whose force would bring it to the sleep speed within the sleep steps is woken.
+    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, whole: bool) -> f64 {
         let t0 = Instant::now();
         let bonds = &*s.bonds;
         let acc = &self.acc;
@@ -733,13 +861,20 @@ impl Pipeline {
         let ps = &mut *s.particles;
         let has_bonds = !bonds.bonds.is_empty() && bonds.rows_valid(ps.len());
         let half = 0.5 * dt;
-        ps.force
+        // Priming (dt = 0) evaluates forces only: nobody falls asleep.
+        let sleep = st.sleep.filter(|_| dt > 0.0);
+        let wake = &self.wake;
+        let slept: Vec<f64> = ps
+            .force
             .par_chunks_mut(CHUNK)
             .zip(ps.torque.par_chunks_mut(CHUNK))
             .zip(ps.vel.par_chunks_mut(CHUNK))
             .zip(ps.omega.par_chunks_mut(CHUNK))
+            .zip(ps.flags.par_chunks_mut(CHUNK))
+            .zip(ps.quiet.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, (((fs, ts), vs), ws))| {
+            .map(|(ci, (((((fs, ts), vs), ws), fl), qs))| {
+                let mut slept = 0.0;
                 let lo = ci * CHUNK;
                 let hi = lo + fs.len();
                 // Each origin chunk's spills into this chunk, in chunk order.
@@ -798,9 +933,25 @@ impl Pipeline {
                     }
                     let m = ps.mass[i];
                     f = add(f, add(scale(g, m), ps.ext_force[i]));
-                    if ps.flags[i] & FIXED != 0 {
+                    if fl[k] & FIXED != 0 {
                         fs[k] = f;
                         ts[k] = t;
+                        continue;
+                    }
+                    if sleep.is_some() && fl[k] & ASLEEP != 0 {
+                        // At rest; its force lacks its sleeping neighbours' contacts.
+                        fs[k] = f;
+                        ts[k] = t;
+                        let mut up = wake[i].swap(false, Relaxed);
+                        if let Some(sl) = sleep.filter(|_| whole) {
+                            // Unbalanced: it would reach the sleep speed within its steps.
+                            let a = sl.speed / (sl.steps as f64 * dt);
+                            let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
+                            up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
+                        }
+                        if up {
+                            fl[k] |= WAKE;
+                        }
                         continue;
                     }
                     if c > 0.0 {
@@ -811,12 +962,38 @@ impl Pipeline {
                     ts[k] = t;
                     vs[k] = add(vs[k], scale(f, half / m));
                     ws[k] = add(ws[k], scale(t, half / ps.inertia[i]));
+                    if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
+                        let v2 = sl.speed * sl.speed;
+                        let r = ps.radius[i];
+                        // Still, and balanced by the test that would wake it.
+                        let a = sl.speed / (sl.steps as f64 * dt);
+                        let (fm, tm) = (m * a, ps.inertia[i] * a / r);
+                        if norm2(vs[k]) < v2
+                            && norm2(ws[k]) * r * r < v2
+                            && norm2(f) <= fm * fm
+                            && norm2(t) <= tm * tm
+                        {
+                            qs[k] = qs[k].saturating_add(1);
+                            if qs[k] >= sl.steps {
+                                slept += 0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
+                                vs[k] = [0.0; 3];
+                                ws[k] = [0.0; 3];
+                                fl[k] |= ASLEEP;
+                                qs[k] = 0;
+                            }
+                        } else {
+                            qs[k] = 0;
+                        }
+                    }
                 }
-            });
+                slept
+            })
+            .collect();
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, half);
         }
         self.counters.gather += t0.elapsed();
+        slept.into_iter().sum()
     }
 
     /// Books the step's work and dissipation with the end-of-step velocities.
@@ -829,6 +1006,7 @@ impl Pipeline {
         let touch = &self.touch;
         let c = st.global_damping;
         let g = st.gravity;
+        let sleep = st.sleep.is_some();
         // (damping work, tangential work, rolling work, global damping, boundary work, external work)
         let parts: Vec<[f64; 6]> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
@@ -836,12 +1014,17 @@ impl Pipeline {
                 let mut acc = [0.0; 6];
                 for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                     let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                    let asleep_i = sleep && ps.flags[i] & ASLEEP != 0;
                     for e in list.start[i] as usize..list.start[i + 1] as usize {
                         if touch[e] & TOUCH == 0 {
                             continue;
                         }
-                        let l = &led[e];
                         let j = list.j[e] as usize;
+                        if asleep_i && ps.flags[j] & ASLEEP != 0 {
+                            // Both at rest: no work (and `led` was not written).
+                            continue;
+                        }
+                        let l = &led[e];
                         let d = sub(ps.pos[j], xi);
                         let dist = norm(d);
                         let nrm = scale(d, 1.0 / dist);
@@ -1138,12 +1321,15 @@ fn flush_block(
     }
 }
 
-/// First half-kick and drift of every particle (fixed ones drift with their set velocity).
-/// On the way, to save passes over the particles: packs the new state for the pair loop,
-/// and answers the list's skin test (has a particle moved half a skin since the rebuild).
+/// First half-kick and drift of every particle (fixed ones drift with their set velocity;
+/// sleeping ones, at rest, stay). On the way, to save passes over the particles: wakes the
+/// grains asked to wake (they move from the next force evaluation on), packs the new state
+/// for the pair loop, and answers the list's skin test (has a particle moved half a skin
+/// since the rebuild).
 fn kick_drift(
     ps: &mut ParticleSet,
     dt: f64,
+    sleep: bool,
     list: &NeighborList,
     xr: &mut Vec<[f64; 4]>,
     side: &mut Vec<Side>,
@@ -1155,30 +1341,34 @@ fn kick_drift(
     let listed = list.x_ref.len() == n && list.start.len() == n + 1;
     let x_ref: &[V3] = if listed { &list.x_ref } else { &[] };
     let lim = 0.25 * list.skin * list.skin;
-    let (force, torque, mass, inertia, flags, radius) = (
-        &ps.force,
-        &ps.torque,
-        &ps.mass,
-        &ps.inertia,
-        &ps.flags,
-        &ps.radius,
-    );
+    let (force, torque, mass, inertia, radius) =
+        (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.radius);
+    // Sleeping off: the sleep bits mean nothing.
+    let still = if sleep { FIXED | ASLEEP } else { FIXED };
     let moved = ps
         .pos
         .par_chunks_mut(CHUNK)
         .zip(ps.vel.par_chunks_mut(CHUNK))
         .zip(ps.omega.par_chunks_mut(CHUNK))
+        .zip(ps.flags.par_chunks_mut(CHUNK))
+        .zip(ps.quiet.par_chunks_mut(CHUNK))
         .zip(xr.par_chunks_mut(CHUNK))
         .zip(side.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(ci, ((((xs, vs), ws), xrs), ss))| {
+        .map(|(ci, ((((((xs, vs), ws), fl), qs), xrs), ss))| {
             let lo = ci * CHUNK;
             let mut moved = false;
             for k in 0..xs.len() {
                 let i = lo + k;
-                if flags[i] & FIXED == 0 {
+                if fl[k] & still == 0 {
                     vs[k] = add(vs[k], scale(force[i], half / mass[i]));
                     ws[k] = add(ws[k], scale(torque[i], half / inertia[i]));
+                }
+                if sleep && fl[k] & WAKE != 0 {
+                    // Its force was gathered without its sleeping neighbours: no half-kick
+                    // from it; the gather gives the first one from complete forces.
+                    fl[k] &= !(ASLEEP | WAKE);
+                    qs[k] = 0;
                 }
                 xs[k] = add(xs[k], scale(vs[k], dt));
                 let x = xs[k];
@@ -1197,6 +1387,48 @@ fn kick_drift(
         })
         .reduce(|| false, |a, b| a | b);
     moved || !listed
+}
+
+/// True when a particle of radius `r` moving as `s` goes faster than `sqrt(v2)` at its
+/// centre or at its rim.
+#[inline]
+fn faster(s: &Side, r: f64, v2: f64) -> bool {
+    norm2(s.v) > v2 || norm2(s.w) * r * r > v2
+}
+
+/// The elastic energies (normal, tangential, rolling) a touching pair at rest holds, J:
+/// the same springs the block kernel evaluates, read from the pair's history without
+/// advancing it. Used for pairs of sleeping grains, whose contacts are not evaluated; a
+/// pure function of state that does not change while both sleep.
+fn frozen_energy(
+    p: &super::material::PairParams,
+    a: &[f64; 4],
+    b: &[f64; 4],
+    h: &ContactHistory,
+) -> (f64, f64, f64) {
+    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let delta = a[3] + b[3] - norm2(d).sqrt();
+    if delta <= 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let r_eff = a[3] * b[3] / (a[3] + b[3]);
+    let sqrt_rd = (r_eff * delta).sqrt();
+    let u_n = 8.0 / 15.0 * p.e_star * sqrt_rd * delta * delta;
+    let s_t = 8.0 * p.g_star * sqrt_rd;
+    let u_t = 0.5 * s_t * norm2(h.xi);
+    let u_r = if p.rolling == super::material::RollingModel::SpringDashpot {
+        let mu_r = p.mu_r * p.rolling_arm;
+        let f_el = 4.0 / 3.0 * p.e_star * sqrt_rd * delta;
+        let k_r = 2.25 * (f_el / delta) * mu_r * mu_r * r_eff * r_eff;
+        if k_r > 0.0 {
+            0.5 * norm2(h.roll) / k_r
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    (u_n, u_t, u_r)
 }
 
 /// Kinetic and gravitational potential energy of free particles and dynamic bodies.

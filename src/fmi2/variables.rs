@@ -319,7 +319,7 @@ pub const VARIABLES: &[Variable] = &[
     out("soil.sinkage", 110, "m", "Deepest penetration so far of the lander below the undisturbed surface", 9),
     out("energy.residual", 111, "J", "Energy-ledger residual since initialization (stored + dissipated - work put in)", 10),
     iout("bonds.broken", 201, "Bonds broken so far", 0),
-    iout("particles.active", 202, "Particles the engine integrates", 1),
+    iout("particles.active", 202, "Particles the engine integrates (neither fixed nor asleep)", 1),
     iout("dem.substeps", 203, "DEM steps taken in the last communication step", 2),
     par("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), None, None, "Built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith)", Slot::Scene),
     par("fidelity", 302, Kind::Enumeration, None, Start::Integer(2), None, None, "Model level of every scene: analytic (calibrated laws) or coarse (DEM); fine is refused", Slot::Fidelity),

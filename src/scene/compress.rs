@@ -416,6 +416,7 @@ impl CompressTest {
             skin: Some(0.4 * r),
             global_damping: spec.damping,
             ledger: spec.ledger,
+            ..Default::default()
         };
         let mut world = World::new(mats, ps, block.bonds.clone(), bodies, settings)?;
         world.set_pool(Some(World::make_pool(spec.threads)?));

@@ -30,7 +30,7 @@ pub const GRAIN_RADIUS: f64 = 0.005;
 pub const IMPACT_SPEED: f64 = 5.0;
 /// Version of the settled-bed file layout and of the recipe: bump it when either changes,
 /// so a stale cached bed is rebuilt rather than used.
-const BED_VERSION: u32 = 2;
+const BED_VERSION: u32 = 3;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 /// One rigid body that moves with the lander frame.
