@@ -313,6 +313,83 @@ pub struct Landing {
     pub particles: usize,
     /// The lander at t = 0.
     pub start: RigidBody,
+    /// The regolith bed's size against the footprint at the start (DEM scenes with a bed).
+    pub bed: Option<BedGeometry>,
+}
+
+/// How big a scene's regolith bed is against its footprint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BedGeometry {
+    /// Radius of the footprint (the bearing area's), m.
+    pub pad_radius_m: f64,
+    /// Radius of the bed's container, m.
+    pub radius_m: f64,
+    /// Height of the settled grains' top above the floor, m.
+    pub depth_m: f64,
+}
+
+/// Container radius, in footprint radii, beyond which the footpad landing's peak overload
+/// moves by less than 1.2% (`touchdown scaling`: 1.9 and 2.6 pad radii agree).
+pub const BED_RADIUS_CONVERGED: f64 = 1.9;
+/// Bed depth, in footprint radii, below which the floor is known to carry the landing:
+/// `touchdown scaling` found the footpad's peak overload falling by a fifth for every half
+/// pad radius of depth added, up to 1.9 pad radii (the deepest bed measured).
+pub const BED_DEPTH_MEASURED: f64 = 1.9;
+
+impl BedGeometry {
+    /// The bed of a DEM world: the container cylinder and the grains of the regolith
+    /// material (none: no bed).
+    pub fn of(w: &World, spec: &LanderSpec) -> Option<Self> {
+        use crate::engine::body::Shape;
+        let radius_m = w.bodies().bodies.iter().find_map(|b| match b.shape {
+            Shape::Cylinder {
+                radius, wall: true, ..
+            } => Some(radius),
+            _ => None,
+        })?;
+        let mats = w.materials();
+        let ps = w.particles();
+        let depth_m = (0..ps.len())
+            .filter(|&k| mats.get(ps.material[k]).name == "regolith")
+            .map(|k| ps.pos[k][2] + ps.radius[k])
+            .fold(f64::NEG_INFINITY, f64::max);
+        depth_m.is_finite().then(|| Self {
+            pad_radius_m: (spec.bearing_area / std::f64::consts::PI).sqrt(),
+            radius_m,
+            depth_m,
+        })
+    }
+
+    /// A warning when the bed is too small for its footprint to give a half-space's
+    /// answer, saying by how much (`None` when it is not known to be).
+    pub fn caution(&self) -> Option<String> {
+        let (rr, dr) = (
+            self.radius_m / self.pad_radius_m,
+            self.depth_m / self.pad_radius_m,
+        );
+        let mut why = Vec::new();
+        if rr < BED_RADIUS_CONVERGED {
+            why.push(format!(
+                "its wall is {rr:.2} footprint radii out (the peak overload needs {BED_RADIUS_CONVERGED})"
+            ));
+        }
+        if dr < BED_DEPTH_MEASURED {
+            why.push(format!(
+                "it is {dr:.2} footprint radii deep, and the floor carries the landing (the \
+                 footpad's peak overload falls by about a fifth per half radius of depth \
+                 added up to {BED_DEPTH_MEASURED}, its sinkage grows)"
+            ));
+        }
+        (!why.is_empty()).then(|| {
+            format!(
+                "the regolith bed is smaller than the footprint needs: {}; treat the \
+                 figures as those of a {:.0} mm layer on rigid ground (README, \"Cost against \
+                 bed size\")",
+                why.join("; "),
+                1e3 * self.depth_m
+            )
+        })
+    }
 }
 
 /// Summary figures of a landing.
@@ -446,6 +523,11 @@ pub fn land_on(
 ) -> Result<Landing, String> {
     cfg.validate()?;
     let spec = c.spec().clone();
+    // Measured before the landing throws grains up.
+    let bed = match &*c {
+        Model::Dem(d) => BedGeometry::of(d.world(), d.spec()),
+        _ => None,
+    };
     let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
     let inertia = default_inertia(mass, pad_radius(&spec));
     let g = [0.0, 0.0, -cfg.gravity];
@@ -525,6 +607,7 @@ pub fn land_on(
         dem_dt: c.nominal_dt(),
         particles: c.particles(),
         start,
+        bed,
     })
 }
 

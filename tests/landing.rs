@@ -127,3 +127,49 @@ fn bad_inputs_name_the_flag() {
     bad(|c| c.duration = -1.0, "--duration");
     bad(|c| c.scene = "moon".into(), "--scene");
 }
+
+#[test]
+fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
+    use touchdown::landing::{BedGeometry, BED_DEPTH_MEASURED, BED_RADIUS_CONVERGED};
+    use touchdown::scene::footpad::BedSize;
+    let l = run(1);
+    let bed = l.bed.expect("a DEM scene with a bed");
+    // The tiny scene: a 0.03 m pad in a 0.045 m container.
+    assert!((bed.pad_radius_m - BedSize::Tiny.pad_radius()).abs() < 1e-12);
+    assert_eq!(bed.radius_m, BedSize::Tiny.container_radius());
+    // Its 300 grains of 5 mm fill the container to their solid height over a packing
+    // fraction between 0.66 (dense) and 0.5 (loose), plus up to a diameter of rough top.
+    let (r, n) = (touchdown::scene::footpad::GRAIN_RADIUS, 300.0);
+    let solid = n * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+        / (std::f64::consts::PI * bed.radius_m.powi(2));
+    assert!(
+        bed.depth_m > solid / 0.66 && bed.depth_m < solid / 0.5 + 2.0 * r,
+        "{bed:?}, solid height {solid}"
+    );
+    let c = bed.caution().expect("the tiny bed is too small");
+    assert!(c.contains("1.50 footprint radii out"), "{c}");
+    assert!(c.contains("footprint radii deep"), "{c}");
+    // A bed as wide and as deep as the measured bounds: no caution.
+    let big = BedGeometry {
+        pad_radius_m: 0.1,
+        radius_m: 0.1 * BED_RADIUS_CONVERGED,
+        depth_m: 0.1 * BED_DEPTH_MEASURED,
+    };
+    assert_eq!(big.caution(), None);
+    let shallow = BedGeometry {
+        depth_m: 0.05,
+        ..big
+    };
+    let c = shallow.caution().unwrap();
+    assert!(
+        c.contains("0.50 footprint radii deep") && !c.contains("wall"),
+        "{c}"
+    );
+    // The analytic level has no bed.
+    let cfg = LandingConfig {
+        fidelity: touchdown::fidelity::Level::Analytic,
+        ..config(1)
+    };
+    let a = landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {}).unwrap();
+    assert!(a.bed.is_none());
+}

@@ -141,6 +141,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["ending"] = json!(l.ending);
         v["dem_dt_s"] = json!(l.dem_dt);
         v["particles"] = json!(l.particles);
+        v["bed"] = json!(l.bed);
+        v["bed_caution"] = json!(l.bed.and_then(|b| b.caution()));
         v["csv"] = json!(out.join("landing.csv").display().to_string());
         v["plot"] = json!(out.join("landing.png").display().to_string());
         super::print_json(&v);
@@ -194,6 +196,9 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
             setup,
             out.display()
         );
+    }
+    if let Some(c) = l.bed.and_then(|b| b.caution()) {
+        eprintln!("warning: {c}");
     }
     Ok(())
 }

@@ -1,8 +1,10 @@
-//! `touchdown scaling`: what a landing costs against the size of its bed. The 0.1 m footpad
-//! lands on three beds of one depth and growing width (3,000, 6,400 and 12,000 grains);
-//! each runs in a child process of its own, so that its peak memory is its own, and the
-//! table gives wall time and memory per size with their growth rates (the exponent `a` of
-//! cost ~ grains^a between neighbouring sizes).
+//! `touchdown scaling`: what a landing costs against the size of its bed, and how far its
+//! result depends on it. The 0.1 m footpad lands on three beds of one depth and growing
+//! width (3,000, 6,400 and 12,000 grains), then on the widest-but-one filled two, three and
+//! four times as deep (12,800 to 25,600 grains); each runs in a child process of its own,
+//! so that its peak memory is its own, and the table gives wall time and memory per size
+//! with their growth rates (the exponent `a` of cost ~ grains^a between neighbouring
+//! sizes), beside the peak overload and sinkage each bed gives.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -14,6 +16,7 @@ use serde_json::json;
 
 use crate::coupling::Coupling;
 use crate::landing::{self, LandingConfig};
+use crate::scene::cobweb_lander;
 use crate::scene::footpad::{self, BedSize, FootpadParams};
 use crate::world::World;
 
@@ -32,6 +35,13 @@ pub struct ScalingArgs {
     /// Folder of settled beds (built on first use: a few minutes for the largest).
     #[arg(long, default_value = "target/fmu/beds")]
     beds: PathBuf,
+    /// The lander: `footpad` (the 0.1 m rigid pad of footpad-regolith) or `cobweb` (the
+    /// cobweb-buffered lander of cobweb-lander, the study's), on every bed.
+    #[arg(long, default_value = "footpad", value_parser = ["footpad", "cobweb"])]
+    lander: String,
+    /// Only these beds (names as the table gives them; default: all).
+    #[arg(long, num_args = 1..)]
+    beds_only: Option<Vec<String>>,
     /// Also land on each bed with sleeping grains (`land --sleep`), and give the time saved
     /// and how far the peak overload and sinkage moved.
     #[arg(long)]
@@ -50,6 +60,8 @@ struct Row {
     size: String,
     grains: usize,
     container_radius_m: f64,
+    /// Height of the settled bed's top above its floor (its grains only), m.
+    depth_m: f64,
     /// Building or loading the settled bed, s.
     setup_s: f64,
     /// The landing, s.
@@ -60,16 +72,24 @@ struct Row {
     peak_rss_mib: f64,
     peak_overload_g: f64,
     sinkage_m: f64,
+    /// Deepest buffer crush (0 for the footpad), m.
+    stroke_m: f64,
     /// Landed with sleeping grains.
     sleep: bool,
     /// Grains asleep at the end.
     asleep_end: usize,
 }
 
-const SIZES: [(&str, BedSize); 3] = [
-    ("full", BedSize::Full),
-    ("wide", BedSize::Wide),
-    ("large", BedSize::Large),
+/// The beds: (name, size, series). The width series keeps the depth of the scenes' bed
+/// (about 0.05 m of grains) and widens the container; the depth series keeps the wide
+/// container and fills it deeper. Growth rates are given within a series.
+const SIZES: [(&str, BedSize, &str); 6] = [
+    ("full", BedSize::Full, "width"),
+    ("wide", BedSize::Wide, "width"),
+    ("large", BedSize::Large, "width"),
+    ("deep2", BedSize::Deep(2), "depth"),
+    ("deep3", BedSize::Deep(3), "depth"),
+    ("deep4", BedSize::Deep(4), "depth"),
 ];
 
 /// The process's peak resident set, MiB, from /proc (0 where there is none).
@@ -88,7 +108,7 @@ fn peak_rss_mib() -> f64 {
 fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     let size = SIZES
         .iter()
-        .find(|(n, _)| *n == name)
+        .find(|(n, _, _)| *n == name)
         .map(|s| s.1)
         .ok_or_else(|| format!("--one: unknown size '{name}'"))?;
     let p = FootpadParams {
@@ -97,8 +117,15 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     };
     let pool = World::make_pool(a.threads).map_err(|e| e.to_string())?;
     let t0 = Instant::now();
+    let cobweb = a.lander == "cobweb";
     let (w, spec) = pool
-        .install(|| footpad::cached(&p, Some(&a.beds)))
+        .install(|| {
+            if cobweb {
+                cobweb_lander::build(&p, Some(&a.beds))
+            } else {
+                footpad::cached(&p, Some(&a.beds))
+            }
+        })
         .map_err(|e| format!("the {name} bed: {e}"))?;
     let path = a.beds.join(p.file_name());
     if !path.exists() && std::fs::create_dir_all(&a.beds).is_ok() {
@@ -108,9 +135,16 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     let setup_s = t0.elapsed().as_secs_f64();
     let grains = w.particles().len();
     let container_radius_m = size.container_radius();
-    // The same lander as the footpad-regolith scene (its 0.1 m pad) on this bed.
+    let depth_m = landing::BedGeometry::of(&w, &spec).map_or(0.0, |b| b.depth_m);
+    // The same lander as the scene's (its mass from the same 0.1 m bearing area) on this
+    // bed.
     let cfg = LandingConfig {
-        scene: "footpad-regolith".into(),
+        scene: if cobweb {
+            "cobweb-lander"
+        } else {
+            "footpad-regolith"
+        }
+        .into(),
         h: a.h,
         duration: a.duration,
         threads: a.threads,
@@ -137,16 +171,27 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
         size: name.into(),
         grains,
         container_radius_m,
+        depth_m,
         setup_s,
         wall_s,
         wall_per_sim_s: wall_s / s.time_s.max(1e-12),
         peak_rss_mib: peak_rss_mib(),
         peak_overload_g: s.peak_overload_g,
         sinkage_m: s.sinkage_m,
+        stroke_m: s.stroke_m,
         sleep: a.sleep,
         asleep_end,
     })
 }
+
+/// The pairs of beds between which growth rates are given.
+const GROWTH: [(&str, &str); 5] = [
+    ("full", "wide"),
+    ("wide", "large"),
+    ("wide", "deep2"),
+    ("deep2", "deep3"),
+    ("deep3", "deep4"),
+];
 
 /// Exponent a of y ~ x^a between two points.
 fn exponent(x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
@@ -168,7 +213,20 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| format!("own executable: {e}"))?;
     let mut rows: Vec<Row> = Vec::new();
     let mut slept: Vec<Row> = Vec::new();
-    for (name, _) in SIZES {
+    let wanted = |n: &str| {
+        a.beds_only
+            .as_ref()
+            .is_none_or(|v| v.iter().any(|x| x == n))
+    };
+    if let Some(v) = &a.beds_only {
+        if let Some(bad) = v.iter().find(|x| !SIZES.iter().any(|s| s.0 == x.as_str())) {
+            return Err(format!(
+                "--beds-only: unknown bed '{bad}'; the beds are {}",
+                SIZES.map(|s| s.0).join(", ")
+            ));
+        }
+    }
+    for (name, _, _) in SIZES.into_iter().filter(|s| wanted(s.0)) {
         for sleep in [false, true].into_iter().filter(|&z| z <= a.sleep) {
             if !a.json {
                 eprintln!(
@@ -177,14 +235,21 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
                 );
             }
             let mut cmd = Command::new(&exe);
-            cmd.args(["scaling", "--one", name, "--duration"])
-                .arg(a.duration.to_string())
-                .arg("--h")
-                .arg(a.h.to_string())
-                .arg("--threads")
-                .arg(a.threads.to_string())
-                .arg("--beds")
-                .arg(&a.beds);
+            cmd.args([
+                "scaling",
+                "--one",
+                name,
+                "--lander",
+                &a.lander,
+                "--duration",
+            ])
+            .arg(a.duration.to_string())
+            .arg("--h")
+            .arg(a.h.to_string())
+            .arg("--threads")
+            .arg(a.threads.to_string())
+            .arg("--beds")
+            .arg(&a.beds);
             if sleep {
                 cmd.arg("--sleep");
             }
@@ -207,16 +272,19 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
             }
         }
     }
-    let growth: Vec<_> = rows
-        .windows(2)
-        .map(|w| {
-            let (x0, x1) = (w[0].grains as f64, w[1].grains as f64);
-            json!({
-                "from": w[0].size,
-                "to": w[1].size,
-                "time_exponent": exponent(x0, w[0].wall_per_sim_s, x1, w[1].wall_per_sim_s),
-                "memory_exponent": exponent(x0, w[0].peak_rss_mib, x1, w[1].peak_rss_mib),
-            })
+    // Neighbours within each series; the depth series starts from the wide bed.
+    let growth: Vec<_> = GROWTH
+        .iter()
+        .filter_map(|(from, to)| {
+            let f = rows.iter().find(|r| r.size == *from)?;
+            let t = rows.iter().find(|r| r.size == *to)?;
+            let (x0, x1) = (f.grains as f64, t.grains as f64);
+            Some(json!({
+                "from": f.size,
+                "to": t.size,
+                "time_exponent": exponent(x0, f.wall_per_sim_s, x1, t.wall_per_sim_s),
+                "memory_exponent": exponent(x0, f.peak_rss_mib, x1, t.peak_rss_mib),
+            }))
         })
         .collect();
     if a.json {
@@ -231,33 +299,44 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
         return Ok(());
     }
     println!(
-        "scaling: the 0.1 m footpad at 3.6 m/s for {} s, h = {:e} s, {} thread(s)",
-        a.duration, a.h, a.threads
+        "scaling: the {} at 3.6 m/s for {} s, h = {:e} s, {} thread(s)",
+        if a.lander == "cobweb" {
+            "cobweb-buffered lander"
+        } else {
+            "0.1 m footpad"
+        },
+        a.duration,
+        a.h,
+        a.threads
     );
     println!(
-        "{:>6} {:>7} {:>8} {:>9} {:>8} {:>12} {:>9} {:>8} {:>8}",
+        "{:>6} {:>7} {:>8} {:>8} {:>9} {:>8} {:>12} {:>9} {:>8} {:>8} {:>9}",
         "bed",
         "grains",
         "radius m",
+        "depth m",
         "setup s",
         "wall s",
         "wall/sim s",
         "peak MiB",
         "peak g",
-        "sink mm"
+        "sink mm",
+        "stroke mm"
     );
     for r in &rows {
         println!(
-            "{:>6} {:>7} {:>8.3} {:>9.2} {:>8.2} {:>12.1} {:>9.1} {:>8.2} {:>8.2}",
+            "{:>6} {:>7} {:>8.3} {:>8.3} {:>9.2} {:>8.2} {:>12.1} {:>9.1} {:>8.2} {:>8.2} {:>9.2}",
             r.size,
             r.grains,
             r.container_radius_m,
+            r.depth_m,
             r.setup_s,
             r.wall_s,
             r.wall_per_sim_s,
             r.peak_rss_mib,
             r.peak_overload_g,
-            r.sinkage_m * 1e3
+            r.sinkage_m * 1e3,
+            r.stroke_m * 1e3
         );
     }
     if !slept.is_empty() {

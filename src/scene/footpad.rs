@@ -128,6 +128,9 @@ pub enum BedSize {
     Wide,
     /// The same twice as wide (12,000 grains, a container of 2.6 pad radii).
     Large,
+    /// The [`BedSize::Wide`] container filled this many times as deep (2 to 4), for the
+    /// depth study of `touchdown scaling`.
+    Deep(u8),
 }
 
 impl BedSize {
@@ -149,6 +152,7 @@ impl BedSize {
             // Grains in proportion to the container's area: the same depth.
             BedSize::Wide => (0.1, 0.19, 6400),
             BedSize::Large => (0.1, 0.26, 12_000),
+            BedSize::Deep(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
         }
     }
 }
@@ -214,11 +218,16 @@ impl FootpadParams {
 
     /// A file name that identifies these parameters, for a cache of settled beds.
     pub fn file_name(&self) -> String {
+        let deep;
         let size = match self.size {
             BedSize::Full => "full",
             BedSize::Tiny => "tiny",
             BedSize::Wide => "wide",
             BedSize::Large => "large",
+            BedSize::Deep(k) => {
+                deep = format!("deep{k}");
+                &deep
+            }
         };
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
