@@ -83,13 +83,15 @@ struct Row {
 /// The beds: (name, size, series). The width series keeps the depth of the scenes' bed
 /// (about 0.05 m of grains) and widens the container; the depth series keeps the wide
 /// container and fills it deeper. Growth rates are given within a series.
-const SIZES: [(&str, BedSize, &str); 6] = [
+const SIZES: [(&str, BedSize, &str); 8] = [
     ("full", BedSize::Full, "width"),
     ("wide", BedSize::Wide, "width"),
     ("large", BedSize::Large, "width"),
     ("deep2", BedSize::Deep(2), "depth"),
     ("deep3", BedSize::Deep(3), "depth"),
     ("deep4", BedSize::Deep(4), "depth"),
+    ("zoned2", BedSize::Zoned(2), "zoned"),
+    ("zoned4", BedSize::Zoned(4), "zoned"),
 ];
 
 /// The process's peak resident set, MiB, from /proc (0 where there is none).

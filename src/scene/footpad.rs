@@ -131,7 +131,17 @@ pub enum BedSize {
     /// The [`BedSize::Wide`] container filled this many times as deep (2 to 4), for the
     /// depth study of `touchdown scaling`.
     Deep(u8),
+    /// A bed this many tenths of a metre deep (2 to 6) whose grains coarsen away from the
+    /// pad, as the study's bed did: 5 mm grains within 1.5 pad radii of the axis and one
+    /// pad radius of the surface, 10 mm grains elsewhere; its container 1.9 pad radii out.
+    Zoned(u8),
 }
+
+/// Grains of a stepwise-coarsened bed ([`BedSize::Zoned`]): the fine zone's extent in pad
+/// radii (radially, and down from the surface) and the coarse grains' size over the fine.
+const ZONED_FINE_RADIAL: f64 = 1.5;
+const ZONED_FINE_DEPTH: f64 = 1.0;
+const ZONED_COARSE: f64 = 2.0;
 
 impl BedSize {
     /// Radius of the scene's footpad (and of the lander's bearing area), m.
@@ -153,6 +163,8 @@ impl BedSize {
             BedSize::Wide => (0.1, 0.19, 6400),
             BedSize::Large => (0.1, 0.26, 12_000),
             BedSize::Deep(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
+            // The grain count follows from the depth: see `zoned_grains`.
+            BedSize::Zoned(_) => (0.1, 0.19, 0),
         }
     }
 }
@@ -228,6 +240,10 @@ impl FootpadParams {
                 deep = format!("deep{k}");
                 &deep
             }
+            BedSize::Zoned(k) => {
+                deep = format!("zoned{k}");
+                &deep
+            }
         };
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
@@ -295,26 +311,35 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     // A loose lattice with jitter: dense enough to settle in a fraction of a second, random
     // enough that the bed does not stay crystalline.
     let a = 2.3 * r;
-    let m = (cont_r / a).ceil() as i64;
-    let mut layer = 0;
-    while ps.len() < n {
-        let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
-        let z = r * 1.2 + layer as f64 * a;
-        for i in -m..=m {
-            for j in -m..=m {
-                if ps.len() >= n {
-                    break;
-                }
-                let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
-                let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
-                if (x * x + y * y).sqrt() <= cont_r - 1.05 * r {
-                    ps.add([x, y, z], [0.0; 3], r, regolith().density, grain)?;
+    let poured = if let BedSize::Zoned(k) = p.size {
+        let depth = 0.1 * k.clamp(2, 6) as f64;
+        for (x, rg) in zoned_grains(pad_r, cont_r, depth, &mut rng) {
+            ps.add(x, [0.0; 3], rg, regolith().density, grain)?;
+        }
+        zoned_pour_height(depth)
+    } else {
+        let m = (cont_r / a).ceil() as i64;
+        let mut layer = 0;
+        while ps.len() < n {
+            let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
+            let z = r * 1.2 + layer as f64 * a;
+            for i in -m..=m {
+                for j in -m..=m {
+                    if ps.len() >= n {
+                        break;
+                    }
+                    let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                    let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                    if (x * x + y * y).sqrt() <= cont_r - 1.05 * r {
+                        ps.add([x, y, z], [0.0; 3], r, regolith().density, grain)?;
+                    }
                 }
             }
+            layer += 1;
         }
-        layer += 1;
-    }
-    let wall_h = 0.5 * (layer as f64 * a + 0.2);
+        layer as f64 * a
+    };
+    let wall_h = 0.5 * (poured + 0.2);
     let mut bodies = BodySet::default();
     bodies.add(Body::kinematic("floor", Shape::Plane, pad_mat, [0.0; 3]))?;
     bodies.add(Body::kinematic(
@@ -395,6 +420,69 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         bearing_area: std::f64::consts::PI * pad_r * pad_r,
     };
     Ok((w, spec))
+}
+
+/// Height of a zoned bed's loose lattice for a settled `depth` (m): the 2.3-radius lattice
+/// packs 0.34 of its volume, a settled bed about 0.6.
+fn zoned_pour_height(depth: f64) -> f64 {
+    depth * 0.6 / 0.344
+}
+
+/// Centres and radii of a [`BedSize::Zoned`] bed's loose lattice, before settling: coarse
+/// grains first, on their own lattice outside the fine zone, then fine ones inside it,
+/// each clear of the coarse ones. The zones are placed in the poured column, stretched
+/// from the settled bed's by [`zoned_pour_height`].
+fn zoned_grains(pad_r: f64, cont_r: f64, depth: f64, rng: &mut impl Rng) -> Vec<(V3, f64)> {
+    let rf = GRAIN_RADIUS;
+    let rc = ZONED_COARSE * rf;
+    let h = zoned_pour_height(depth);
+    let stretch = h / depth;
+    let fine_rho = ZONED_FINE_RADIAL * pad_r;
+    let fine_z = h - ZONED_FINE_DEPTH * pad_r * stretch;
+    let in_fine = |x: f64, y: f64, z: f64| x.hypot(y) < fine_rho && z > fine_z;
+    let lattice = |r: f64, keep: &dyn Fn(f64, f64, f64) -> bool, rng: &mut dyn rand::RngCore| {
+        let a = 2.3 * r;
+        let m = (cont_r / a).ceil() as i64;
+        let mut out = Vec::new();
+        let mut layer = 0;
+        loop {
+            let z = r * 1.2 + layer as f64 * a;
+            if z > h - r {
+                break;
+            }
+            let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
+            for i in -m..=m {
+                for j in -m..=m {
+                    let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                    let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
+                    if x.hypot(y) <= cont_r - 1.05 * r && keep(x, y, z) {
+                        out.push(([x, y, z], r));
+                    }
+                }
+            }
+            layer += 1;
+        }
+        out
+    };
+    // A coarse grain whose centre is within its radius of the fine zone would overlap it.
+    let coarse = lattice(
+        rc,
+        &|x, y, z| x.hypot(y) >= fine_rho + rc || z <= fine_z - rc,
+        rng,
+    );
+    let fine = lattice(
+        rf,
+        &|x, y, z| {
+            in_fine(x, y, z)
+                && !coarse
+                    .iter()
+                    .any(|(c, _)| norm2(sub([x, y, z], *c)) < (rc + rf) * (rc + rf))
+        },
+        rng,
+    );
+    let mut all = coarse;
+    all.extend(fine);
+    all
 }
 
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
@@ -582,6 +670,44 @@ mod tests {
             .to_string()
             .contains("checksum"));
         assert!(load_bed(&bytes, &FootpadParams::tiny(5)).is_err());
+    }
+
+    #[test]
+    fn zoned_lattice_puts_fine_grains_under_the_pad_and_none_overlap() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let (pad_r, cont_r, depth) = (0.1, 0.26, 0.2);
+        let g = zoned_grains(pad_r, cont_r, depth, &mut rng);
+        let h = zoned_pour_height(depth);
+        let (fine, coarse): (Vec<_>, Vec<_>) = g.iter().partition(|(_, r)| *r == GRAIN_RADIUS);
+        assert_eq!(fine.len() + coarse.len(), g.len());
+        assert!(coarse
+            .iter()
+            .all(|(_, r)| *r == ZONED_COARSE * GRAIN_RADIUS));
+        // Fine grains only in the fine zone: near the axis, in the top pad radius (stretched
+        // as poured); coarse ones fill the rest and the bottom.
+        let top = h - ZONED_FINE_DEPTH * pad_r * h / depth;
+        for (x, _) in &fine {
+            assert!(
+                x[0].hypot(x[1]) < ZONED_FINE_RADIAL * pad_r && x[2] > top,
+                "{x:?}"
+            );
+        }
+        assert!(coarse.iter().any(|(x, _)| x[2] < 0.05));
+        assert!(coarse
+            .iter()
+            .any(|(x, _)| x[0].hypot(x[1]) > 0.2 && x[2] > top));
+        // Each zone holds about its volume's share at the lattice's packing (0.344).
+        let vol = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let fine_bulk = std::f64::consts::PI * (ZONED_FINE_RADIAL * pad_r).powi(2) * (h - top);
+        let packing = fine.len() as f64 * vol(GRAIN_RADIUS) / fine_bulk;
+        assert!((0.25..0.4).contains(&packing), "fine packing {packing}");
+        // Nothing overlaps and everything is inside the container.
+        for (i, (a, ra)) in g.iter().enumerate() {
+            assert!(a[0].hypot(a[1]) + ra <= cont_r && a[2] - ra > 0.0);
+            for (b, rb) in &g[i + 1..] {
+                assert!(norm(sub(*a, *b)) >= ra + rb, "{a:?} {b:?}");
+            }
+        }
     }
 
     #[test]
