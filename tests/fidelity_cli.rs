@@ -22,21 +22,23 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// `touchdown land ARGS --json --out <scratch>`: its JSON, its stderr and the output folder.
+fn land_json(name: &str, args: &[&str]) -> (serde_json::Value, String, PathBuf) {
+    let out = scratch(name);
+    let mut all = vec!["land"];
+    all.extend_from_slice(args);
+    all.extend(["--json", "--out", out.to_str().unwrap()]);
+    let (ok, stdout, stderr) = touchdown(&all);
+    assert!(ok, "{stderr}");
+    (serde_json::from_str(stdout.trim()).unwrap(), stderr, out)
+}
+
 #[test]
 fn land_runs_at_the_analytic_level() {
-    let out = scratch("land-analytic");
-    let (ok, stdout, stderr) = touchdown(&[
-        "land",
-        "--fidelity",
-        "analytic",
-        "--scene",
-        "cobweb-lander-tiny",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
-    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let (v, _, out) = land_json(
+        "land-analytic",
+        &["--fidelity", "analytic", "--scene", "cobweb-lander-tiny"],
+    );
     assert_eq!(v["fidelity"], "analytic");
     assert_eq!(v["particles"], 0);
     // A 3.6 m/s landing on the calibrated laws: it is stopped and thrown back up.
@@ -119,4 +121,56 @@ fn tradeoff_on_a_tiny_case_gives_rows_with_the_fields() {
     assert!(out.join("tradeoff.csv").exists() && out.join("tradeoff.png").exists());
     let csv = std::fs::read_to_string(out.join("tradeoff.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
+}
+
+#[test]
+fn scaling_and_sleep_flags_refuse_what_cannot_run() {
+    let (ok, _, stderr) = touchdown(&["scaling", "--beds-only", "full", "huge"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("unknown bed 'huge'") && stderr.contains("zoned4"),
+        "{stderr}"
+    );
+    let (ok, _, stderr) = touchdown(&[
+        "land",
+        "--fidelity",
+        "analytic",
+        "--sleep",
+        "--scene",
+        "footpad-regolith-tiny",
+    ]);
+    assert!(!ok);
+    assert!(stderr.contains("analytic level has no grains"), "{stderr}");
+    let (ok, _, stderr) = touchdown(&[
+        "land",
+        "--sleep",
+        "--sleep-speed",
+        "0",
+        "--scene",
+        "footpad-regolith-tiny",
+    ]);
+    assert!(!ok);
+    assert!(stderr.contains("--sleep-speed"), "{stderr}");
+}
+
+#[test]
+fn a_dem_landing_reports_its_bed_and_warns_that_it_is_small() {
+    let (v, stderr, out) = land_json(
+        "land-bed",
+        &[
+            "--scene",
+            "footpad-regolith-tiny",
+            "--sleep",
+            "--threads",
+            "1",
+        ],
+    );
+    assert_eq!(v["bed"]["radius_m"], 0.045);
+    let caution = v["bed_caution"].as_str().expect("a caution");
+    assert!(caution.contains("footprint radii deep"), "{caution}");
+    assert!(
+        stderr.contains("warning: the regolith bed is smaller"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(out);
 }
