@@ -1,7 +1,9 @@
 //! `touchdown scaling`: what a landing costs against the size of its bed, and how far its
 //! result depends on it. The 0.1 m footpad lands on three beds of one depth and growing
 //! width (3,000, 6,400 and 12,000 grains), then on the widest-but-one filled two, three and
-//! four times as deep (12,800 to 25,600 grains); each runs in a child process of its own,
+//! four times as deep (12,800 to 25,600 grains), on two beds coarsened away from the pad
+//! (zoned2, zoned4) and on two with ten times stiffer grains (stiff1, stiff2: is the
+//! depth dependence the softened grains'?); each runs in a child process of its own,
 //! so that its peak memory is its own, and the table gives wall time and memory per size
 //! with their growth rates (the exponent `a` of cost ~ grains^a between neighbouring
 //! sizes), beside the peak overload and sinkage each bed gives.
@@ -32,7 +34,8 @@ pub struct ScalingArgs {
     /// Worker threads of each landing (0: all cores).
     #[arg(long, default_value_t = 1)]
     threads: usize,
-    /// Folder of settled beds (built on first use: a few minutes for the largest).
+    /// Folder of settled beds (built on first use: 2-5 minutes each for the deep, zoned and
+    /// stiff ones; select with --beds-only).
     #[arg(long, default_value = "target/fmu/beds")]
     beds: PathBuf,
     /// The lander: `footpad` (the 0.1 m rigid pad of footpad-regolith) or `cobweb` (the
@@ -83,7 +86,7 @@ struct Row {
 /// The beds: (name, size, series). The width series keeps the depth of the scenes' bed
 /// (about 0.05 m of grains) and widens the container; the depth series keeps the wide
 /// container and fills it deeper. Growth rates are given within a series.
-const SIZES: [(&str, BedSize, &str); 8] = [
+const SIZES: [(&str, BedSize, &str); 10] = [
     ("full", BedSize::Full, "width"),
     ("wide", BedSize::Wide, "width"),
     ("large", BedSize::Large, "width"),
@@ -92,6 +95,8 @@ const SIZES: [(&str, BedSize, &str); 8] = [
     ("deep4", BedSize::Deep(4), "depth"),
     ("zoned2", BedSize::Zoned(2), "zoned"),
     ("zoned4", BedSize::Zoned(4), "zoned"),
+    ("stiff1", BedSize::Stiff(1), "stiff"),
+    ("stiff2", BedSize::Stiff(2), "stiff"),
 ];
 
 /// The process's peak resident set, MiB, from /proc (0 where there is none).

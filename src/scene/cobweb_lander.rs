@@ -73,9 +73,12 @@ pub fn lander_core() -> Core {
 pub fn lander_die(size: BedSize) -> Die {
     let core = lander_core();
     match size {
-        BedSize::Full | BedSize::Wide | BedSize::Large | BedSize::Deep(_) | BedSize::Zoned(_) => {
-            Die::Web(WebDie::lander(0.1, 0.015))
-        }
+        BedSize::Full
+        | BedSize::Wide
+        | BedSize::Large
+        | BedSize::Deep(_)
+        | BedSize::Zoned(_)
+        | BedSize::Stiff(_) => Die::Web(WebDie::lander(0.1, 0.015)),
         BedSize::Tiny => Die::Web(WebDie {
             outer_radius: 0.03,
             spokes: 6,

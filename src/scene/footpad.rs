@@ -135,7 +135,13 @@ pub enum BedSize {
     /// pad, as the study's bed did: 5 mm grains within 1.5 pad radii of the axis and one
     /// pad radius of the surface, 10 mm grains elsewhere; its container 1.9 pad radii out.
     Zoned(u8),
+    /// [`BedSize::Deep`]`(k)` (k = 1: [`BedSize::Wide`]) with grains (and pad) ten times
+    /// stiffer, 500 MPa: does the depth dependence come from the softened grains?
+    Stiff(u8),
 }
+
+/// Young's modulus of the [`BedSize::Stiff`] beds' grains over the scenes'.
+const STIFF_FACTOR: f64 = 10.0;
 
 /// Grains of a stepwise-coarsened bed ([`BedSize::Zoned`]): the fine zone's extent in pad
 /// radii (radially, and down from the surface) and the coarse grains' size over the fine.
@@ -165,6 +171,7 @@ impl BedSize {
             BedSize::Deep(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
             // The grain count follows from the depth: see `zoned_grains`.
             BedSize::Zoned(_) => (0.1, 0.19, 0),
+            BedSize::Stiff(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
         }
     }
 }
@@ -244,6 +251,10 @@ impl FootpadParams {
                 deep = format!("zoned{k}");
                 &deep
             }
+            BedSize::Stiff(k) => {
+                deep = format!("stiff{k}");
+                &deep
+            }
         };
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
@@ -296,14 +307,23 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     let g = rotate(&frame_rot.inverse(), [0.0, 0.0, -p.gravity]);
 
     let mut mats = MaterialTable::new();
-    let grain = mats.add(regolith())?;
+    let grain_mat = Material {
+        young: regolith().young
+            * if matches!(p.size, BedSize::Stiff(_)) {
+                STIFF_FACTOR
+            } else {
+                1.0
+            },
+        ..regolith()
+    };
+    let grain = mats.add(grain_mat.clone())?;
     let pad_mat = mats.add(Material {
         name: "pad".into(),
         density: 2700.0,
         restitution: 0.7,
         friction: 0.44,
         rolling_friction: 0.2,
-        ..regolith()
+        ..grain_mat
     })?;
 
     let mut ps = ParticleSet::new();
