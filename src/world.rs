@@ -399,8 +399,8 @@ impl World {
     }
 
     /// Sleeping on for the loose grains (particles neither fixed nor held by an intact
-    /// bond: a bed, and the debris a broken buffer sheds), with these settings; `None`
-    /// turns it off and wakes every grain.
+    /// bond now: a bed, and any debris a buffer has shed so far; grains freed later stay
+    /// awake), with these settings; `None` turns it off and wakes every grain.
     pub fn sleep_loose_grains(&mut self, sleep: Option<Sleep>) -> Result<(), EngineError> {
         use crate::engine::particles::{ASLEEP, FIXED, SLEEPY, WAKE};
         self.set_sleep(sleep)?;
