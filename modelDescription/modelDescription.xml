@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{1dea35fe-4ce5-c2b3-041e-8eae315a1de6}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{da126db3-2e41-0221-cb04-554d06267fb0}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -32,7 +32,7 @@
       <Enumeration>
         <Item name="analytic" value="1" description="Calibrated crush and bearing laws, fitted to the coarse DEM"/>
         <Item name="coarse" value="2" description="DEM: bonded particles and a coarse regolith bed"/>
-        <Item name="fine" value="3" description="DEM at the study&apos;s resolution (not built in this version: refused)"/>
+        <Item name="fine" value="3" description="DEM on the study&apos;s graded bed of about 80,000 grains (tens of minutes per landing)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -157,7 +157,7 @@
       <String start="cobweb-lander"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="fidelity" valueReference="302" description="Model level of every scene: analytic (calibrated laws) or coarse (DEM); fine is refused" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="fidelity" valueReference="302" description="Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study&apos;s graded bed)" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="Fidelity" start="2"/>
     </ScalarVariable>
     <!-- index 30 -->

@@ -162,9 +162,6 @@ impl LandingConfig {
                 SCENES.join(", ")
             ));
         }
-        self.fidelity
-            .check_built()
-            .map_err(|e| format!("--fidelity: {e}"))?;
         if !(self.slope_deg.is_finite() && (0.0..=30.0).contains(&self.slope_deg)) {
             return Err(format!(
                 "--slope must lie in [0, 30] deg, got {}",
@@ -464,24 +461,25 @@ pub fn overload_peaks(t: &[f64], g: &[f64]) -> Vec<[f64; 2]> {
     peaks
 }
 
-/// Builds the coupling of a configuration: the scene from the bed folder when it holds it,
-/// else settled (and kept there).
+/// Builds the coupling of a configuration: the scene (on the `fine` level's bed at that
+/// level) from the bed folder when it holds it, else settled (and kept there).
 pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     cfg.validate()?;
     let params = cfg.scene_params();
+    let fine = cfg.fidelity == Level::Fine;
     let pool = World::make_pool(cfg.threads).map_err(|e| e.to_string())?;
     let dir = cfg.beds.as_deref();
     let (world, spec) = pool
         .install(|| -> Result<_, EngineError> {
             // Keep a newly settled bed in the folder for the next run.
-            if let (Some(d), Some(bp)) = (dir, catalog::bed(&cfg.scene, &params)?) {
+            if let (Some(d), Some(bp)) = (dir, catalog::bed_at(&cfg.scene, &params, fine)?) {
                 let path = d.join(bp.file_name());
                 if !path.exists() && std::fs::create_dir_all(d).is_ok() {
                     let (w, s) = footpad::cached(&bp, dir)?;
                     let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));
                 }
             }
-            catalog::build(&cfg.scene, &params, dir)
+            catalog::build_at(&cfg.scene, &params, dir, fine)
         })
         .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
@@ -501,7 +499,7 @@ pub fn model(cfg: &LandingConfig) -> Result<Model, String> {
             Model::build(Level::Analytic, &cfg.scene, &cfg.scene_params(), None, None)
                 .map_err(|e| format!("scene '{}' (analytic): {e}", cfg.scene))
         }
-        _ => coupling(cfg).map(Model::from),
+        level => coupling(cfg).map(|c| Model::Dem(Box::new(c), level)),
     }
 }
 
@@ -525,7 +523,7 @@ pub fn land_on(
     let spec = c.spec().clone();
     // Measured before the landing throws grains up.
     let bed = match &*c {
-        Model::Dem(d) => BedGeometry::of(d.world(), d.spec()),
+        Model::Dem(d, _) => BedGeometry::of(d.world(), d.spec()),
         _ => None,
     };
     let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));

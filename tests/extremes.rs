@@ -154,7 +154,7 @@ fn books_close(name: &str, l: &Landing, s: &Summary) {
 /// No grain has gone through the container: inside its wall's radius (plus a radius) and
 /// above its floor.
 fn contained(name: &str, m: &Model) {
-    let Model::Dem(c) = m else {
+    let Model::Dem(c, _) = m else {
         panic!("DEM expected")
     };
     let w = c.world();

@@ -49,11 +49,12 @@ fn land_runs_at_the_analytic_level() {
 }
 
 #[test]
-fn land_refuses_fine_naming_what_is_missing() {
+fn land_refuses_fine_without_a_bed_and_unknown_levels() {
+    // `fine` refines the bed: a scene without one has no fine level.
     let (ok, _, stderr) = touchdown(&["land", "--fidelity", "fine", "--scene", "hex-block"]);
     assert!(!ok);
     assert!(
-        stderr.contains("fidelity 'fine' is not built") && stderr.contains("resolution"),
+        stderr.contains("'hex-block' has no regolith bed") && stderr.contains("'coarse'"),
         "{stderr}"
     );
     let (ok, _, stderr) = touchdown(&["land", "--fidelity", "medium"]);

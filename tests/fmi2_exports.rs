@@ -312,9 +312,21 @@ fn bad_values_are_refused_naming_the_problem() {
     let f = Fmu::instantiate();
     assert_eq!(f.set_string("scene", "lunar-base"), fmi2Error);
     assert!(f.logged("unknown scene 'lunar-base'"));
+    // `fine` (3) is accepted, but a scene without a bed has no fine level: refused when
+    // the scene is built, by name.
     let f = Fmu::instantiate();
-    assert_eq!(f.set_int("fidelity", 3), fmi2Error);
-    assert!(f.logged("fidelity 'fine' (3): fidelity 'fine' is not built"));
+    assert_eq!(f.set_int("fidelity", 3), fmi2OK);
+    assert_eq!(f.set_string("scene", "hex-block"), fmi2OK);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2Error);
+    }
+    assert!(
+        f.logged("'hex-block' has no regolith bed"),
+        "{:?}",
+        f.messages()
+    );
     assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
     assert_eq!(f.set_int("fidelity", 42), fmi2Error);
     assert!(f.logged("not an item of Fidelity"));

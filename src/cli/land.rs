@@ -40,7 +40,9 @@ pub struct LandArgs {
     /// Longest simulated time, s (the landing stops earlier on a rebound or at rest).
     #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     duration: f64,
-    /// Fidelity level: analytic (calibrated laws) or coarse (DEM); fine is not built.
+    /// Fidelity level: analytic (calibrated laws), coarse (the DEM scene) or fine (the DEM
+    /// scene on the study's graded bed: tens of minutes per landing, and about as long to
+    /// settle its bed once; kept in --beds).
     #[arg(long, default_value = "coarse")]
     fidelity: String,
     /// Go on through rebounds until the lander rests (or the duration ends).
@@ -52,7 +54,7 @@ pub struct LandArgs {
     sleep: bool,
     /// With --sleep: the speed below which a grain counts as still, m/s (it wakes when a
     /// touching grain or body moves at twice this).
-    #[arg(long, default_value_t = 1e-2)]
+    #[arg(long, default_value_t = 1e-3)]
     sleep_speed: f64,
     /// With --sleep: steps in a row still before a grain sleeps.
     #[arg(long, default_value_t = 20)]

@@ -44,6 +44,7 @@ enum Command {
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
+    init_logger();
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
         Command::Compress(a) => compress::run(*a),
@@ -62,6 +63,23 @@ pub fn main() -> i32 {
             1
         }
     }
+}
+
+/// Messages of the library on stderr: its warnings (a cached bed ignored, say) and the
+/// progress of a bed being settled, which can take minutes. `RUST_LOG` overrides the level
+/// (`RUST_LOG=warn` silences the progress).
+fn init_logger() {
+    use std::io::Write;
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("touchdown=info"))
+        .format(|f, r| {
+            writeln!(
+                f,
+                "touchdown: {}: {}",
+                r.level().as_str().to_lowercase(),
+                r.args()
+            )
+        })
+        .init();
 }
 
 /// Prints a JSON value on stdout as one line.

@@ -86,7 +86,7 @@ struct Row {
 /// The beds: (name, size, series). The width series keeps the depth of the scenes' bed
 /// (about 0.05 m of grains) and widens the container; the depth series keeps the wide
 /// container and fills it deeper. Growth rates are given within a series.
-const SIZES: [(&str, BedSize, &str); 10] = [
+const SIZES: [(&str, BedSize, &str); 11] = [
     ("full", BedSize::Full, "width"),
     ("wide", BedSize::Wide, "width"),
     ("large", BedSize::Large, "width"),
@@ -97,6 +97,7 @@ const SIZES: [(&str, BedSize, &str); 10] = [
     ("zoned4", BedSize::Zoned(4), "zoned"),
     ("stiff1", BedSize::Stiff(1), "stiff"),
     ("stiff2", BedSize::Stiff(2), "stiff"),
+    ("fine", BedSize::Fine, "fine"),
 ];
 
 /// The process's peak resident set, MiB, from /proc (0 where there is none).
@@ -170,7 +171,7 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     let l = landing::land_on(&cfg, &mut model, |_| {})?;
     let wall_s = t1.elapsed().as_secs_f64();
     let asleep_end = match &model {
-        crate::fidelity::Model::Dem(c) => c.world().particles().asleep(),
+        crate::fidelity::Model::Dem(c, _) => c.world().particles().asleep(),
         _ => 0,
     };
     let s = l.summary();

@@ -12,7 +12,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use serde_json::json;
 
-use crate::fidelity::{Level, LEVELS};
+use crate::fidelity::Level;
+
+/// The levels a plain `touchdown tradeoff` runs: `fine` costs tens of minutes per landing.
+const DEFAULT_LEVELS: [Level; 2] = [Level::Analytic, Level::Coarse];
 use crate::landing::{self, LandingConfig};
 
 /// Arguments of `touchdown tradeoff`.
@@ -27,7 +30,8 @@ pub struct TradeoffArgs {
     /// Terrain slopes, deg.
     #[arg(long, num_args = 1.., default_values_t = [0.0, 5.0, 10.0, 15.0])]
     slope: Vec<f64>,
-    /// Levels to run, coarsest first (default: every level this build runs).
+    /// Levels to run (default: analytic and coarse; add `fine` for the errors against the
+    /// study's bed, at tens of minutes per landing and a bed of its own settled per slope).
     #[arg(long, num_args = 1..)]
     levels: Vec<String>,
     /// Communication step, s.
@@ -272,12 +276,11 @@ fn pct(x: Option<f64>) -> String {
 
 pub(super) fn run(a: TradeoffArgs) -> Result<(), String> {
     let levels: Vec<Level> = if a.levels.is_empty() {
-        LEVELS.into_iter().filter(|l| l.is_built()).collect()
+        DEFAULT_LEVELS.to_vec()
     } else {
         let mut v = Vec::new();
         for n in &a.levels {
             let l = Level::from_name(n).map_err(|e| format!("--levels: {e}"))?;
-            l.check_built().map_err(|e| format!("--levels: {e}"))?;
             v.push(l);
         }
         v.sort();

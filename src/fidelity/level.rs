@@ -11,18 +11,15 @@ pub enum Level {
     Analytic,
     /// The DEM scenes as they are ([`crate::coupling::Coupling`]).
     Coarse,
-    /// DEM at the study's resolution: not built (see [`Level::check_built`]).
+    /// The DEM scenes on the study's graded bed: about 80,000 grains, 2.5 mm under the
+    /// footprint, five footprint radii across and four deep
+    /// ([`crate::scene::footpad::BedSize::Fine`]); the buffer's lattice is the coarse
+    /// level's. Tens of minutes per landing.
     Fine,
 }
 
 /// Every level, coarsest first.
 pub const LEVELS: [Level; 3] = [Level::Analytic, Level::Coarse, Level::Fine];
-
-/// Why `fine` is refused, in one place so the FMU and the command line say the same.
-pub const FINE_MISSING: &str = "fidelity 'fine' is not built: it needs the study's resolution \
-(honeycomb foil at two or more particles per cell side with its real modulus, and a bed of grains \
-finer than 5 mm under the footprint), which takes hours per landing on this code and machine; \
-run 'coarse' (the DEM scenes) or 'analytic'";
 
 impl Level {
     /// The name the FMU's Fidelity type and `--fidelity` use.
@@ -59,20 +56,6 @@ impl Level {
                 ))
             })
     }
-
-    /// Whether this build runs the level.
-    pub fn is_built(self) -> bool {
-        self != Level::Fine
-    }
-
-    /// Ok for a level this build runs, else an error saying what is missing.
-    pub fn check_built(self) -> Result<(), EngineError> {
-        if self.is_built() {
-            Ok(())
-        } else {
-            Err(EngineError::InvalidParameter(FINE_MISSING.into()))
-        }
-    }
 }
 
 impl std::fmt::Display for Level {
@@ -93,10 +76,5 @@ mod tests {
         }
         assert!(Level::from_name("medium").is_err());
         assert_eq!(Level::from_value(0), None);
-        assert!(Level::Fine
-            .check_built()
-            .unwrap_err()
-            .to_string()
-            .contains("not built"));
     }
 }

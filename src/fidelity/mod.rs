@@ -14,7 +14,7 @@ mod scenes;
 pub use analytic::{AnalyticModel, AnalyticParams, Buffer, MAX_SUBSTEPS};
 pub use bearing_law::{BearingLaw, LineFit, MU_REGOLITH, UNLOAD_RATIO, V_REG};
 pub use crush_law::{CrushLaw, CrushState};
-pub use level::{Level, FINE_MISSING, LEVELS};
+pub use level::{Level, LEVELS};
 pub use model::Model;
 pub use params::{
     cobweb_crush_law, footpad_bearing_law, COBWEB_HEIGHT, COBWEB_RADIUS, FOOTPAD_BEARING,

@@ -23,13 +23,14 @@ pub enum Model {
         /// The lander of the scene (start pose, surface, footprint).
         spec: Box<LanderSpec>,
     },
-    /// The DEM coupling (`coarse`), boxed: a world is far larger than the analytic state.
-    Dem(Box<Coupling>),
+    /// The DEM coupling (`coarse`, or `fine` on the study's graded bed), boxed: a world is
+    /// far larger than the analytic state.
+    Dem(Box<Coupling>, Level),
 }
 
 impl From<Coupling> for Model {
     fn from(c: Coupling) -> Self {
-        Model::Dem(Box::new(c))
+        Model::Dem(Box::new(c), Level::Coarse)
     }
 }
 
@@ -61,7 +62,8 @@ impl Model {
     }
 
     /// Scene `name` at `level`: the DEM scene (settled or read from `beds`, its loops on
-    /// `pool`) or its analytic counterpart. `fine` is refused, saying what it lacks.
+    /// `pool`) or its analytic counterpart; `fine` is the DEM scene on the study's graded
+    /// bed ([`catalog::build_at`]).
     pub fn build(
         level: Level,
         name: &str,
@@ -69,7 +71,6 @@ impl Model {
         beds: Option<&Path>,
         pool: Option<Arc<rayon::ThreadPool>>,
     ) -> Result<Self, EngineError> {
-        level.check_built()?;
         match level {
             Level::Analytic => {
                 let (params, spec) = analytic_scene(name, p)?;
@@ -80,14 +81,14 @@ impl Model {
                 Ok(Model::analytic_legs(legs, spec))
             }
             Level::Coarse | Level::Fine => {
-                let build = || catalog::build(name, p, beds);
+                let build = || catalog::build_at(name, p, beds, level == Level::Fine);
                 let (world, spec) = match &pool {
                     Some(pl) => pl.install(build)?,
                     None => build()?,
                 };
                 let mut c = Coupling::new(world, spec)?;
                 c.set_pool(pool);
-                Ok(Model::Dem(Box::new(c)))
+                Ok(Model::Dem(Box::new(c), level))
             }
         }
     }
@@ -96,7 +97,7 @@ impl Model {
     pub fn level(&self) -> Level {
         match self {
             Model::Analytic { .. } => Level::Analytic,
-            Model::Dem(_) => Level::Coarse,
+            Model::Dem(_, level) => *level,
         }
     }
 
@@ -104,7 +105,7 @@ impl Model {
     pub fn spec(&self) -> &LanderSpec {
         match self {
             Model::Analytic { spec, .. } => spec,
-            Model::Dem(c) => c.spec(),
+            Model::Dem(c, _) => c.spec(),
         }
     }
 
@@ -133,7 +134,7 @@ impl Model {
                 }
                 Ok(sum_legs(&outs))
             }
-            Model::Dem(c) => c.do_step(t, h, pose, twist, rate),
+            Model::Dem(c, _) => c.do_step(t, h, pose, twist, rate),
         }
     }
 
@@ -143,7 +144,7 @@ impl Model {
             Model::Analytic { legs, .. } => {
                 sum_legs(&legs.iter().map(|l| l.outputs()).collect::<Vec<_>>())
             }
-            Model::Dem(c) => c.outputs(),
+            Model::Dem(c, _) => c.outputs(),
         }
     }
 
@@ -151,7 +152,7 @@ impl Model {
     pub fn time(&self) -> f64 {
         match self {
             Model::Analytic { legs, .. } => legs[0].time(),
-            Model::Dem(c) => c.time(),
+            Model::Dem(c, _) => c.time(),
         }
     }
 
@@ -159,7 +160,7 @@ impl Model {
     pub fn nominal_dt(&self) -> f64 {
         match self {
             Model::Analytic { legs, .. } => legs[0].params().dt_max,
-            Model::Dem(c) => c.nominal_dt(),
+            Model::Dem(c, _) => c.nominal_dt(),
         }
     }
 
@@ -167,13 +168,13 @@ impl Model {
     pub fn particles(&self) -> usize {
         match self {
             Model::Analytic { .. } => 0,
-            Model::Dem(c) => c.world().particles().len(),
+            Model::Dem(c, _) => c.world().particles().len(),
         }
     }
 
     /// Runs the DEM's parallel loops on `pool` (nothing to do at the analytic level).
     pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
-        if let Model::Dem(c) = self {
+        if let Model::Dem(c, _) = self {
             c.set_pool(pool);
         }
     }
@@ -187,8 +188,8 @@ impl Model {
                 inner: postcard::to_allocvec(&legs.iter().map(|l| l.save()).collect::<Vec<_>>())
                     .expect("leg states serialize"),
             },
-            Model::Dem(c) => Saved {
-                level: Level::Coarse,
+            Model::Dem(c, level) => Saved {
+                level: *level,
                 spec: None,
                 inner: c.save(),
             },
@@ -239,10 +240,9 @@ impl Model {
                     })?,
                 ))
             }
-            Level::Coarse => Ok(Model::Dem(Box::new(Coupling::restore(&s.inner)?))),
-            Level::Fine => Err(EngineError::Corrupt(
-                "a state of fidelity 'fine', which this build does not run".into(),
-            )),
+            Level::Coarse | Level::Fine => {
+                Ok(Model::Dem(Box::new(Coupling::restore(&s.inner)?), s.level))
+            }
         }
     }
 }
@@ -329,7 +329,7 @@ mod tests {
     }
 
     #[test]
-    fn fine_is_refused_saying_what_is_missing() {
+    fn fine_without_a_bed_is_refused_by_name() {
         let e = Model::build(
             Level::Fine,
             "hex-block",
@@ -340,6 +340,6 @@ mod tests {
         .err()
         .unwrap()
         .to_string();
-        assert!(e.contains("not built") && e.contains("resolution"), "{e}");
+        assert!(e.contains("'hex-block' has no regolith bed"), "{e}");
     }
 }

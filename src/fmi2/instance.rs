@@ -14,7 +14,7 @@ use super::ctypes::*;
 use super::state::{self, Snapshot};
 use super::variables::{self as vars, Causality, Kind, Slot, Start, Variable};
 use crate::coupling::{Outputs, Pose, Twist, TwistRate};
-use crate::fidelity::{Level, Model, FINE_MISSING};
+use crate::fidelity::{Level, Model};
 use crate::scene::catalog::{self, SceneParams};
 
 /// State bits, one per state of the FMI 2.0 co-simulation state machine.
@@ -593,6 +593,14 @@ impl Instance {
         let pool = self.pool.as_ref().unwrap().arc();
         let dir = self.resources.as_ref().map(|r| r.join("beds"));
         let t0 = Instant::now();
+        if level == Level::Fine {
+            self.event(&format!(
+                "scene '{}' at fidelity 'fine': the study's graded bed is settled once per \
+                 process, tens of minutes for the 0.1 m footprint, unless resources/beds \
+                 holds it (a bed file `touchdown land --fidelity fine` writes)",
+                self.p.scene
+            ));
+        }
         // Settling runs rayon loops: inside our pool, never rayon's global one, whose threads
         // would outlive the library.
         let m = Model::build(level, &self.p.scene, &params, dir.as_deref(), Some(pool))
@@ -1059,7 +1067,7 @@ fn unknown_scene(name: &str) -> String {
 }
 
 fn check_fidelity(x: i32) -> Result<(), String> {
-    let Some((name, _, _)) = vars::FIDELITY_ITEMS.iter().find(|(_, v, _)| *v == x) else {
+    if !vars::FIDELITY_ITEMS.iter().any(|(_, v, _)| *v == x) {
         let items: Vec<_> = vars::FIDELITY_ITEMS
             .iter()
             .map(|(n, v, _)| format!("{v} {n}"))
@@ -1068,9 +1076,6 @@ fn check_fidelity(x: i32) -> Result<(), String> {
             "fidelity = {x} is not an item of Fidelity ({})",
             items.join(", ")
         ));
-    };
-    if !vars::FIDELITY_BUILT.contains(&x) {
-        return Err(format!("fidelity '{name}' ({x}): {FINE_MISSING}"));
     }
     Ok(())
 }
@@ -1109,13 +1114,10 @@ mod tests {
 
     #[test]
     fn fidelity_messages_name_the_level() {
-        let fine = check_fidelity(3).unwrap_err();
-        assert!(
-            fine.contains("'fine' (3)") && fine.contains("not built"),
-            "{fine}"
-        );
         assert!(check_fidelity(9).unwrap_err().contains("not an item"));
-        assert!(check_fidelity(1).is_ok() && check_fidelity(2).is_ok());
+        assert!(
+            check_fidelity(1).is_ok() && check_fidelity(2).is_ok() && check_fidelity(3).is_ok()
+        );
         // The FMU's items are the ladder's levels, value for value.
         for (name, v, _) in vars::FIDELITY_ITEMS {
             assert_eq!(Level::from_value(*v).map(|l| l.name()), Some(*name));

@@ -65,12 +65,9 @@ pub const FIDELITY_ITEMS: &[(&str, i32, &str)] = &[
     (
         "fine",
         3,
-        "DEM at the study's resolution (not built in this version: refused)",
+        "DEM on the study's graded bed of about 80,000 grains (tens of minutes per landing)",
     ),
 ];
-/// The fidelity levels this version runs.
-pub const FIDELITY_BUILT: &[i32] = &[1, 2];
-
 /// Causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
@@ -322,7 +319,7 @@ pub const VARIABLES: &[Variable] = &[
     iout("particles.active", 202, "Particles the engine integrates (neither fixed nor asleep)", 1),
     iout("dem.substeps", 203, "DEM steps taken in the last communication step", 2),
     par("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), None, None, "Built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith)", Slot::Scene),
-    par("fidelity", 302, Kind::Enumeration, None, Start::Integer(2), None, None, "Model level of every scene: analytic (calibrated laws) or coarse (DEM); fine is refused", Slot::Fidelity),
+    par("fidelity", 302, Kind::Enumeration, None, Start::Integer(2), None, None, "Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study's graded bed)", Slot::Fidelity),
     par("slope", 303, Kind::Real, Some("deg"), Start::Real(0.0), Some(-30.0), Some(30.0), "Terrain slope, tilting the terrain about the world y axis", Slot::Slope),
     par("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), Some(0.0), Some(30.0), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity),
     par("seed", 305, Kind::Integer, None, Start::Integer(1), Some(0.0), None, "Random seed of the regolith bed", Slot::Seed),
@@ -612,7 +609,6 @@ mod tests {
                 panic!("{}: enumeration start must be an item value", v.name)
             };
             assert!(FIDELITY_ITEMS.iter().any(|(_, val, _)| *val == s));
-            assert!(FIDELITY_BUILT.contains(&s));
         }
     }
 

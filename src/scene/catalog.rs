@@ -76,11 +76,29 @@ impl Default for SceneParams {
 /// The settled bed a scene stands on, if it has one (the FMU ships these; see
 /// [`footpad::cached`]).
 pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineError> {
+    bed_at(name, p, false)
+}
+
+/// The settled bed of scene `name`: its own, or with `fine` the `fine` level's (the study's
+/// graded bed under the same footprint, [`BedSize::fine`]). A scene without a bed has no
+/// fine level: that is refused, as it would be the coarse scene under another name.
+pub fn bed_at(
+    name: &str,
+    p: &SceneParams,
+    fine: bool,
+) -> Result<Option<FootpadParams>, EngineError> {
     let size = match kind(name)? {
         SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
+        SceneKind::HexBlock if fine => {
+            return Err(EngineError::InvalidParameter(format!(
+                "scene '{name}' has no regolith bed, and fidelity 'fine' refines the bed only \
+                 (the buffer's lattice is the coarse level's): run it at fidelity 'coarse'"
+            )))
+        }
         SceneKind::HexBlock => return Ok(None),
         SceneKind::FourLeg => BedSize::Tiny,
     };
+    let size = if fine { size.fine() } else { size };
     Ok(Some(FootpadParams {
         seed: p.seed,
         slope_deg: p.slope_deg,
@@ -96,7 +114,17 @@ pub fn build(
     p: &SceneParams,
     beds: Option<&Path>,
 ) -> Result<(World, LanderSpec), EngineError> {
-    let bed = bed(name, p)?;
+    build_at(name, p, beds, false)
+}
+
+/// Builds scene `name` on its own bed or, with `fine`, on the `fine` level's ([`bed_at`]).
+pub fn build_at(
+    name: &str,
+    p: &SceneParams,
+    beds: Option<&Path>,
+    fine: bool,
+) -> Result<(World, LanderSpec), EngineError> {
+    let bed = bed_at(name, p, fine)?;
     match kind(name)? {
         SceneKind::Footpad(_) => footpad::cached(&bed.expect("footpad has a bed"), beds),
         SceneKind::Cobweb(_) => cobweb_lander::build(&bed.expect("cobweb has a bed"), beds),

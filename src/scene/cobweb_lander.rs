@@ -78,8 +78,9 @@ pub fn lander_die(size: BedSize) -> Die {
         | BedSize::Large
         | BedSize::Deep(_)
         | BedSize::Zoned(_)
-        | BedSize::Stiff(_) => Die::Web(WebDie::lander(0.1, 0.015)),
-        BedSize::Tiny => Die::Web(WebDie {
+        | BedSize::Stiff(_)
+        | BedSize::Fine => Die::Web(WebDie::lander(0.1, 0.015)),
+        BedSize::Tiny | BedSize::FineTiny => Die::Web(WebDie {
             outer_radius: 0.03,
             spokes: 6,
             rings: 1,

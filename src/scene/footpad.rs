@@ -16,6 +16,8 @@ use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::world::{World, WorldSettings};
 
+use super::graded;
+
 /// Half height of the footpad, m. The lander frame's origin is the pad's centre, so its
 /// lowest face lies this far below the origin.
 pub const PAD_HALF_HEIGHT: f64 = 0.01;
@@ -138,6 +140,12 @@ pub enum BedSize {
     /// [`BedSize::Deep`]`(k)` (k = 1: [`BedSize::Wide`]) with grains (and pad) ten times
     /// stiffer, 500 MPa: does the depth dependence come from the softened grains?
     Stiff(u8),
+    /// The `fine` level's bed, the study's: a container five footprint radii across (the
+    /// study's five times the lander's radial size), four deep, grains growing stepwise away
+    /// from the pad ([`FINE_ZONES`]): about 80,000 grains under the 0.1 m pad.
+    Fine,
+    /// The same rule under the tiny scenes' 0.03 m pad ([`FINE_TINY_ZONES`]), for tests.
+    FineTiny,
 }
 
 /// Young's modulus of the [`BedSize::Stiff`] beds' grains over the scenes'.
@@ -148,6 +156,15 @@ const STIFF_FACTOR: f64 = 10.0;
 const ZONED_FINE_RADIAL: f64 = 1.5;
 const ZONED_FINE_DEPTH: f64 = 1.0;
 const ZONED_COARSE: f64 = 2.0;
+
+/// The [`BedSize::Fine`] bed's zones, in pad radii (radially, and down from the surface):
+/// 2.5 mm grains within 1.5 and 1 (they hold the footprint and its sinkage), 5 mm within 2
+/// and 2, 10 mm to the wall (2.5) and the floor (4). (grain radius m, rho, depth).
+pub const FINE_ZONES: [(f64, f64, f64); 3] =
+    [(0.0025, 1.5, 1.0), (0.005, 2.0, 2.0), (0.01, 2.5, 4.0)];
+/// The [`BedSize::FineTiny`] bed's zones under the 0.03 m pad, the same way: 2.5 mm grains
+/// (the fine bed's finest) within 1.5 and 1 pad radii, 5 mm to the wall and the floor.
+pub const FINE_TINY_ZONES: [(f64, f64, f64); 2] = [(0.0025, 1.5, 1.0), (0.005, 2.5, 4.0)];
 
 impl BedSize {
     /// Radius of the scene's footpad (and of the lander's bearing area), m.
@@ -172,6 +189,59 @@ impl BedSize {
             // The grain count follows from the depth: see `zoned_grains`.
             BedSize::Zoned(_) => (0.1, 0.19, 0),
             BedSize::Stiff(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
+            BedSize::Fine => (0.1, 0.1 * FINE_ZONES[2].1, 0),
+            BedSize::FineTiny => (0.03, 0.03 * FINE_TINY_ZONES[1].1, 0),
+        }
+    }
+
+    /// The graded zones (finest first) and settled depth (m) of a bed built that way.
+    fn graded(self) -> Option<(Vec<graded::Zone>, f64)> {
+        let pad_r = self.pad_radius();
+        let zones = |table: &[(f64, f64, f64)]| -> (Vec<graded::Zone>, f64) {
+            let z = table
+                .iter()
+                .map(|&(radius, rho, depth)| graded::Zone {
+                    radius,
+                    rho: rho * pad_r,
+                    depth: depth * pad_r,
+                })
+                .collect();
+            (z, table[table.len() - 1].2 * pad_r)
+        };
+        match self {
+            BedSize::Zoned(k) => {
+                let depth = 0.1 * k.clamp(2, 6) as f64;
+                let z = vec![
+                    graded::Zone {
+                        radius: GRAIN_RADIUS,
+                        rho: ZONED_FINE_RADIAL * pad_r,
+                        depth: ZONED_FINE_DEPTH * pad_r,
+                    },
+                    graded::Zone {
+                        radius: ZONED_COARSE * GRAIN_RADIUS,
+                        rho: f64::INFINITY,
+                        depth: f64::INFINITY,
+                    },
+                ];
+                Some((z, depth))
+            }
+            BedSize::Fine => Some(zones(&FINE_ZONES)),
+            BedSize::FineTiny => Some(zones(&FINE_TINY_ZONES)),
+            _ => None,
+        }
+    }
+
+    /// Whether this is a `fine` level's bed.
+    pub fn is_fine(self) -> bool {
+        matches!(self, BedSize::Fine | BedSize::FineTiny)
+    }
+
+    /// The `fine` level's bed for a scene on this one: the study's graded bed under the
+    /// same pad.
+    pub fn fine(self) -> BedSize {
+        match self {
+            BedSize::Tiny | BedSize::FineTiny => BedSize::FineTiny,
+            _ => BedSize::Fine,
         }
     }
 }
@@ -255,6 +325,8 @@ impl FootpadParams {
                 deep = format!("stiff{k}");
                 &deep
             }
+            BedSize::Fine => "fine",
+            BedSize::FineTiny => "fine-tiny",
         };
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
@@ -331,12 +403,11 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     // A loose lattice with jitter: dense enough to settle in a fraction of a second, random
     // enough that the bed does not stay crystalline.
     let a = 2.3 * r;
-    let poured = if let BedSize::Zoned(k) = p.size {
-        let depth = 0.1 * k.clamp(2, 6) as f64;
-        for (x, rg) in zoned_grains(pad_r, cont_r, depth, &mut rng) {
+    let poured = if let Some((zones, depth)) = p.size.graded() {
+        for (x, rg) in graded::grains(&zones, cont_r, depth, &mut rng) {
             ps.add(x, [0.0; 3], rg, regolith().density, grain)?;
         }
-        zoned_pour_height(depth)
+        graded::pour_height(depth)
     } else {
         let m = (cont_r / a).ceil() as i64;
         let mut layer = 0;
@@ -442,73 +513,12 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     Ok((w, spec))
 }
 
-/// Height of a zoned bed's loose lattice for a settled `depth` (m): the 2.3-radius lattice
-/// packs 0.34 of its volume, a settled bed about 0.6.
-fn zoned_pour_height(depth: f64) -> f64 {
-    depth * 0.6 / 0.344
-}
-
-/// Centres and radii of a [`BedSize::Zoned`] bed's loose lattice, before settling: coarse
-/// grains first, on their own lattice outside the fine zone, then fine ones inside it,
-/// each clear of the coarse ones. The zones are placed in the poured column, stretched
-/// from the settled bed's by [`zoned_pour_height`].
-fn zoned_grains(pad_r: f64, cont_r: f64, depth: f64, rng: &mut impl Rng) -> Vec<(V3, f64)> {
-    let rf = GRAIN_RADIUS;
-    let rc = ZONED_COARSE * rf;
-    let h = zoned_pour_height(depth);
-    let stretch = h / depth;
-    let fine_rho = ZONED_FINE_RADIAL * pad_r;
-    let fine_z = h - ZONED_FINE_DEPTH * pad_r * stretch;
-    let in_fine = |x: f64, y: f64, z: f64| x.hypot(y) < fine_rho && z > fine_z;
-    let lattice = |r: f64, keep: &dyn Fn(f64, f64, f64) -> bool, rng: &mut dyn rand::RngCore| {
-        let a = 2.3 * r;
-        let m = (cont_r / a).ceil() as i64;
-        let mut out = Vec::new();
-        let mut layer = 0;
-        loop {
-            let z = r * 1.2 + layer as f64 * a;
-            if z > h - r {
-                break;
-            }
-            let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
-            for i in -m..=m {
-                for j in -m..=m {
-                    let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
-                    let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
-                    if x.hypot(y) <= cont_r - 1.05 * r && keep(x, y, z) {
-                        out.push(([x, y, z], r));
-                    }
-                }
-            }
-            layer += 1;
-        }
-        out
-    };
-    // A coarse grain whose centre is within its radius of the fine zone would overlap it.
-    let coarse = lattice(
-        rc,
-        &|x, y, z| x.hypot(y) >= fine_rho + rc || z <= fine_z - rc,
-        rng,
-    );
-    let fine = lattice(
-        rf,
-        &|x, y, z| {
-            in_fine(x, y, z)
-                && !coarse
-                    .iter()
-                    .any(|(c, _)| norm2(sub([x, y, z], *c)) < (rc + rf) * (rc + rf))
-        },
-        rng,
-    );
-    let mut all = coarse;
-    all.extend(fine);
-    all
-}
-
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
 pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) {
     let chunk = ((0.01 / w.dt()).ceil() as u64).max(1);
     let mut t = 0.0;
+    let start = std::time::Instant::now();
+    let mut said = 0.0;
     while t < t_max {
         w.step_n(chunk);
         t += chunk as f64 * w.dt();
@@ -519,6 +529,17 @@ pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) {
             .fold(0.0f64, |m, v| m.max(norm2(*v)));
         if vmax2 < v_tol * v_tol && t > 0.05 {
             break;
+        }
+        // Large beds settle for minutes: say how far it has got, every 30 s of wall time.
+        let wall = start.elapsed().as_secs_f64();
+        if wall > said + 30.0 {
+            said = wall;
+            log::info!(
+                "settling a bed of {} grains: {t:.2} of at most {t_max} s simulated, fastest \
+                 grain {:.3} m/s (still below {v_tol}), {wall:.0} s so far",
+                w.particles().len(),
+                vmax2.sqrt()
+            );
         }
     }
 }
@@ -609,6 +630,19 @@ fn memory_cache() -> &'static Cache {
     CACHE.get_or_init(Default::default)
 }
 
+/// One lock per bed: two threads asking for the same unsettled bed (two FMU instances, two
+/// tests) wait for one settling instead of both settling it.
+fn build_lock(key: &str) -> Arc<Mutex<()>> {
+    static LOCKS: OnceLock<Mutex<HashMap<String, Arc<Mutex<()>>>>> = OnceLock::new();
+    LOCKS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap()
+        .entry(key.to_string())
+        .or_default()
+        .clone()
+}
+
 /// The scene for `params`, settled once per process: from the memory cache, else from
 /// `dir/<params.file_name()>` when that file exists and matches, else built (and kept in
 /// memory). A damaged file is ignored and the bed rebuilt.
@@ -632,6 +666,12 @@ pub fn cached(
                 Err(e) => log::warn!("ignoring settled bed {key}: {e}"),
             }
         }
+    }
+    let lock = build_lock(&key);
+    let _settling = lock.lock().unwrap_or_else(|e| e.into_inner());
+    let hit = memory_cache().lock().unwrap().get(&key).cloned();
+    if let Some(bytes) = hit {
+        return load_bed(&bytes, params);
     }
     let (w, spec) = build(params)?;
     let bytes = save_bed(params, &w, &spec);
@@ -695,9 +735,10 @@ mod tests {
     #[test]
     fn zoned_lattice_puts_fine_grains_under_the_pad_and_none_overlap() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-        let (pad_r, cont_r, depth) = (0.1, 0.26, 0.2);
-        let g = zoned_grains(pad_r, cont_r, depth, &mut rng);
-        let h = zoned_pour_height(depth);
+        let (pad_r, cont_r) = (0.1, 0.26);
+        let (zones, depth) = BedSize::Zoned(2).graded().unwrap();
+        let g = graded::grains(&zones, cont_r, depth, &mut rng);
+        let h = graded::pour_height(depth);
         let (fine, coarse): (Vec<_>, Vec<_>) = g.iter().partition(|(_, r)| *r == GRAIN_RADIUS);
         assert_eq!(fine.len() + coarse.len(), g.len());
         assert!(coarse

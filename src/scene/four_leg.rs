@@ -41,13 +41,18 @@ pub fn feet() -> [[f64; 2]; 4] {
     [[a, a], [-a, a], [-a, -a], [a, -a]]
 }
 
-/// Builds the scene for `p` (its size is ignored: every foot stands on a tiny bed).
+/// Builds the scene for `p`: every foot stands on a tiny bed, the scenes' or (`p.size` a
+/// fine one) the fine level's.
 pub fn build(
     p: &FootpadParams,
     beds: Option<&std::path::Path>,
 ) -> Result<(World, LanderSpec), EngineError> {
     let bed = FootpadParams {
-        size: BedSize::Tiny,
+        size: if p.size.is_fine() {
+            BedSize::FineTiny
+        } else {
+            BedSize::Tiny
+        },
         ..*p
     };
     let (w0, spec0) = footpad::cached(&bed, beds)?;

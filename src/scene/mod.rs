@@ -9,6 +9,7 @@ pub mod compress;
 pub mod core;
 pub mod footpad;
 pub mod four_leg;
+pub mod graded;
 pub mod hex_block;
 pub mod honeycomb;
 pub mod pack;

@@ -180,7 +180,7 @@ def test_failed_landings_are_rows_with_their_messages(cluster, tmp_path):
     cases.write_text(json.dumps([
         {},                      # the defaults: a good landing
         {"slope_deg": 45.0},     # the FMU's slope range is [-30, 30]
-        {"fidelity": "fine"},    # an item of Fidelity that this FMU does not run
+        {"fidelity": "fine", "scene": "hex-block"},  # fine refines a bed; hex-block has none
         {"pitch_deg": 80.0},     # past the critical tilt (atan(0.03 / 0.01) = 71.6 deg)
         {"fidelity": "medium"},  # not an item of Fidelity at all
     ]))
@@ -192,7 +192,7 @@ def test_failed_landings_are_rows_with_their_messages(cluster, tmp_path):
     assert [f["case"] for f in dist["failed"]] == [1, 2, 3, 4]
     msg = {f["case"]: f["error"] for f in dist["failed"]}
     assert "slope = 45" in msg[1] and "range" in msg[1], msg[1]
-    assert "fidelity 'fine'" in msg[2] and "not built" in msg[2], msg[2]
+    assert "'hex-block' has no regolith bed" in msg[2], msg[2]
     assert "tipped over" in msg[3], msg[3]
     assert "medium" in msg[4], msg[4]
     for r in rows[1:]:
