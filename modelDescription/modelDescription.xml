@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{da126db3-2e41-0221-cb04-554d06267fb0}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{7c716395-7d46-4c49-e73a-aac308d4d698}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -32,7 +32,7 @@
       <Enumeration>
         <Item name="analytic" value="1" description="Calibrated crush and bearing laws, fitted to the coarse DEM"/>
         <Item name="coarse" value="2" description="DEM: bonded particles and a coarse regolith bed"/>
-        <Item name="fine" value="3" description="DEM on the study&apos;s graded bed of about 80,000 grains (tens of minutes per landing)"/>
+        <Item name="fine" value="3" description="DEM on the study&apos;s graded bed of 90,176 grains (tens of minutes per landing)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>

@@ -1,6 +1,6 @@
 //! The `fine` level: the same scene on the study's graded bed, through the same switch. The
 //! tiny scene's fine bed (about 3,500 grains, half a minute to settle once per process)
-//! stands in for the cobweb lander's 80,000-grain one, built by the same rule.
+//! stands in for the 0.1 m footprint's 90,176-grain one, built by the same rule.
 
 use touchdown::coupling::{Pose, Twist};
 use touchdown::engine::vec3::*;

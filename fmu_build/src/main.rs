@@ -296,8 +296,8 @@ crush law in series with a pressure-sinkage bearing law under the same footprint
 same start pose, fitted to the coarse level's own DEM runs (about 10^4 times faster, with
 peak-overload errors of 20-80% on the cobweb lander; see the project README's "Fidelity
 levels: the measured trade");
-<code>fine</code> (3) is the DEM scene on the study's graded bed (about 80,000 grains, 2.5 mm
-under the footprint, five footprint radii across and four deep; the buffer's lattice is the
+<code>fine</code> (3) is the DEM scene on the study's graded bed (90,176 grains, 2.5 mm
+under the footprint, five footprint radii across and 3.5 deep; the buffer's lattice is the
 coarse level's), tens of minutes per landing; the FMU ships no fine bed, so the first
 initialisation in a process settles it (tens of minutes: a bed file written by
 <code>touchdown land --fidelity fine</code> in <code>resources/beds</code> skips that); a scene

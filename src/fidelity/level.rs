@@ -11,8 +11,8 @@ pub enum Level {
     Analytic,
     /// The DEM scenes as they are ([`crate::coupling::Coupling`]).
     Coarse,
-    /// The DEM scenes on the study's graded bed: about 80,000 grains, 2.5 mm under the
-    /// footprint, five footprint radii across and four deep
+    /// The DEM scenes on the study's graded bed: 90,176 grains, 2.5 mm under the
+    /// footprint, five footprint radii across and 3.5 deep
     /// ([`crate::scene::footpad::BedSize::Fine`]); the buffer's lattice is the coarse
     /// level's. Tens of minutes per landing.
     Fine,

@@ -65,7 +65,7 @@ pub const FIDELITY_ITEMS: &[(&str, i32, &str)] = &[
     (
         "fine",
         3,
-        "DEM on the study's graded bed of about 80,000 grains (tens of minutes per landing)",
+        "DEM on the study's graded bed of 90,176 grains (tens of minutes per landing)",
     ),
 ];
 /// Causality of a variable.

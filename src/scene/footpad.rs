@@ -141,8 +141,10 @@ pub enum BedSize {
     /// stiffer, 500 MPa: does the depth dependence come from the softened grains?
     Stiff(u8),
     /// The `fine` level's bed, the study's: a container five footprint radii across (the
-    /// study's five times the lander's radial size), four deep, grains growing stepwise away
-    /// from the pad ([`FINE_ZONES`]): about 80,000 grains under the 0.1 m pad.
+    /// study's five times the lander's radial size), 3.5 deep (0.354 m settled, of the
+    /// four aimed at: the lattice fills less than its nominal packing at the wall and the
+    /// zones' edges), grains growing stepwise away from the pad ([`FINE_ZONES`]): 90,176
+    /// grains under the 0.1 m pad.
     Fine,
     /// The same rule under the tiny scenes' 0.03 m pad ([`FINE_TINY_ZONES`]), for tests.
     FineTiny,
@@ -769,6 +771,29 @@ mod tests {
                 assert!(norm(sub(*a, *b)) >= ra + rb, "{a:?} {b:?}");
             }
         }
+    }
+
+    /// The fine bed is the study's size: about 100,000 grains (it had 100,000 of one size),
+    /// a container five footprint radii across, the finest grains under the footprint.
+    #[test]
+    fn fine_bed_is_the_studys_size() {
+        let size = BedSize::Fine;
+        let pad_r = size.pad_radius();
+        assert!((size.container_radius() - 2.5 * pad_r).abs() < 1e-12);
+        let (zones, depth) = size.graded().unwrap();
+        assert!((depth - 4.0 * pad_r).abs() < 1e-12);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let g = graded::grains(&zones, size.container_radius(), depth, &mut rng);
+        assert!((85_000..115_000).contains(&g.len()), "{} grains", g.len());
+        let h = graded::pour_height(depth);
+        let top: Vec<_> = g
+            .iter()
+            .filter(|(x, _)| x[0].hypot(x[1]) < pad_r && x[2] > h - 0.02)
+            .collect();
+        assert!(top.len() > 1000 && top.iter().all(|(_, r)| *r == FINE_ZONES[0].0));
+        assert_eq!(size.fine(), BedSize::Fine);
+        assert_eq!(BedSize::Tiny.fine(), BedSize::FineTiny);
+        assert!(size.is_fine() && !BedSize::Full.is_fine());
     }
 
     #[test]
