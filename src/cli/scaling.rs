@@ -42,7 +42,8 @@ pub struct ScalingArgs {
     /// cobweb-buffered lander of cobweb-lander, the study's), on every bed.
     #[arg(long, default_value = "footpad", value_parser = ["footpad", "cobweb"])]
     lander: String,
-    /// Only these beds (names as the table gives them; default: all).
+    /// Only these beds (names as the table gives them; default: all but `fine`, the fine
+    /// level's 90,176-grain bed, which takes 23 minutes to settle once).
     #[arg(long, num_args = 1..)]
     beds_only: Option<Vec<String>>,
     /// Also land on each bed with sleeping grains (`land --sleep`), and give the time saved
@@ -221,10 +222,10 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| format!("own executable: {e}"))?;
     let mut rows: Vec<Row> = Vec::new();
     let mut slept: Vec<Row> = Vec::new();
-    let wanted = |n: &str| {
-        a.beds_only
-            .as_ref()
-            .is_none_or(|v| v.iter().any(|x| x == n))
+    // The fine bed (23 minutes to settle, minutes per landing) only when asked for.
+    let wanted = |n: &str| match &a.beds_only {
+        Some(v) => v.iter().any(|x| x == n),
+        None => n != "fine",
     };
     if let Some(v) = &a.beds_only {
         if let Some(bad) = v.iter().find(|x| !SIZES.iter().any(|s| s.0 == x.as_str())) {
