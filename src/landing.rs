@@ -64,6 +64,20 @@ pub struct RigidBody {
 }
 
 impl RigidBody {
+    /// The pose and twist the coupling reads: what a master hands the FMU each step.
+    pub fn pose_twist(&self) -> (Pose, Twist) {
+        (
+            Pose {
+                pos: self.pos,
+                rot: self.rot,
+            },
+            Twist {
+                vel: self.vel,
+                omega: self.omega,
+            },
+        )
+    }
+
     fn inertia_world(&self) -> Matrix3<f64> {
         let r = self.rot.to_rotation_matrix();
         let d = Matrix3::from_diagonal(&Vector3::from(self.inertia));
@@ -548,14 +562,7 @@ pub fn land_on(
     let mut ending = Ending::Duration;
     for k in 0..n {
         let t = k as f64 * cfg.h;
-        let pose = Pose {
-            pos: body.pos,
-            rot: body.rot,
-        };
-        let twist = Twist {
-            vel: body.vel,
-            omega: body.omega,
-        };
+        let (pose, twist) = body.pose_twist();
         let out = c
             .do_step(t, cfg.h, &pose, &twist, None)
             .map_err(|e| format!("step at t = {t} s: {e}"))?;

@@ -2,7 +2,6 @@
 //! tiny scene's fine bed (about 3,500 grains, half a minute to settle once per process)
 //! stands in for the 0.1 m footprint's 90,176-grain one, built by the same rule.
 
-use touchdown::coupling::{Pose, Twist};
 use touchdown::engine::vec3::*;
 use touchdown::fidelity::{Level, Model};
 use touchdown::landing::{self, Landing, LandingConfig};
@@ -120,15 +119,7 @@ fn a_fine_state_restores_only_at_fine_and_continues_bit_for_bit() {
     assert!(e.contains("saved at fidelity 'fine'"), "{e}");
     let mut r = Model::restore(&bytes, Level::Fine).unwrap();
     assert_eq!(r.level(), Level::Fine);
-    let body = l.samples.last().unwrap().body;
-    let pose = Pose {
-        pos: body.pos,
-        rot: body.rot,
-    };
-    let twist = Twist {
-        vel: body.vel,
-        omega: body.omega,
-    };
+    let (pose, twist) = l.samples.last().unwrap().body.pose_twist();
     let t = m.time();
     for k in 0..3 {
         let tk = t + k as f64 * 1e-4;

@@ -5,7 +5,7 @@
 use nalgebra::UnitQuaternion;
 
 use super::analytic::AnalyticModel;
-use crate::coupling::{Outputs, Pose, Twist};
+use crate::coupling::Outputs;
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::landing::{RigidBody, G0};
@@ -39,14 +39,7 @@ pub fn land(
     let mut touched = false;
     for k in 0..n {
         let t = k as f64 * h;
-        let pose = Pose {
-            pos: body.pos,
-            rot: body.rot,
-        };
-        let tw = Twist {
-            vel: body.vel,
-            omega: body.omega,
-        };
+        let (pose, tw) = body.pose_twist();
         let o = model.do_step(t, h, &pose, &tw, None)?;
         body.step(h, o.force, o.torque, g);
         out.push(Step {
