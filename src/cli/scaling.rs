@@ -126,11 +126,18 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     };
     let pool = World::make_pool(a.threads).map_err(|e| e.to_string())?;
     let t0 = Instant::now();
-    let cobweb = a.lander == "cobweb";
+    // Every size here is under the 0.1 m pad: the cobweb-lander scene's buffer.
+    let buffer = if a.lander == "cobweb" {
+        crate::scene::catalog::scene("cobweb-lander")
+            .map_err(|e| e.to_string())?
+            .buffer
+    } else {
+        None
+    };
     let (w, spec) = pool
         .install(|| {
-            if cobweb {
-                cobweb_lander::build(&p, Some(&a.beds))
+            if let Some(b) = &buffer {
+                cobweb_lander::build(&p, Some(&a.beds), b)
             } else {
                 footpad::cached(&p, Some(&a.beds))
             }
@@ -148,7 +155,7 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     // The same lander as the scene's (its mass from the same 0.1 m bearing area) on this
     // bed.
     let cfg = LandingConfig {
-        scene: if cobweb {
+        scene: if buffer.is_some() {
             "cobweb-lander"
         } else {
             "footpad-regolith"

@@ -25,9 +25,9 @@ use super::params::cobweb_crush_law;
 use crate::engine::vec3::V3;
 use crate::engine::EngineError;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
-use crate::scene::cobweb::Die;
+use crate::scene::file::{Buffer, Ground, Plan};
 use crate::scene::footpad::{LanderSpec, PAD_HALF_HEIGHT, START_POS};
-use crate::scene::{cobweb_lander, four_leg, hex_block, honeycomb};
+use crate::scene::{cobweb_lander, four_leg, honeycomb};
 
 /// Probes of a round footprint of radius `r` at the lander's lowest face: its centre and
 /// 32 points of its rim, as the DEM scenes place them.
@@ -53,40 +53,50 @@ pub fn analytic_scene(
     p: &SceneParams,
 ) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
     let slope = p.slope_deg;
-    if catalog::kind(name)? == SceneKind::FourLeg {
-        return four_leg(p);
-    }
-    let (mut params, bearing_area, probes) = match catalog::kind(name)? {
-        SceneKind::Footpad(size) => {
+    let scene = catalog::scene(name)?;
+    let (mut params, bearing_area, probes) = match (scene.kind(), &scene.buffer, &scene.legs) {
+        (SceneKind::FourLeg, _, Some(legs)) => {
+            let Ground::Bed(size) = scene.ground else {
+                unreachable!("legs stand on a bed")
+            };
+            return four_leg(p, size.pad_radius(), legs.half_span);
+        }
+        (SceneKind::Footpad(size), _, _) => {
             let r = size.pad_radius();
             let mut a = AnalyticParams::footpad(slope)?;
             a.pad_radius = r;
             (a, std::f64::consts::PI * r * r, round_probes(r))
         }
-        SceneKind::Cobweb(size) => {
-            let hc = honeycomb::build(&cobweb_lander::buffer_spec(size))?;
-            let die = cobweb_lander::lander_die(size);
-            let Die::Web(web) = &die else {
-                unreachable!("the scene's die is a web")
+        (SceneKind::Cobweb(size), Some(buffer), _) => {
+            check_law(name, buffer)?;
+            let spec = buffer.spec();
+            let hc = honeycomb::build(&spec)?;
+            let r = buffer.plan_radius();
+            let area = match &buffer.plan {
+                Plan::Die(die) => die.area(),
+                Plan::Block(f) => f[0] * f[1],
             };
-            let r = web.outer_radius;
-            let fraction = die.area() / (std::f64::consts::PI * r * r);
+            let fraction = area / (std::f64::consts::PI * r * r);
             let a = AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)?;
             // The lander's weight bears on the bed's pad area, as in the DEM scene.
             let pad = size.pad_radius();
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
         }
-        SceneKind::FourLeg => unreachable!("handled above"),
-        SceneKind::HexBlock => {
-            let hc = honeycomb::build(&hex_block::block_spec())?;
+        (SceneKind::HexBlock, Some(buffer), _) => {
+            check_law(name, buffer)?;
+            let spec = buffer.spec();
+            let hc = honeycomb::build(&spec)?;
             let info = &hc.info;
+            // Stress over the whole-cell area, as `touchdown compress` reports it.
             let area = info.foil_area / info.nominal_relative_density;
-            let mut a = AnalyticParams::cobweb(slope, 0.5 * hex_block::BLOCK, gauge(info), 1.0)?;
+            let side = spec.footprint[0].max(spec.footprint[1]);
+            let mut a = AnalyticParams::cobweb(slope, 0.5 * side, gauge(info), 1.0)?;
             let b = a.buffer.as_mut().expect("cobweb params have a buffer");
             b.area = area;
             b.law = cobweb_crush_law();
             a.rigid_ground = true;
-            let h = 0.05;
+            // The platen's centre and corners (hex_block's platen, PLATEN_MARGIN past it).
+            let h = 0.5 * side + 0.02;
             let probes = vec![
                 [0.0, 0.0, -PAD_HALF_HEIGHT],
                 [h, h, -PAD_HALF_HEIGHT],
@@ -96,6 +106,7 @@ pub fn analytic_scene(
             ];
             (a, area, probes)
         }
+        _ => unreachable!("Scene::from_toml refuses what no builder makes"),
     };
     params.surface_point = [
         0.0,
@@ -137,15 +148,40 @@ fn lander(
     }
 }
 
-/// The four-leg lander: a footpad model per foot.
-fn four_leg(p: &SceneParams) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
+/// The analytic crush law ([`cobweb_crush_law`]) is a fit to one buffer's material and
+/// lattice; a scene whose buffer is of another core, foil or resolution would read wrong
+/// stresses from it, so it is refused rather than answered.
+fn check_law(name: &str, b: &Buffer) -> Result<(), EngineError> {
+    let core = cobweb_lander::lander_core();
+    let foil = cobweb_lander::lander_foil();
+    if b.core != core || b.material != foil || b.per_side != 1 {
+        return Err(EngineError::InvalidParameter(format!(
+            "scene '{name}': the analytic level's crush law is fitted to the {} core of \
+             foil '{}' at 1 particle per cell side; this buffer is {} of '{}' at {}: run it at \
+             fidelity 'coarse', or fit a law to it (examples/analytic_fit.rs)",
+            core.name(),
+            foil.name,
+            b.core.name(),
+            b.material.name,
+            b.per_side
+        )));
+    }
+    Ok(())
+}
+
+/// The four-leg lander: a footpad model per foot, each of radius `r` (m), `half_span`
+/// (m) from the axis along x and y.
+fn four_leg(
+    p: &SceneParams,
+    r: f64,
+    half_span: f64,
+) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
     let slope = p.slope_deg;
-    let r = four_leg::PAD_RADIUS;
-    let reach = four_leg::HALF_SPAN + r;
+    let reach = half_span + r;
     let surface_point = [0.0, 0.0, -reach * slope.to_radians().tan().abs()];
     let mut legs = Vec::new();
     let mut probes = Vec::new();
-    for f in four_leg::feet() {
+    for f in four_leg::feet(half_span) {
         let mut a = AnalyticParams::footpad(slope)?;
         a.pad_radius = r;
         a.pad_offset = [f[0], f[1], -PAD_HALF_HEIGHT];

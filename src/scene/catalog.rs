@@ -1,8 +1,9 @@
-//! The built-in scenes by name: what the FMU's `scene` parameter and `touchdown land
-//! --scene` accept, and how each is built.
+//! Scenes by name: what the FMU's `scene` parameter and `touchdown land --scene` accept (a
+//! built-in scene's name or a scene file's path), and the builder that makes each.
 
 use std::path::Path;
 
+use super::file::{Ground, Scene};
 use super::footpad::{self, BedSize, FootpadParams, LanderSpec};
 use super::{cobweb_lander, four_leg, hex_block};
 use crate::engine::EngineError;
@@ -21,12 +22,39 @@ pub const SCENES: &[&str] = &[
     "four-leg-lander",
 ];
 
-/// What a scene is made of.
+/// The built-in scenes' files (`scenes/`), compiled in: the same layout a user's scene file
+/// has ([`super::file`]).
+const BUILT_IN: &[(&str, &str)] = &[
+    (
+        "cobweb-lander",
+        include_str!("../../scenes/cobweb-lander.toml"),
+    ),
+    (
+        "cobweb-lander-tiny",
+        include_str!("../../scenes/cobweb-lander-tiny.toml"),
+    ),
+    (
+        "footpad-regolith",
+        include_str!("../../scenes/footpad-regolith.toml"),
+    ),
+    (
+        "footpad-regolith-tiny",
+        include_str!("../../scenes/footpad-regolith-tiny.toml"),
+    ),
+    ("hex-block", include_str!("../../scenes/hex-block.toml")),
+    (
+        "four-leg-lander",
+        include_str!("../../scenes/four-leg-lander.toml"),
+    ),
+];
+
+/// What a scene is made of: which builder makes it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SceneKind {
     /// A rigid footpad, no buffer, on a settled bed.
     Footpad(BedSize),
-    /// The cobweb-buffered lander on a settled bed.
+    /// A buffer glued under the lander's plate (a cobweb, an outline or a block) on a
+    /// settled bed.
     Cobweb(BedSize),
     /// A honeycomb specimen on a rigid floor, the lander as its platen.
     HexBlock,
@@ -34,22 +62,42 @@ pub enum SceneKind {
     FourLeg,
 }
 
-/// The kind of a scene name, or an error listing the scenes.
-pub fn kind(name: &str) -> Result<SceneKind, EngineError> {
-    Ok(match name {
-        "cobweb-lander" => SceneKind::Cobweb(BedSize::Full),
-        "cobweb-lander-tiny" => SceneKind::Cobweb(BedSize::Tiny),
-        "footpad-regolith" => SceneKind::Footpad(BedSize::Full),
-        "footpad-regolith-tiny" => SceneKind::Footpad(BedSize::Tiny),
-        "hex-block" => SceneKind::HexBlock,
-        "four-leg-lander" => SceneKind::FourLeg,
-        other => {
-            return Err(EngineError::InvalidParameter(format!(
-                "unknown scene '{other}'; the built-in scenes are {}",
-                SCENES.join(", ")
-            )))
+impl Scene {
+    /// The builder this scene needs.
+    pub fn kind(&self) -> SceneKind {
+        match (self.ground, &self.buffer, &self.legs) {
+            (Ground::Floor, _, _) => SceneKind::HexBlock,
+            (Ground::Bed(_), _, Some(_)) => SceneKind::FourLeg,
+            (Ground::Bed(s), Some(_), None) => SceneKind::Cobweb(s),
+            (Ground::Bed(s), None, None) => SceneKind::Footpad(s),
         }
-    })
+    }
+}
+
+/// Whether `name` is a path to a scene file rather than a built-in scene's name.
+pub fn is_file(name: &str) -> bool {
+    name.ends_with(".toml")
+}
+
+/// The scene `name`: a built-in scene, or a scene file (a path ending in `.toml`).
+pub fn scene(name: &str) -> Result<Scene, EngineError> {
+    if let Some((_, text)) = BUILT_IN.iter().find(|(n, _)| *n == name) {
+        return Ok(Scene::from_toml(text, Path::new("."))
+            .unwrap_or_else(|e| panic!("built-in scene '{name}' is malformed: {e}")));
+    }
+    if is_file(name) {
+        return Scene::from_file(Path::new(name)).map_err(EngineError::InvalidParameter);
+    }
+    Err(EngineError::InvalidParameter(format!(
+        "unknown scene '{name}'; the built-in scenes are {}, or give a scene file's path \
+         (ending in .toml)",
+        SCENES.join(", ")
+    )))
+}
+
+/// The kind of scene `name`, or an error naming what is wrong with it.
+pub fn kind(name: &str) -> Result<SceneKind, EngineError> {
+    Ok(scene(name)?.kind())
 }
 
 /// The parameters every scene is built from.
@@ -87,7 +135,8 @@ pub fn bed_at(
     p: &SceneParams,
     fine: bool,
 ) -> Result<Option<FootpadParams>, EngineError> {
-    let size = match kind(name)? {
+    let sc = scene(name)?;
+    let size = match sc.kind() {
         SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
         SceneKind::HexBlock if fine => {
             return Err(EngineError::InvalidParameter(format!(
@@ -96,7 +145,10 @@ pub fn bed_at(
             )))
         }
         SceneKind::HexBlock => return Ok(None),
-        SceneKind::FourLeg => BedSize::Tiny,
+        SceneKind::FourLeg => match sc.ground {
+            Ground::Bed(s) => s,
+            Ground::Floor => unreachable!("legs stand on a bed"),
+        },
     };
     let size = if fine { size.fine() } else { size };
     Ok(Some(FootpadParams {
@@ -125,10 +177,16 @@ pub fn build_at(
     fine: bool,
 ) -> Result<(World, LanderSpec), EngineError> {
     let bed = bed_at(name, p, fine)?;
-    match kind(name)? {
-        SceneKind::Footpad(_) => footpad::cached(&bed.expect("footpad has a bed"), beds),
-        SceneKind::Cobweb(_) => cobweb_lander::build(&bed.expect("cobweb has a bed"), beds),
-        SceneKind::HexBlock => hex_block::build(p.slope_deg, p.gravity),
-        SceneKind::FourLeg => four_leg::build(&bed.expect("four-leg has beds"), beds),
+    let sc = scene(name)?;
+    match (sc.kind(), &sc.buffer, &sc.legs) {
+        (SceneKind::Footpad(_), _, _) => footpad::cached(&bed.expect("footpad has a bed"), beds),
+        (SceneKind::Cobweb(_), Some(b), _) => {
+            cobweb_lander::build(&bed.expect("cobweb has a bed"), beds, b)
+        }
+        (SceneKind::HexBlock, Some(b), _) => hex_block::build(p.slope_deg, p.gravity, b),
+        (SceneKind::FourLeg, _, Some(l)) => {
+            four_leg::build(&bed.expect("four-leg has beds"), beds, l.half_span)
+        }
+        _ => unreachable!("Scene::from_toml refuses what no builder makes"),
     }
 }

@@ -1,12 +1,13 @@
-//! The cobweb-lander scene: the study's lander, a cobweb honeycomb buffer glued under its
-//! bottom plate, over a settled regolith bed.
+//! The buffered-lander builder of the cobweb-lander scenes (and of any scene file with a
+//! `[bed]` and a `[buffer]`): a honeycomb buffer glued under the lander's bottom plate,
+//! over a settled regolith bed.
 //!
 //! # What it holds
 //! - The bed of the footpad scene of the same size, seed, slope and gravity (settled once
 //!   and cached, [`footpad::cached`]); its rigid pad becomes the lander's bottom plate.
-//! - A cobweb buffer (8 spokes, 3 rings, 15 mm strands, 0.1 m radius; 6 spokes and one
-//!   ring in the tiny scene) stamped from a 3/8-.002 core, 30 mm tall, one particle per
-//!   cell side. 3/8-.002 has the t/D of 3/16-.001, so by Wierzbicki's (t/D)^(5/3) law the
+//! - The scene's buffer ([`Buffer`]). The built-in scenes' (`scenes/cobweb-lander*.toml`):
+//!   a cobweb (8 spokes, 3 rings, 15 mm strands, 0.1 m radius; 6 spokes and one ring in the
+//!   tiny scene) stamped from a 3/8-.002 core, 30 mm tall, one particle per cell side. 3/8-.002 has the t/D of 3/16-.001, so by Wierzbicki's (t/D)^(5/3) law the
 //!   same plateau (1.47 MPa measured, physics.md section 1) with a quarter of the cells.
 //! - The buffer's top layer is glued to the plate ([`BufferSpec::clamped`]); a housing wall
 //!   round its upper half moves with the lander and keeps the crushed foil in.
@@ -30,12 +31,12 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::cobweb::{Die, WebDie};
 use super::core::Core;
+use super::file::Buffer;
 use super::footpad::{
-    self, BedSize, BufferSpec, Clamped, FootpadParams, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT,
+    self, BufferSpec, Clamped, FootpadParams, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT,
 };
-use super::honeycomb::{self, FoilMaterial, HoneycombSpec};
+use super::honeycomb::{self, FoilMaterial};
 use crate::engine::body::{Body, Shape};
 use crate::engine::particles::FIXED;
 use crate::engine::vec3::*;
@@ -44,7 +45,7 @@ use crate::world::World;
 
 /// Factor by which the buffer foil's modulus is lowered and its density raised.
 pub const TIME_SCALE: f64 = 25.0;
-/// Buffer height, m.
+/// Buffer height of the built-in scene (`scenes/cobweb-lander.toml`), m: the crush law's.
 pub const BUFFER_HEIGHT: f64 = 0.03;
 /// Gap between the plate's face and the top of the glued layer, as a fraction of r.
 const PLATE_GAP: f64 = 0.1;
@@ -69,45 +70,18 @@ pub fn lander_core() -> Core {
     Core::from_mm(9.525, 0.0508).expect("valid core")
 }
 
-/// The web the scene's die stamps, for a bed size.
-pub fn lander_die(size: BedSize) -> Die {
-    let core = lander_core();
-    match size {
-        BedSize::Full
-        | BedSize::Wide
-        | BedSize::Large
-        | BedSize::Deep(_)
-        | BedSize::Zoned(_)
-        | BedSize::Stiff(_)
-        | BedSize::Fine => Die::Web(WebDie::lander(0.1, 0.015)),
-        BedSize::Tiny | BedSize::FineTiny => Die::Web(WebDie {
-            outer_radius: 0.03,
-            spokes: 6,
-            rings: 1,
-            strand_width: 1.5 * core.cell,
-        }),
-    }
-}
-
-/// The buffer as a honeycomb spec (what `touchdown compress --buffer cobweb` crushes).
-pub fn buffer_spec(size: BedSize) -> HoneycombSpec {
-    let mut hs = HoneycombSpec::cobweb(lander_core(), BUFFER_HEIGHT, lander_die(size), 1);
-    hs.material = lander_foil();
-    hs.imperfection = 0.05;
-    hs
-}
-
 fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
 }
 
-/// Builds the scene: the cached bed, the buffer placed above it, ready to land.
+/// Builds the scene: the cached bed, `buffer` placed above it, ready to land.
 pub fn build(
     p: &FootpadParams,
     beds: Option<&std::path::Path>,
+    buffer: &Buffer,
 ) -> Result<(World, LanderSpec), EngineError> {
     let (mut world, mut spec) = footpad::cached(p, beds)?;
-    let hc = honeycomb::build(&buffer_spec(p.size))?;
+    let hc = honeycomb::build(&buffer.spec())?;
     let info = &hc.info;
     let r = info.radius;
     let nc = info.columns;
@@ -132,10 +106,8 @@ pub fn build(
             ps.flags[k] |= FIXED;
         }
     }
-    let die_r = match lander_die(p.size) {
-        Die::Web(w) => w.outer_radius,
-        Die::Outline(_) => unreachable!("the scene's die is a web"),
-    };
+    // The housing and the rim probes follow the buffer's plan, whatever its shape.
+    let die_r = buffer.plan_radius();
     let housing_r = die_r + 1.1 * r;
     let housing_h = 0.25 * info.height;
     let pad_mat = spec_material(&world, "pad")?;
@@ -215,7 +187,16 @@ mod tests {
 
     #[test]
     fn tiny_buffer_hangs_clear_of_the_bed() {
-        let (w, spec) = build(&FootpadParams::tiny(2), None).unwrap();
+        let (w, spec) = build(
+            &FootpadParams::tiny(2),
+            None,
+            crate::scene::catalog::scene("cobweb-lander-tiny")
+                .unwrap()
+                .buffer
+                .as_ref()
+                .unwrap(),
+        )
+        .unwrap();
         let buf = spec.buffer.as_ref().unwrap();
         assert!(!buf.clamped.is_empty() && !buf.bottom.is_empty());
         // Lowest buffer point at the start pose, world frame: START_CLEARANCE above the

@@ -233,6 +233,21 @@ impl BedSize {
         }
     }
 
+    /// The bed's name, as scene files (`[bed] size`) and the bed cache's file names give it.
+    pub fn name(self) -> String {
+        match self {
+            BedSize::Full => "full".into(),
+            BedSize::Tiny => "tiny".into(),
+            BedSize::Wide => "wide".into(),
+            BedSize::Large => "large".into(),
+            BedSize::Deep(k) => format!("deep{k}"),
+            BedSize::Zoned(k) => format!("zoned{k}"),
+            BedSize::Stiff(k) => format!("stiff{k}"),
+            BedSize::Fine => "fine".into(),
+            BedSize::FineTiny => "fine-tiny".into(),
+        }
+    }
+
     /// Whether this is a `fine` level's bed.
     pub fn is_fine(self) -> bool {
         matches!(self, BedSize::Fine | BedSize::FineTiny)
@@ -245,6 +260,45 @@ impl BedSize {
             BedSize::Tiny | BedSize::FineTiny => BedSize::FineTiny,
             _ => BedSize::Fine,
         }
+    }
+}
+
+/// The bed names [`BedSize::name`] gives.
+const BED_NAMES: &str = "tiny, full, wide, large, deep2..deep4, zoned2..zoned6, stiff1..stiff4, \
+                         fine, fine-tiny";
+
+impl std::str::FromStr for BedSize {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let numbered = |prefix: &str, lo: u8, hi: u8| -> Option<Result<u8, String>> {
+            let k = s.strip_prefix(prefix)?;
+            Some(match k.parse::<u8>() {
+                Ok(k) if (lo..=hi).contains(&k) => Ok(k),
+                _ => Err(format!(
+                    "'{s}': {prefix} beds run from {prefix}{lo} to {prefix}{hi}"
+                )),
+            })
+        };
+        Ok(match s {
+            "full" => BedSize::Full,
+            "tiny" => BedSize::Tiny,
+            "wide" => BedSize::Wide,
+            "large" => BedSize::Large,
+            "fine" => BedSize::Fine,
+            "fine-tiny" => BedSize::FineTiny,
+            _ => {
+                if let Some(k) = numbered("deep", 2, 4) {
+                    BedSize::Deep(k?)
+                } else if let Some(k) = numbered("zoned", 2, 6) {
+                    BedSize::Zoned(k?)
+                } else if let Some(k) = numbered("stiff", 1, 4) {
+                    BedSize::Stiff(k?)
+                } else {
+                    return Err(format!("unknown bed '{s}'; the beds are {BED_NAMES}"));
+                }
+            }
+        })
     }
 }
 
@@ -309,27 +363,7 @@ impl FootpadParams {
 
     /// A file name that identifies these parameters, for a cache of settled beds.
     pub fn file_name(&self) -> String {
-        let deep;
-        let size = match self.size {
-            BedSize::Full => "full",
-            BedSize::Tiny => "tiny",
-            BedSize::Wide => "wide",
-            BedSize::Large => "large",
-            BedSize::Deep(k) => {
-                deep = format!("deep{k}");
-                &deep
-            }
-            BedSize::Zoned(k) => {
-                deep = format!("zoned{k}");
-                &deep
-            }
-            BedSize::Stiff(k) => {
-                deep = format!("stiff{k}");
-                &deep
-            }
-            BedSize::Fine => "fine",
-            BedSize::FineTiny => "fine-tiny",
-        };
+        let size = self.size.name();
         format!(
             "footpad-{size}-seed{}-slope{:016x}-g{:016x}-v{BED_VERSION}.bed",
             self.seed,

@@ -1,10 +1,10 @@
 //! The four-leg-lander scene: a lander on four rigid footpads, each over its own patch of
 //! settled regolith.
 //!
-//! The feet sit at the corners of a square, [`HALF_SPAN`] from the axis along x and y in
-//! the lander frame, each a pad of the tiny footpad scene's size (0.03 m radius) over a copy
-//! of that scene's settled bed (a few hundred grains in a 0.045 m container): a rigid
-//! ground between the feet would only cost grains that nothing touches. The beds lie on the
+//! The feet sit at the corners of a square, `[legs] half_span_m` from the axis along x and
+//! y in the lander frame (0.12 m in the built-in scene), each a pad of the bed's size (the
+//! built-in's tiny bed: 0.03 m radius, a few hundred grains in a 0.045 m container) over a
+//! copy of that settled bed: a rigid ground between the feet would only cost grains that nothing touches. The beds lie on the
 //! one tilted terrain plane, each under its foot when the lander stands level over the
 //! origin, so on a slope the downhill feet reach the ground later than the uphill ones.
 //! The copies are let settle together for a moment (their contact histories start afresh).
@@ -17,7 +17,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::footpad::{
-    self, BedSize, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
+    self, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
 };
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
@@ -26,41 +26,38 @@ use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::world::{World, WorldSettings};
 
-/// Distance of each foot's axis from the lander's along x and along y, m.
-pub const HALF_SPAN: f64 = 0.12;
-/// Footpad radius, m (the tiny bed's pad).
-pub const PAD_RADIUS: f64 = 0.03;
-
 fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
 }
 
-/// The feet's axes in the lander frame (x, y).
-pub fn feet() -> [[f64; 2]; 4] {
-    let a = HALF_SPAN;
+/// The feet's axes in the lander frame (x, y), `half_span` from the axis along x and y.
+pub fn feet(half_span: f64) -> [[f64; 2]; 4] {
+    let a = half_span;
     [[a, a], [-a, a], [-a, -a], [a, -a]]
 }
 
-/// Builds the scene for `p`: every foot stands on a tiny bed, the scenes' or (`p.size` a
-/// fine one) the fine level's.
+/// Builds the scene for `p`: every foot, `half_span` (m) from the axis along x and y, stands
+/// on a copy of the bed `p` names (each foot the bed's pad).
 pub fn build(
     p: &FootpadParams,
     beds: Option<&std::path::Path>,
+    half_span: f64,
 ) -> Result<(World, LanderSpec), EngineError> {
-    let bed = FootpadParams {
-        size: if p.size.is_fine() {
-            BedSize::FineTiny
-        } else {
-            BedSize::Tiny
-        },
-        ..*p
-    };
-    let (w0, spec0) = footpad::cached(&bed, beds)?;
+    let wall = p.size.container_radius();
+    if !(half_span.is_finite() && half_span > wall) {
+        return Err(EngineError::InvalidParameter(format!(
+            "legs.half_span_m {half_span} m puts the feet's beds ('{}', {wall} m in radius) \
+             into each other: it must exceed {wall} m",
+            p.size.name()
+        )));
+    }
+    let pad_radius = p.size.pad_radius();
+    let (w0, spec0) = footpad::cached(p, beds)?;
     let frame_rot = spec0.frame_rot;
     let cos = p.slope_deg.to_radians().cos();
     // Where each bed's axis goes in the engine (terrain) frame: the point of the terrain
     // plane under its foot when the lander stands level over the origin.
-    let centres: Vec<V3> = feet().iter().map(|f| [f[0] / cos, f[1], 0.0]).collect();
+    let centres: Vec<V3> = feet(half_span).iter().map(|f| [f[0] / cos, f[1], 0.0]).collect();
     let src = w0.particles();
     let mut ps = ParticleSet::new();
     for c in &centres {
@@ -115,14 +112,14 @@ pub fn build(
     // The terrain goes where the highest grain under any foot is at z = 0 (world).
     let mut h = f64::NEG_INFINITY;
     let ps = w.particles();
-    for f in feet() {
+    for f in feet(half_span) {
         for (x, &r) in ps.pos.iter().zip(&ps.radius) {
             let xw = rotate(&frame_rot, *x);
             let rho = (xw[0] - f[0]).hypot(xw[1] - f[1]);
-            let z = if rho <= PAD_RADIUS {
+            let z = if rho <= pad_radius {
                 xw[2] + r
-            } else if rho < PAD_RADIUS + r {
-                xw[2] + (r * r - (rho - PAD_RADIUS).powi(2)).sqrt()
+            } else if rho < pad_radius + r {
+                xw[2] + (r * r - (rho - pad_radius).powi(2)).sqrt()
             } else {
                 continue;
             };
@@ -134,7 +131,7 @@ pub fn build(
     let to_engine = |xw: V3| rotate(&frame_rot.inverse(), sub(xw, frame_pos));
     let mut lander = Vec::new();
     let mut probes = Vec::new();
-    for (k, f) in feet().iter().enumerate() {
+    for (k, f) in feet(half_span).iter().enumerate() {
         let offset = [f[0], f[1], 0.0];
         w.bodies_mut().bodies[pads[k]].set_pose(
             to_engine(add(START_POS, offset)),
@@ -149,8 +146,8 @@ pub fn build(
         for j in 0..16 {
             let phi = j as f64 * std::f64::consts::TAU / 16.0;
             probes.push([
-                f[0] + PAD_RADIUS * phi.cos(),
-                f[1] + PAD_RADIUS * phi.sin(),
+                f[0] + pad_radius * phi.cos(),
+                f[1] + pad_radius * phi.sin(),
                 -PAD_HALF_HEIGHT,
             ]);
         }
@@ -166,7 +163,7 @@ pub fn build(
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
         buffer: None,
-        bearing_area: 4.0 * std::f64::consts::PI * PAD_RADIUS * PAD_RADIUS,
+        bearing_area: 4.0 * std::f64::consts::PI * pad_radius * pad_radius,
     };
     Ok((w, spec))
 }
@@ -175,6 +172,14 @@ pub fn build(
 mod tests {
     use super::*;
 
+    const HALF_SPAN: f64 = 0.12;
+
+    #[test]
+    fn feet_whose_beds_overlap_are_refused() {
+        let e = build(&FootpadParams::tiny(1), None, 0.04).unwrap_err();
+        assert!(e.to_string().contains("legs.half_span_m 0.04"), "{e}");
+    }
+
     #[test]
     fn four_feet_start_clear_and_the_first_one_just_so() {
         for slope in [0.0, 10.0] {
@@ -182,16 +187,17 @@ mod tests {
                 slope_deg: slope,
                 ..FootpadParams::tiny(1)
             };
-            let (w, spec) = build(&p, None).unwrap();
+            let (w, spec) = build(&p, None, HALF_SPAN).unwrap();
+            let pad_radius = p.size.pad_radius();
             assert_eq!(spec.bodies.len(), 4);
             let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
             let ps = w.particles();
             // The highest grain under each foot, world frame; the highest of them is at 0.
             let mut tops = Vec::new();
-            for f in feet() {
+            for f in feet(HALF_SPAN) {
                 let top = (0..ps.len())
                     .map(|i| (to_world(ps.pos[i]), ps.radius[i]))
-                    .filter(|(x, _)| (x[0] - f[0]).hypot(x[1] - f[1]) < PAD_RADIUS)
+                    .filter(|(x, _)| (x[0] - f[0]).hypot(x[1] - f[1]) < pad_radius)
                     .map(|(x, r)| x[2] + r)
                     .fold(f64::NEG_INFINITY, f64::max);
                 assert!(top.is_finite(), "no bed under the foot at {f:?}");

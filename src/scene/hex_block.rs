@@ -1,11 +1,13 @@
 //! The hex-block scene: a honeycomb specimen on a rigid floor, crushed by the lander body
 //! acting as a platen, so that a compression test can be run through the FMU.
 //!
-//! The specimen is the cobweb lander's core and foil ([`cobweb_lander::lander_core`],
-//! [`cobweb_lander::lander_foil`]): a 60 x 60 mm block, 30 mm tall, one particle per cell
-//! side, its bottom layer glued to the floor (held fixed), its top face free. The lander
-//! is a rigid square platen (100 x 100 x 20 mm) whose lower face is the lowest point of the
-//! lander; as in every scene the lander frame's origin lies [`PAD_HALF_HEIGHT`] above it, at
+//! The specimen is the scene's `[buffer]` ([`Buffer`]; any scene file with a `[floor]`
+//! builds here). The built-in's (`scenes/hex-block.toml`) is the cobweb lander's core and
+//! foil ([`super::cobweb_lander::lander_foil`]): a 60 x 60 mm block, 30 mm tall, one
+//! particle per cell side. Its bottom layer is glued to the floor (held fixed), its top
+//! face free. The lander is a rigid square platen, 20 mm thick, reaching [`PLATEN_MARGIN`]
+//! past the specimen on every side (100 x 100 mm for the built-in), whose lower face is the
+//! lowest point of the lander; as in every scene the lander frame's origin lies [`PAD_HALF_HEIGHT`] above it, at
 //! the platen's centre, and the start pose [`START_POS`] leaves [`super::footpad::START_CLEARANCE`] between
 //! the platen and the block's highest particle. No regolith: a rigid ground builds no bed,
 //! and `soil.sinkage` stays 0. `buffer.stroke` is how far the platen's face has gone below
@@ -15,11 +17,11 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::cobweb_lander::{lander_core, lander_foil};
+use super::file::Buffer;
 #[cfg(test)]
 use super::footpad::START_CLEARANCE;
 use super::footpad::{BufferSpec, LanderBody, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT, START_POS};
-use super::honeycomb::{self, HoneycombSpec};
+use super::honeycomb;
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::material::MaterialTable;
 use crate::engine::particles::FIXED;
@@ -27,27 +29,21 @@ use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::world::{World, WorldSettings};
 
-/// Footprint of the block, m.
-pub const BLOCK: f64 = 0.06;
-/// Height of the block, m.
-pub const HEIGHT: f64 = 0.03;
-/// Half extents of the platen, m.
-const PLATEN_HALF: V3 = [0.05, 0.05, PAD_HALF_HEIGHT];
-
-/// The specimen.
-pub fn block_spec() -> HoneycombSpec {
-    let mut hs = HoneycombSpec::new(lander_core(), HEIGHT, [BLOCK, BLOCK], 1);
-    hs.material = lander_foil();
-    hs.imperfection = 0.05;
-    hs
-}
+/// How far the platen reaches past the specimen's footprint on each side, m (the built-in
+/// 60 mm block gets a 100 x 100 mm platen).
+const PLATEN_MARGIN: f64 = 0.02;
 
 fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
 }
 
-/// Builds the scene on a floor tilted by `slope_deg` under `gravity` (m/s2, down world z).
-pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), EngineError> {
+/// Builds the scene on a floor tilted by `slope_deg` under `gravity` (m/s2, down world z),
+/// `buffer` the specimen.
+pub fn build(
+    slope_deg: f64,
+    gravity: f64,
+    buffer: &Buffer,
+) -> Result<(World, LanderSpec), EngineError> {
     if !(slope_deg.is_finite() && slope_deg.abs() <= 30.0) {
         return Err(EngineError::InvalidParameter(format!(
             "slope must lie in [-30, 30] deg, got {slope_deg}"
@@ -58,7 +54,10 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
             "gravity must lie in [0, 30] m/s2, got {gravity}"
         )));
     }
-    let hc = honeycomb::build(&block_spec())?;
+    let spec = buffer.spec();
+    let hc = honeycomb::build(&spec)?;
+    let half = 0.5 * spec.footprint[0].max(spec.footprint[1]) + PLATEN_MARGIN;
+    let platen_half: V3 = [half, half, PAD_HALF_HEIGHT];
     let info = &hc.info;
     let nc = info.columns;
     let frame_rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), slope_deg.to_radians());
@@ -82,7 +81,7 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
     let platen = bodies.add(
         Body::kinematic(
             "platen",
-            Shape::Box { half: PLATEN_HALF },
+            Shape::Box { half: platen_half },
             0,
             to_engine(START_POS),
         )
@@ -90,7 +89,7 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
     )?;
     // The platen's face: its depth below the block's top is the stroke (and, less that,
     // the sinkage into the rigid floor: zero).
-    let [hx, hy, _] = PLATEN_HALF;
+    let [hx, hy, _] = platen_half;
     let probes = vec![
         [0.0, 0.0, -PAD_HALF_HEIGHT],
         [hx, hy, -PAD_HALF_HEIGHT],
@@ -126,7 +125,7 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
             material: 0,
             height: info.height,
         }),
-        bearing_area: BLOCK * BLOCK,
+        bearing_area: spec.footprint[0] * spec.footprint[1],
     };
     Ok((world, spec))
 }
@@ -135,10 +134,17 @@ pub fn build(slope_deg: f64, gravity: f64) -> Result<(World, LanderSpec), Engine
 mod tests {
     use super::*;
 
+    fn block() -> Buffer {
+        crate::scene::catalog::scene("hex-block")
+            .unwrap()
+            .buffer
+            .unwrap()
+    }
+
     #[test]
     fn platen_starts_just_clear_of_the_block() {
         for slope in [0.0, 10.0] {
-            let (w, spec) = build(slope, 1.62).unwrap();
+            let (w, spec) = build(slope, 1.62, &block()).unwrap();
             let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
             let ps = w.particles();
             let highest = (0..ps.len())
@@ -149,6 +155,6 @@ mod tests {
             assert!((face - highest - START_CLEARANCE).abs() < 1e-12);
             assert_eq!(w.bodies().bodies[spec.bodies[0].id].force, [0.0; 3]);
         }
-        assert!(build(40.0, 1.62).is_err());
+        assert!(build(40.0, 1.62, &block()).is_err());
     }
 }

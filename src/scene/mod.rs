@@ -7,6 +7,7 @@ pub mod cobweb;
 pub mod cobweb_lander;
 pub mod compress;
 pub mod core;
+pub mod file;
 pub mod footpad;
 pub mod four_leg;
 pub mod graded;

@@ -1,0 +1,412 @@
+//! Scene files: a scene as TOML that names only what it holds, read into a [`Scene`] the
+//! builders of [`super::catalog`] turn into a world.
+//!
+//! A scene holds a ground (`[bed]`, a settled regolith bed, or `[floor]`, a rigid floor),
+//! and on it a lander: a rigid footpad of the bed's pad radius, a crushable `[buffer]`
+//! glued under the lander's plate (or, on a floor, lying on it with the lander as its
+//! platen), or four rigid feet (`[legs]`). The built-in scenes are such files
+//! (`scenes/*.toml`, compiled in); `touchdown land --scene FILE.toml` and the FMU's `scene`
+//! parameter take a path to another.
+//!
+//! ```toml
+//! description = "a cobweb buffer of 4 spokes on the tiny bed"
+//! [bed]
+//! size = "tiny"             # a settled bed: tiny, full, wide, large, fine, fine-tiny, ...
+//! [buffer]
+//! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
+//! foil_mm = 0.0508
+//! height_m = 0.03
+//! material = "al5052-lander" # a built-in foil, or a material file (`touchdown calibrate`)
+//! particles_per_side = 1
+//! imperfection = 0.05
+//! [buffer.die]              # a spider web; or outline = "FILE" (x y per line, m);
+//! outer_radius_m = 0.03     # or, instead of [buffer.die], block_m = [0.06, 0.06]
+//! spokes = 4
+//! rings = 1
+//! strand_width_m = 0.015
+//! ```
+//!
+//! Every key is checked: an unknown one, a missing one, a value out of range or a
+//! combination no builder makes is refused with a message naming the key (paths in a file
+//! are relative to the file's folder).
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::cobweb::{Die, WebDie};
+use super::core::Core;
+use super::footpad::BedSize;
+use super::honeycomb::{FoilMaterial, HoneycombSpec};
+use crate::engine::EngineError;
+
+/// What the lander lands on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ground {
+    /// A settled regolith bed of this size ([`BedSize`]).
+    Bed(BedSize),
+    /// A rigid floor, no grains.
+    Floor,
+}
+
+/// A buffer's shape in plan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Plan {
+    /// A panel stamped by a die (a cobweb, or an outline).
+    Die(Die),
+    /// A rectangular block, its sides along L and W, m.
+    Block([f64; 2]),
+}
+
+/// A crushable honeycomb buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Buffer {
+    /// Cell size and foil.
+    pub core: Core,
+    /// Height (T direction), m.
+    pub height: f64,
+    /// Foil material and bond strengths.
+    pub material: FoilMaterial,
+    /// Particles per cell side.
+    pub per_side: usize,
+    /// Offset of the particles normal to their walls, fraction of r.
+    pub imperfection: f64,
+    /// Shape in plan.
+    pub plan: Plan,
+}
+
+impl Buffer {
+    /// The honeycomb the builder lays out.
+    pub fn spec(&self) -> HoneycombSpec {
+        let mut hs = match &self.plan {
+            Plan::Die(d) => {
+                HoneycombSpec::cobweb(self.core.clone(), self.height, d.clone(), self.per_side)
+            }
+            Plan::Block(f) => HoneycombSpec::new(self.core.clone(), self.height, *f, self.per_side),
+        };
+        hs.material = self.material.clone();
+        hs.imperfection = self.imperfection;
+        hs
+    }
+
+    /// Distance from the axis to the buffer's farthest point in plan, m.
+    pub fn plan_radius(&self) -> f64 {
+        match &self.plan {
+            Plan::Die(Die::Web(w)) => w.outer_radius,
+            Plan::Die(Die::Outline(poly)) => poly.iter().fold(0.0, |m, v| m.max(v[0].hypot(v[1]))),
+            Plan::Block(f) => (0.5 * f[0]).hypot(0.5 * f[1]),
+        }
+    }
+}
+
+/// Four rigid feet at the corners of a square.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Legs {
+    /// Offset of each foot from the axis along x and y, m.
+    pub half_span: f64,
+}
+
+/// A scene as read from its file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// What the file says it is.
+    pub description: String,
+    /// What the lander lands on.
+    pub ground: Ground,
+    /// The crushable buffer, if the scene has one.
+    pub buffer: Option<Buffer>,
+    /// The feet, if the lander stands on legs.
+    pub legs: Option<Legs>,
+}
+
+/// The scene file's layout; every table refuses keys it does not know.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    description: Option<String>,
+    bed: Option<RawBed>,
+    floor: Option<RawFloor>,
+    buffer: Option<RawBuffer>,
+    legs: Option<RawLegs>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBed {
+    size: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFloor {}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBuffer {
+    core: Option<String>,
+    cell_mm: Option<f64>,
+    foil_mm: Option<f64>,
+    height_m: f64,
+    material: String,
+    #[serde(default = "one")]
+    particles_per_side: usize,
+    #[serde(default)]
+    imperfection: f64,
+    block_m: Option<[f64; 2]>,
+    die: Option<RawDie>,
+}
+
+fn one() -> usize {
+    1
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDie {
+    outer_radius_m: Option<f64>,
+    spokes: Option<usize>,
+    rings: Option<usize>,
+    strand_width_m: Option<f64>,
+    outline: Option<PathBuf>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLegs {
+    half_span_m: f64,
+}
+
+fn bad<T>(m: String) -> Result<T, String> {
+    Err(m)
+}
+
+/// A length key: positive and finite.
+fn length(key: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        bad(format!("{key} must be a positive length in m, got {v}"))
+    }
+}
+
+impl Scene {
+    /// Reads a scene file's text; `dir` is the folder its relative paths start from.
+    pub fn from_toml(text: &str, dir: &Path) -> Result<Self, String> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| e.to_string())?;
+        let ground = match (&raw.bed, &raw.floor) {
+            (Some(b), None) => Ground::Bed(
+                b.size
+                    .parse::<BedSize>()
+                    .map_err(|e| format!("bed.size: {e}"))?,
+            ),
+            (None, Some(_)) => Ground::Floor,
+            (Some(_), Some(_)) => {
+                return bad("a scene stands on one ground: give [bed] or [floor], not both".into())
+            }
+            (None, None) => {
+                return bad(
+                    "no ground: give [bed] (size = \"full\", ...) or [floor] (a rigid floor)"
+                        .into(),
+                )
+            }
+        };
+        let buffer = raw.buffer.map(|b| buffer(b, dir)).transpose()?;
+        let legs = match raw.legs {
+            Some(l) => Some(Legs {
+                half_span: length("legs.half_span_m", l.half_span_m)?,
+            }),
+            None => None,
+        };
+        let scene = Scene {
+            description: raw.description.unwrap_or_default(),
+            ground,
+            buffer,
+            legs,
+        };
+        scene.check()?;
+        Ok(scene)
+    }
+
+    /// Reads a scene file.
+    pub fn from_file(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("scene file {}: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml(&text, dir).map_err(|e| format!("scene file {}: {e}", path.display()))
+    }
+
+    /// Refuses what no builder makes, and what would not fit the ground.
+    fn check(&self) -> Result<(), String> {
+        match (&self.ground, &self.buffer, &self.legs) {
+            (_, Some(_), Some(_)) => bad(
+                "[legs] with a [buffer]: a buffer on each leg is not built; the four feet are \
+                 rigid pads"
+                    .into(),
+            ),
+            (Ground::Floor, None, _) => bad(
+                "a [floor] scene needs a [buffer] on the floor for the lander to land on (a \
+                 rigid lander on a rigid floor has no physics here)"
+                    .into(),
+            ),
+            (Ground::Bed(size), Some(b), None) => {
+                // The buffer and its housing must land inside the bed's container.
+                let reach = b.plan_radius() + b.spec().radius();
+                let wall = size.container_radius();
+                if reach >= wall {
+                    return bad(format!(
+                        "buffer: its plan reaches {reach:.4} m from the axis, past the \
+                         '{}' bed's container wall at {wall} m: choose a larger bed.size or a \
+                         smaller buffer",
+                        size.name()
+                    ));
+                }
+                Ok(())
+            }
+            (Ground::Bed(size), None, Some(l)) => {
+                let wall = size.container_radius();
+                if l.half_span <= wall {
+                    return bad(format!(
+                        "legs.half_span_m {} m puts the feet's beds ('{}', {wall} m in radius) \
+                         into each other: it must exceed {wall} m",
+                        l.half_span,
+                        size.name()
+                    ));
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
+    let core = match (&b.core, b.cell_mm, b.foil_mm) {
+        (Some(c), None, None) => c
+            .parse::<Core>()
+            .map_err(|e| format!("buffer.core '{c}': {e}"))?,
+        (None, Some(c), Some(f)) => Core::from_mm(length("buffer.cell_mm", c)?, length("buffer.foil_mm", f)?)
+            .map_err(|e| format!("buffer.cell_mm / foil_mm: {e}"))?,
+        (Some(_), _, _) => {
+            return bad("buffer: give core or cell_mm and foil_mm, not both".into())
+        }
+        (None, None, _) | (None, _, None) => {
+            return bad(
+                "buffer: no core: give core = \"CELL-FOIL\" (inches, 3/8-.002) or cell_mm and \
+                 foil_mm"
+                    .into(),
+            )
+        }
+    };
+    let height = length("buffer.height_m", b.height_m)?;
+    let material = material(&b.material, dir)?;
+    if b.particles_per_side == 0 || b.particles_per_side > 64 {
+        return bad(format!(
+            "buffer.particles_per_side must lie in [1, 64], got {}",
+            b.particles_per_side
+        ));
+    }
+    if !(b.imperfection.is_finite() && (0.0..=0.3).contains(&b.imperfection)) {
+        return bad(format!(
+            "buffer.imperfection must lie in [0, 0.3] (a fraction of the particle radius), got {}",
+            b.imperfection
+        ));
+    }
+    let plan = match (b.die, b.block_m) {
+        (Some(d), None) => Plan::Die(die(d, dir)?),
+        (None, Some(f)) => Plan::Block([
+            length("buffer.block_m[0]", f[0])?,
+            length("buffer.block_m[1]", f[1])?,
+        ]),
+        (Some(_), Some(_)) => {
+            return bad("buffer: give its plan as [buffer.die] or block_m, not both".into())
+        }
+        (None, None) => {
+            return bad(
+                "buffer: no plan shape: give [buffer.die] (a cobweb, or an outline file) or \
+                 block_m = [L, W] (a block)"
+                    .into(),
+            )
+        }
+    };
+    let buffer = Buffer {
+        core,
+        height,
+        material,
+        per_side: b.particles_per_side,
+        imperfection: b.imperfection,
+        plan,
+    };
+    if let Plan::Die(d) = &buffer.plan {
+        d.validate(&buffer.core)
+            .map_err(|e| format!("buffer.die: {}", message(e)))?;
+    }
+    buffer
+        .spec()
+        .validate()
+        .map_err(|e| format!("buffer: {}", message(e)))?;
+    Ok(buffer)
+}
+
+fn die(d: RawDie, dir: &Path) -> Result<Die, String> {
+    let web = [
+        d.outer_radius_m.is_some(),
+        d.spokes.is_some(),
+        d.rings.is_some(),
+        d.strand_width_m.is_some(),
+    ];
+    match d.outline {
+        Some(p) if web.iter().any(|&x| x) => bad(format!(
+            "buffer.die: outline = {} with web keys (outer_radius_m, spokes, rings, \
+             strand_width_m): give one or the other",
+            p.display()
+        )),
+        Some(p) => Die::outline_from_file(&dir.join(&p))
+            .map_err(|e| format!("buffer.die.outline: {}", message(e))),
+        None => {
+            let missing: Vec<&str> = ["outer_radius_m", "spokes", "rings", "strand_width_m"]
+                .iter()
+                .zip(web)
+                .filter(|(_, given)| !given)
+                .map(|(k, _)| *k)
+                .collect();
+            if !missing.is_empty() {
+                return bad(format!(
+                    "buffer.die: a web needs outer_radius_m, spokes, rings and strand_width_m \
+                     (or an outline file); missing {}",
+                    missing.join(", ")
+                ));
+            }
+            Ok(Die::Web(WebDie {
+                outer_radius: length("buffer.die.outer_radius_m", d.outer_radius_m.unwrap())?,
+                spokes: d.spokes.unwrap(),
+                rings: d.rings.unwrap(),
+                strand_width: length("buffer.die.strand_width_m", d.strand_width_m.unwrap())?,
+            }))
+        }
+    }
+}
+
+/// Built-in foils by name, else a material file relative to the scene's folder.
+fn material(name: &str, dir: &Path) -> Result<FoilMaterial, String> {
+    match name {
+        "al5052" => return Ok(FoilMaterial::al5052()),
+        "al5052-lander" => return Ok(super::cobweb_lander::lander_foil()),
+        _ => {}
+    }
+    let path = dir.join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "buffer.material '{name}' is neither a built-in foil (al5052, al5052-lander) nor a \
+             readable material file ({}: {e})",
+            path.display()
+        )
+    })?;
+    FoilMaterial::from_toml(&text).map_err(|e| format!("buffer.material {}: {e}", path.display()))
+}
+
+fn message(e: EngineError) -> String {
+    match e {
+        EngineError::InvalidParameter(m) => m,
+        other => other.to_string(),
+    }
+}
