@@ -113,7 +113,8 @@ impl RigidBody {
 /// What a landing is run from.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LandingConfig {
-    /// Scene name, one of [`SCENES`].
+    /// Scene: a built-in scene's name (one of [`SCENES`]) or a scene file's path
+    /// ([`crate::scene::file`]).
     pub scene: String,
     /// Fidelity level.
     pub fidelity: Level,
@@ -169,13 +170,7 @@ impl Default for LandingConfig {
 impl LandingConfig {
     /// Checks every field, naming the command-line flag in the message.
     pub fn validate(&self) -> Result<(), String> {
-        if !SCENES.contains(&self.scene.as_str()) {
-            return Err(format!(
-                "--scene: unknown scene '{}'; the scenes are {}",
-                self.scene,
-                SCENES.join(", ")
-            ));
-        }
+        catalog::scene(&self.scene).map_err(|e| format!("--scene: {e}"))?;
         if !(self.slope_deg.is_finite() && (0.0..=30.0).contains(&self.slope_deg)) {
             return Err(format!(
                 "--slope must lie in [0, 30] deg, got {}",

@@ -669,3 +669,51 @@ fn a_state_of_one_level_is_refused_by_the_other() {
         ana.logged("saved at fidelity 'coarse' (2), but this instance is set to 'analytic' (1)")
     );
 }
+
+/// The `scene` parameter takes a scene file's path: a copy of the tiny footpad scene's
+/// file gives the built-in scene's outputs bit for bit, and a malformed file is refused at
+/// the fmi2SetString that names it, with the key in the log, leaving the parameter as it was.
+#[test]
+fn a_scene_file_is_a_scene() {
+    let dir = std::env::temp_dir().join("touchdown-fmi2-scene-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/footpad-regolith-tiny.toml"),
+    )
+    .unwrap();
+    let good = dir.join("pad.toml");
+    std::fs::write(&good, &text).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text.replace("size", "sise")).unwrap();
+
+    let run = |scene: &str| {
+        let f = Fmu::instantiate();
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(f.set_string("scene", scene), fmi2OK, "{:?}", f.messages());
+            assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+            assert_eq!(
+                fmi2ExitInitializationMode(f.c),
+                fmi2OK,
+                "{:?}",
+                f.messages()
+            );
+        }
+        f.descend(0.0, 10, 1e-3)
+    };
+    let from_file = run(good.to_str().unwrap());
+    let built_in = run("footpad-regolith-tiny");
+    assert_eq!(from_file, built_in);
+    assert!(from_file.last().unwrap()[2] > 0.0, "the pad met the bed");
+
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_string("scene", bad.to_str().unwrap()), fmi2Error);
+    assert!(f.logged("unknown field `sise`"), "{:?}", f.messages());
+    let mut s: *const c_char = std::ptr::null();
+    assert_eq!(
+        unsafe { fmi2GetString(f.c, &vr("scene"), 1, &mut s) },
+        fmi2OK
+    );
+    let now = unsafe { CStr::from_ptr(s) }.to_str().unwrap();
+    assert_eq!(now, touchdown::fmi2::variables::DEFAULT_SCENE);
+}

@@ -5,7 +5,6 @@ use touchdown::coupling::{Coupling, Pose, Twist};
 use touchdown::engine::vec3::*;
 use touchdown::scene::catalog::{self, SceneParams};
 use touchdown::scene::compress::{CompressSpec, CompressTest};
-use touchdown::scene::hex_block;
 
 const SPEED: f64 = 1.0;
 const STROKE: f64 = 0.012;
@@ -40,7 +39,11 @@ fn through_the_coupling() -> (f64, f64, f64) {
 /// The same block, faces free, between a floor and a platen at the same speed, with no
 /// gravity (the lunar weight of the block is some 1e-4 of the crush force).
 fn through_compress() -> f64 {
-    let mut spec = CompressSpec::new(hex_block::block_spec(), SPEED, 0.5);
+    let mut spec = CompressSpec::new(
+        catalog::scene("hex-block").unwrap().buffer.unwrap().spec(),
+        SPEED,
+        0.5,
+    );
     spec.bonded_faces = false;
     spec.samples = 200;
     let mut t = CompressTest::new(spec).unwrap();

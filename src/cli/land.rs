@@ -28,7 +28,9 @@ pub struct LandArgs {
     /// Gravity, m/s2 (0: none; only scenes without a settled bed run without it).
     #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
     gravity: f64,
-    /// Scene: cobweb-lander (default), cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny.
+    /// Scene: a built-in scene (cobweb-lander, the default; cobweb-lander-tiny,
+    /// footpad-regolith, footpad-regolith-tiny, hex-block, four-leg-lander) or a scene file
+    /// (a path ending in .toml; the built-in scenes' files are in scenes/).
     #[arg(long, default_value = crate::scene::catalog::DEFAULT_SCENE)]
     scene: String,
     /// Lander mass, kg (default: the mass that bears 4 kPa on the pad under lunar gravity).
@@ -97,10 +99,12 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         sleep: a.sleep.then(|| Sleep::at(a.sleep_speed, a.sleep_steps)),
     };
     cfg.validate()?;
+    // A scene file is named by its stem: results/land-my-lander-0 for my-lander.toml.
+    let label = crate::scene::catalog::label(&a.scene);
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from(match fidelity {
-            Level::Coarse => format!("results/land-{}-{}", a.scene, a.slope),
-            l => format!("results/land-{}-{}-{l}", a.scene, a.slope),
+            Level::Coarse => format!("results/land-{label}-{}", a.slope),
+            l => format!("results/land-{label}-{}-{l}", a.slope),
         })
     });
     let t0 = Instant::now();

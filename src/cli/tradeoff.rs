@@ -307,10 +307,12 @@ pub(super) fn run(a: TradeoffArgs) -> Result<(), String> {
             }
         }
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("results/tradeoff-{}", a.scene)));
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "results/tradeoff-{}",
+            crate::scene::catalog::label(&a.scene)
+        ))
+    });
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let pb = ProgressBar::new(cases.len() as u64);
     pb.set_style(

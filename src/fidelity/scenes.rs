@@ -68,7 +68,7 @@ pub fn analytic_scene(
             (a, std::f64::consts::PI * r * r, round_probes(r))
         }
         (SceneKind::Cobweb(size), Some(buffer), _) => {
-            check_law(name, buffer)?;
+            check_law(buffer)?;
             let spec = buffer.spec();
             let hc = honeycomb::build(&spec)?;
             let r = buffer.plan_radius();
@@ -83,7 +83,7 @@ pub fn analytic_scene(
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
         }
         (SceneKind::HexBlock, Some(buffer), _) => {
-            check_law(name, buffer)?;
+            check_law(buffer)?;
             let spec = buffer.spec();
             let hc = honeycomb::build(&spec)?;
             let info = &hc.info;
@@ -151,12 +151,15 @@ fn lander(
 /// The analytic crush law ([`cobweb_crush_law`]) is a fit to one buffer's material and
 /// lattice; a scene whose buffer is of another core, foil or resolution would read wrong
 /// stresses from it, so it is refused rather than answered.
-fn check_law(name: &str, b: &Buffer) -> Result<(), EngineError> {
+fn check_law(b: &Buffer) -> Result<(), EngineError> {
     let core = cobweb_lander::lander_core();
     let foil = cobweb_lander::lander_foil();
-    if b.core != core || b.material != foil || b.per_side != 1 {
+    // A core named in inches ("3/8-.002") and in mm (9.525, 0.0508) differ in the last bit.
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    let same_core = near(b.core.cell, core.cell) && near(b.core.foil, core.foil);
+    if !same_core || b.material != foil || b.per_side != 1 {
         return Err(EngineError::InvalidParameter(format!(
-            "scene '{name}': the analytic level's crush law is fitted to the {} core of \
+            "the analytic level's crush law is fitted to the {} core of \
              foil '{}' at 1 particle per cell side; this buffer is {} of '{}' at {}: run it at \
              fidelity 'coarse', or fit a law to it (examples/analytic_fit.rs)",
             core.name(),

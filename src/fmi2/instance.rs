@@ -569,7 +569,7 @@ impl Instance {
     }
 
     fn scene_params(&self) -> Res<SceneParams> {
-        catalog::kind(&self.p.scene).map_err(|_| Fail::error(unknown_scene(&self.p.scene)))?;
+        catalog::scene(&self.p.scene).map_err(|e| Fail::error(scene_error(&self.p.scene, e)))?;
         check_fidelity(self.p.fidelity).map_err(Fail::error)?;
         Ok(SceneParams {
             seed: self.p.seed as u64,
@@ -798,8 +798,10 @@ impl Instance {
             let x = x
                 .as_ref()
                 .ok_or_else(|| Fail::error(format!("{}: null string (or not UTF-8)", v.name)))?;
-            if v.slot == Slot::Scene && !vars::SCENES.contains(&x.as_str()) {
-                return Err(Fail::error(unknown_scene(x)));
+            if v.slot == Slot::Scene {
+                // A scene file is read (and checked) now, so a bad one fails at the call
+                // that names it; it is read again when the scene is built.
+                catalog::scene(x).map_err(|e| Fail::error(scene_error(x, e)))?;
             }
             todo.push((v.slot, x.clone()));
         }
@@ -1059,11 +1061,15 @@ impl Instance {
     }
 }
 
-fn unknown_scene(name: &str) -> String {
-    format!(
-        "unknown scene '{name}': this version has the built-in scenes {} (scene files come later)",
-        vars::SCENES.join(", ")
-    )
+fn scene_error(name: &str, e: crate::engine::EngineError) -> String {
+    match e {
+        crate::engine::EngineError::InvalidParameter(m) if catalog::is_file(name) => m,
+        _ => format!(
+            "unknown scene '{name}': the built-in scenes are {}, or give a scene file's path \
+             (ending in .toml; relative paths start from the importer's working directory)",
+            vars::SCENES.join(", ")
+        ),
+    }
 }
 
 fn check_fidelity(x: i32) -> Result<(), String> {

@@ -318,7 +318,7 @@ pub const VARIABLES: &[Variable] = &[
     iout("bonds.broken", 201, "Bonds broken so far", 0),
     iout("particles.active", 202, "Particles the engine integrates (neither fixed nor asleep)", 1),
     iout("dem.substeps", 203, "DEM steps taken in the last communication step", 2),
-    par("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), None, None, "Built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith)", Slot::Scene),
+    par("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), None, None, "Scene: a scene file's path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith)", Slot::Scene),
     par("fidelity", 302, Kind::Enumeration, None, Start::Integer(2), None, None, "Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study's graded bed)", Slot::Fidelity),
     par("slope", 303, Kind::Real, Some("deg"), Start::Real(0.0), Some(-30.0), Some(30.0), "Terrain slope, tilting the terrain about the world y axis", Slot::Slope),
     par("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), Some(0.0), Some(30.0), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity),

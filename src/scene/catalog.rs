@@ -79,6 +79,15 @@ pub fn is_file(name: &str) -> bool {
     name.ends_with(".toml")
 }
 
+/// A short name for scene `name` in file and folder names: a scene file's stem
+/// (`my-lander` for `designs/my-lander.toml`), a built-in scene's name.
+pub fn label(name: &str) -> String {
+    Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| name.to_string())
+}
+
 /// The scene `name`: a built-in scene, or a scene file (a path ending in `.toml`).
 pub fn scene(name: &str) -> Result<Scene, EngineError> {
     if let Some((_, text)) = BUILT_IN.iter().find(|(n, _)| *n == name) {

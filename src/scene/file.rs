@@ -249,14 +249,16 @@ impl Scene {
                     .into(),
             ),
             (Ground::Bed(size), Some(b), None) => {
-                // The buffer and its housing must land inside the bed's container.
-                let reach = b.plan_radius() + b.spec().radius();
-                let wall = size.container_radius();
-                if reach >= wall {
+                // The buffer hangs from the lander's plate, the bed's pad: the bed is placed
+                // by its highest grain under that pad, so a buffer reaching past it could
+                // start inside the grains.
+                let reach = b.plan_radius();
+                let plate = size.pad_radius();
+                if reach > plate * (1.0 + 1e-9) {
                     return bad(format!(
                         "buffer: its plan reaches {reach:.4} m from the axis, past the \
-                         '{}' bed's container wall at {wall} m: choose a larger bed.size or a \
-                         smaller buffer",
+                         lander's plate (the '{}' bed's pad, {plate} m in radius): choose a \
+                         bed.size with a larger pad (full: 0.1 m) or a smaller buffer",
                         size.name()
                     ));
                 }
@@ -284,11 +286,11 @@ fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
         (Some(c), None, None) => c
             .parse::<Core>()
             .map_err(|e| format!("buffer.core '{c}': {e}"))?,
-        (None, Some(c), Some(f)) => Core::from_mm(length("buffer.cell_mm", c)?, length("buffer.foil_mm", f)?)
-            .map_err(|e| format!("buffer.cell_mm / foil_mm: {e}"))?,
-        (Some(_), _, _) => {
-            return bad("buffer: give core or cell_mm and foil_mm, not both".into())
+        (None, Some(c), Some(f)) => {
+            Core::from_mm(length("buffer.cell_mm", c)?, length("buffer.foil_mm", f)?)
+                .map_err(|e| format!("buffer.cell_mm / foil_mm: {e}"))?
         }
+        (Some(_), _, _) => return bad("buffer: give core or cell_mm and foil_mm, not both".into()),
         (None, None, _) | (None, _, None) => {
             return bad(
                 "buffer: no core: give core = \"CELL-FOIL\" (inches, 3/8-.002) or cell_mm and \

@@ -16,9 +16,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::footpad::{
-    self, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
-};
+use super::footpad::{self, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS};
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
 use crate::engine::particles::ParticleSet;
@@ -57,7 +55,10 @@ pub fn build(
     let cos = p.slope_deg.to_radians().cos();
     // Where each bed's axis goes in the engine (terrain) frame: the point of the terrain
     // plane under its foot when the lander stands level over the origin.
-    let centres: Vec<V3> = feet(half_span).iter().map(|f| [f[0] / cos, f[1], 0.0]).collect();
+    let centres: Vec<V3> = feet(half_span)
+        .iter()
+        .map(|f| [f[0] / cos, f[1], 0.0])
+        .collect();
     let src = w0.particles();
     let mut ps = ParticleSet::new();
     for c in &centres {
@@ -176,7 +177,9 @@ mod tests {
 
     #[test]
     fn feet_whose_beds_overlap_are_refused() {
-        let e = build(&FootpadParams::tiny(1), None, 0.04).unwrap_err();
+        let e = build(&FootpadParams::tiny(1), None, 0.04)
+            .err()
+            .expect("refused");
         assert!(e.to_string().contains("legs.half_span_m 0.04"), "{e}");
     }
 

@@ -1,0 +1,415 @@
+//! Scene files (`src/scene/file.rs`): the built-in scenes are the files in `scenes/`, a
+//! copy of one builds the same world bit for bit, scenes of other shapes build and land
+//! with closed energy books, and every malformed or impossible file is refused with a
+//! message that names the key at fault.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use touchdown::engine::vec3::*;
+use touchdown::landing::{self, LandingConfig};
+use touchdown::scene::catalog::{self, SceneParams};
+use touchdown::scene::file::{Plan, Scene};
+use touchdown::scene::footpad::START_CLEARANCE;
+use touchdown::scene::honeycomb::FoilMaterial;
+use touchdown::world::World;
+
+fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// A fresh folder for this test's files.
+fn dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("touchdown-scene-files-{test}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(d: &Path, name: &str, text: &str) -> String {
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// The tiny cobweb scene's file with `buffer.die` replaced.
+fn web(die: &str) -> String {
+    format!(
+        "[bed]\nsize = \"tiny\"\n[buffer]\ncore = \"3/8-.002\"\nheight_m = 0.03\n\
+         material = \"al5052-lander\"\nimperfection = 0.05\n[buffer.die]\n{die}\n"
+    )
+}
+
+/// Every particle's position, radius and material, and every bond, as bits.
+fn fingerprint(w: &World) -> (Vec<u64>, usize) {
+    let ps = w.particles();
+    let mut bits = Vec::new();
+    for k in 0..ps.len() {
+        bits.extend(ps.pos[k].iter().map(|x| x.to_bits()));
+        bits.push(ps.radius[k].to_bits());
+        bits.push(ps.material[k] as u64);
+    }
+    for b in &w.bodies().bodies {
+        bits.extend(b.pos.iter().map(|x| x.to_bits()));
+    }
+    (bits, w.bonds().len())
+}
+
+#[test]
+fn the_built_in_scenes_are_the_files_in_scenes() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    on_disk.sort();
+    let mut names: Vec<String> = catalog::SCENES
+        .iter()
+        .map(|n| format!("{n}.toml"))
+        .collect();
+    names.sort();
+    assert_eq!(on_disk, names, "scenes/ holds exactly the built-in scenes");
+    for name in catalog::SCENES {
+        let path = scenes_dir().join(format!("{name}.toml"));
+        let from_file = Scene::from_file(&path).unwrap();
+        assert_eq!(from_file, catalog::scene(name).unwrap(), "{name}");
+        assert!(!from_file.description.is_empty(), "{name} says what it is");
+    }
+}
+
+/// The crush law of the analytic level was fitted to the cobweb-lander scene's buffer: its
+/// file and the law's constants must not drift apart.
+#[test]
+fn the_cobweb_scene_file_is_the_buffer_the_crush_law_was_fitted_to() {
+    let b = catalog::scene("cobweb-lander").unwrap().buffer.unwrap();
+    assert_eq!(b.height, touchdown::fidelity::COBWEB_HEIGHT);
+    assert_eq!(b.plan_radius(), touchdown::fidelity::COBWEB_RADIUS);
+    assert_eq!(b.material, touchdown::scene::cobweb_lander::lander_foil());
+}
+
+/// A copy of a built-in scene's file, read by its path, builds the same world bit for bit
+/// (the cobweb lander on its bed, and the block on its floor).
+#[test]
+fn a_copied_scene_file_builds_the_built_in_world_bit_for_bit() {
+    let d = dir("copy");
+    for name in ["cobweb-lander-tiny", "hex-block", "four-leg-lander"] {
+        let text = std::fs::read_to_string(scenes_dir().join(format!("{name}.toml"))).unwrap();
+        let path = write(&d, &format!("copy-of-{name}.toml"), &text);
+        let p = SceneParams {
+            slope_deg: 5.0,
+            ..Default::default()
+        };
+        let (a, sa) = catalog::build(name, &p, None).unwrap();
+        let (b, sb) = catalog::build(&path, &p, None).unwrap();
+        assert_eq!(fingerprint(&a), fingerprint(&b), "{name}");
+        assert_eq!(sa, sb, "{name}: the lander spec");
+    }
+}
+
+/// Other buffers than the built-in ones: a web of four spokes and a square block, both
+/// under the lander on the tiny bed. Each holds what its file says (fewer particles than
+/// the six-spoke web for four spokes; no die for the block), starts START_CLEARANCE clear
+/// of the highest grain under its plan (the rule of every scene), and lands at 3.6 m/s with
+/// closed books: the engine's residual within 2% of the impact energy (as tests/extremes.rs
+/// holds every built-in scene to) and the buffer crushed, less than its height.
+#[test]
+fn scene_files_of_other_buffers_build_and_land() {
+    let d = dir("other");
+    let four = write(
+        &d,
+        "web4.toml",
+        &web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015"),
+    );
+    let block = write(
+        &d,
+        "block.toml",
+        "[bed]\nsize = \"tiny\"\n[buffer]\ncell_mm = 9.525\nfoil_mm = 0.0508\nheight_m = 0.03\n\
+         material = \"al5052-lander\"\nimperfection = 0.05\nblock_m = [0.04, 0.04]\n",
+    );
+    let six = catalog::build("cobweb-lander-tiny", &SceneParams::default(), None)
+        .unwrap()
+        .0;
+    let foil_count = |w: &World| {
+        let foil = w.materials().id("al5052-lander").unwrap();
+        w.particles()
+            .material
+            .iter()
+            .filter(|&&m| m == foil)
+            .count()
+    };
+    for path in [&four, &block] {
+        let (w, spec) = catalog::build(path, &SceneParams::default(), None).unwrap();
+        let n = foil_count(&w);
+        if path == &four {
+            assert!(
+                n > 0 && n < foil_count(&six),
+                "4 spokes: {n} foil particles against {} for 6",
+                foil_count(&six)
+            );
+        } else {
+            let sc = catalog::scene(path).unwrap();
+            assert!(matches!(sc.buffer.unwrap().plan, Plan::Block(_)));
+        }
+        // Lowest foil point, world frame; the bed puts its highest grain under the pad at 0.
+        let to_world = |x: V3| {
+            let v = spec.frame_rot * nalgebra::Vector3::from(x);
+            add([v[0], v[1], v[2]], spec.frame_pos)
+        };
+        let foil = w.materials().id("al5052-lander").unwrap();
+        let ps = w.particles();
+        let lowest = (0..ps.len())
+            .filter(|&i| ps.material[i] == foil)
+            .map(|i| to_world(ps.pos[i])[2] - ps.radius[i])
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (lowest - START_CLEARANCE).abs() < 1e-9,
+            "{path}: lowest buffer point {lowest} m"
+        );
+
+        let cfg = LandingConfig {
+            scene: path.clone(),
+            speed: 3.6,
+            duration: 0.02,
+            threads: 1,
+            ..Default::default()
+        };
+        let l = landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {}).unwrap();
+        let s = l.summary();
+        eprintln!(
+            "{path}: {n} foil particles, peak {:.1} g, stroke {:.2} mm, buffer {:.2} J, residual {:.4} J of {:.2} J",
+            s.peak_overload_g,
+            s.stroke_m * 1e3,
+            s.buffer_energy_j,
+            s.energy_residual_j,
+            s.impact_energy_j
+        );
+        assert!(
+            s.energy_residual_j.abs() < 0.02 * s.impact_energy_j,
+            "{path}: residual {} J of {} J",
+            s.energy_residual_j,
+            s.impact_energy_j
+        );
+        assert!(s.buffer_energy_j > 0.0 && s.stroke_m > 0.0 && s.stroke_m < 0.03);
+        assert!(s.peak_overload_g.is_finite() && s.peak_overload_g > 0.0);
+    }
+}
+
+/// A material file beside the scene file, named by a relative path, is the buffer's foil;
+/// the analytic level, whose crush law was fitted to another foil, refuses the scene.
+#[test]
+fn a_scene_names_a_material_file_beside_it() {
+    let d = dir("material");
+    let mut m = FoilMaterial::al5052();
+    m.name = "my-foil".into();
+    m.tensile_strength = 200e6;
+    write(&d, "my-foil.toml", &m.to_toml());
+    let path = write(
+        &d,
+        "lander.toml",
+        &web("outer_radius_m = 0.03\nspokes = 6\nrings = 1\nstrand_width_m = 0.015")
+            .replace("al5052-lander", "my-foil.toml"),
+    );
+    let sc = catalog::scene(&path).unwrap();
+    assert_eq!(sc.buffer.as_ref().unwrap().material, m);
+    let cfg = LandingConfig {
+        scene: path.clone(),
+        fidelity: touchdown::fidelity::Level::Analytic,
+        ..Default::default()
+    };
+    let e = landing::model(&cfg)
+        .err()
+        .expect("analytic refuses another foil");
+    assert!(
+        e.contains("crush law is fitted to") && e.contains("my-foil"),
+        "{e}"
+    );
+}
+
+/// Each malformed or impossible file is refused, the message naming the key (or the
+/// combination) at fault.
+#[test]
+fn malformed_and_impossible_scene_files_name_the_key() {
+    let d = dir("bad");
+    let ok_die = "outer_radius_m = 0.03\nspokes = 6\nrings = 1\nstrand_width_m = 0.015";
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "unknown key",
+            web(&ok_die.replace("spokes", "spoke")),
+            "unknown field `spoke`",
+        ),
+        ("not TOML", "[bed\nsize = 1".into(), "TOML parse error"),
+        ("empty", String::new(), "no ground"),
+        (
+            "two grounds",
+            "[bed]\nsize = \"tiny\"\n[floor]\n".into(),
+            "give [bed] or [floor], not both",
+        ),
+        (
+            "unknown bed",
+            "[bed]\nsize = \"huge\"\n".into(),
+            "bed.size: unknown bed 'huge'",
+        ),
+        (
+            "bed out of range",
+            "[bed]\nsize = \"zoned9\"\n".into(),
+            "zoned2 to zoned6",
+        ),
+        (
+            "bed size a number",
+            "[bed]\nsize = 3\n".into(),
+            "invalid type",
+        ),
+        (
+            "negative height",
+            web(ok_die).replace("height_m = 0.03", "height_m = -0.03"),
+            "buffer.height_m must be a positive length in m, got -0.03",
+        ),
+        (
+            "missing height",
+            web(ok_die).replace("height_m = 0.03\n", ""),
+            "missing field `height_m`",
+        ),
+        (
+            "NaN radius",
+            web(&ok_die.replace("0.03", "nan")),
+            "buffer.die.outer_radius_m must be a positive length",
+        ),
+        (
+            "negative spokes",
+            web(&ok_die.replace("spokes = 6", "spokes = -6")),
+            "spokes",
+        ),
+        (
+            "too few spokes",
+            web(&ok_die.replace("spokes = 6", "spokes = 2")),
+            "buffer.die: cobweb spokes must lie in [3, 64], got 2",
+        ),
+        (
+            "web key missing",
+            web(&ok_die.replace("rings = 1\n", "")),
+            "missing rings",
+        ),
+        (
+            "strands too thin",
+            web(&ok_die.replace("0.015", "0.005")),
+            "buffer.die: cobweb strand width 0.005 m holds no whole cell",
+        ),
+        (
+            "die past the lander's plate",
+            web(&ok_die.replace("outer_radius_m = 0.03", "outer_radius_m = 0.04")),
+            "past the lander's plate (the 'tiny' bed's pad, 0.03 m in radius)",
+        ),
+        (
+            "zero particles per side",
+            web(ok_die).replace("imperfection", "particles_per_side = 0\nimperfection"),
+            "buffer.particles_per_side must lie in [1, 64], got 0",
+        ),
+        (
+            "unknown material",
+            web(ok_die).replace("al5052-lander", "unobtainium"),
+            "buffer.material 'unobtainium' is neither a built-in foil",
+        ),
+        (
+            "core twice",
+            web(ok_die).replace("core = \"3/8-.002\"", "core = \"3/8-.002\"\ncell_mm = 9.5"),
+            "give core or cell_mm and foil_mm, not both",
+        ),
+        (
+            "bad core",
+            web(ok_die).replace("3/8-.002", "3/8-x"),
+            "buffer.core '3/8-x'",
+        ),
+        (
+            "die and block",
+            web(ok_die).replace("imperfection", "block_m = [0.04, 0.04]\nimperfection"),
+            "[buffer.die] or block_m, not both",
+        ),
+        (
+            "no plan",
+            web(ok_die)
+                .split("[buffer.die]")
+                .next()
+                .unwrap()
+                .to_string(),
+            "buffer: no plan shape",
+        ),
+        (
+            "floor alone",
+            "[floor]\n".into(),
+            "a [floor] scene needs a [buffer]",
+        ),
+        (
+            "legs with a buffer",
+            web(ok_die) + "[legs]\nhalf_span_m = 0.12\n",
+            "[legs] with a [buffer]",
+        ),
+        (
+            "feet too close",
+            "[bed]\nsize = \"tiny\"\n[legs]\nhalf_span_m = 0.04\n".into(),
+            "legs.half_span_m 0.04 m puts the feet's beds",
+        ),
+        (
+            "missing outline file",
+            web("outline = \"no-such-outline.txt\""),
+            "buffer.die.outline: die outline",
+        ),
+    ];
+    for (what, text, want) in cases {
+        let path = write(&d, "bad.toml", &text);
+        let e = match catalog::scene(&path) {
+            Ok(_) => panic!("{what}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        eprintln!("{what}: {e}");
+        assert!(e.contains(want), "{what}: '{e}' lacks '{want}'");
+        assert!(e.contains("bad.toml"), "{what}: '{e}' names no file");
+    }
+    let e = catalog::scene("no/such/scene.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("scene file no/such/scene.toml"), "{e}");
+    let e = catalog::scene("lunar-base").unwrap_err().to_string();
+    assert!(
+        e.contains("unknown scene 'lunar-base'") && e.contains(".toml"),
+        "{e}"
+    );
+}
+
+/// `touchdown land --scene FILE` takes a scene file: a bad one exits non-zero with the
+/// key's name on stderr and writes nothing on stdout.
+#[test]
+fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
+    let d = dir("cli");
+    let bad = write(
+        &d,
+        "bad.toml",
+        &web("outer_radius_m = 0.03\nspoke = 6\nrings = 1\nstrand_width_m = 0.015"),
+    );
+    let good = write(
+        &d,
+        "web5.toml",
+        &web("outer_radius_m = 0.03\nspokes = 5\nrings = 1\nstrand_width_m = 0.015"),
+    );
+    let exe = env!("CARGO_BIN_EXE_touchdown");
+    let out = Command::new(exe)
+        .args(["land", "--json", "--duration", "0.002", "--scene", &bad])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("unknown field `spoke`"), "{err}");
+
+    let out = Command::new(exe)
+        .args(["land", "--json", "--duration", "0.002", "--scene", &good])
+        .args(["--out", d.join("out").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["scene"], good.as_str(), "{v}");
+    assert!(d.join("out/landing.csv").exists());
+}
