@@ -40,6 +40,11 @@ fn web(die: &str) -> String {
     )
 }
 
+/// A footpad scene on a bed the file lays out, with `zones` (TOML array items).
+fn laid_out(zones: &str) -> String {
+    format!("[bed]\npad_radius_m = 0.03\nzones = [\n{zones}\n]\n")
+}
+
 /// Every particle's position, radius and material, and every bond, as bits.
 fn fingerprint(w: &World) -> (Vec<u64>, usize) {
     let ps = w.particles();
@@ -348,6 +353,58 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "legs.half_span_m 0.04 m puts the feet's beds",
         ),
         (
+            "bed by size and layout",
+            "[bed]\nsize = \"tiny\"\npad_radius_m = 0.03\n".into(),
+            "give size (a settled bed) or its layout",
+        ),
+        ("empty bed", "[bed]\n".into(), "bed: give size"),
+        (
+            "layout without zones",
+            "[bed]\npad_radius_m = 0.03\n".into(),
+            "needs zones",
+        ),
+        (
+            "zones not coarsening",
+            laid_out("{ grain_radius_m = 0.005, rho_m = 0.045, depth_m = 0.03 },\n{ grain_radius_m = 0.0025 }"),
+            "bed.zones[1].grain_radius_m 0.0025 m is not coarser than zone 0's",
+        ),
+        (
+            "inner zone unbounded",
+            laid_out("{ grain_radius_m = 0.0025 },\n{ grain_radius_m = 0.005 }"),
+            "bed.zones[0]: a zone before the last needs rho_m and depth_m",
+        ),
+        (
+            "last zone bounded",
+            laid_out("{ grain_radius_m = 0.005, rho_m = 0.05, depth_m = 0.05 }"),
+            "bed.zones[0]: the last zone fills the rest",
+        ),
+        (
+            "negative grain",
+            laid_out("{ grain_radius_m = -0.005 }"),
+            "bed.zones[0].grain_radius_m must be a positive length",
+        ),
+        (
+            "too many grains",
+            laid_out("{ grain_radius_m = 0.0005 }"),
+            "grains, more than 400000",
+        ),
+        (
+            "container too tight",
+            laid_out("{ grain_radius_m = 0.005 }")
+                .replace("pad_radius_m = 0.03", "pad_radius_m = 0.03\ncontainer_radius_m = 0.035"),
+            "bed.container_radius_m 0.035 m leaves less than a coarse grain's width",
+        ),
+        (
+            "five zones",
+            laid_out(&["{ grain_radius_m = 0.002, rho_m = 0.01, depth_m = 0.01 }"; 5].join(",\n")),
+            "bed.zones: give 1 to 4 zones, got 5",
+        ),
+        (
+            "unknown zone key",
+            laid_out("{ grain_radius = 0.005 }"),
+            "unknown field `grain_radius`",
+        ),
+        (
             "missing outline file",
             web("outline = \"no-such-outline.txt\""),
             "buffer.die.outline: die outline",
@@ -412,4 +469,30 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["scene"], good.as_str(), "{v}");
     assert!(d.join("out/landing.csv").exists());
+}
+
+/// A bed laid out by the study's rule under the tiny pad (2.5 mm grains within 1.5 pad
+/// radii and one pad radius down, 5 mm beyond; the container and depth left to their
+/// defaults, 2.5 and 4 pad radii) is the fine level's tiny bed, poured and settled bit for
+/// bit; such a scene has no fine level of its own.
+#[test]
+fn a_bed_laid_out_by_the_studys_rule_is_the_fine_tiny_bed() {
+    let d = dir("laid-out");
+    let path = write(
+        &d,
+        "graded.toml",
+        &laid_out(
+            "{ grain_radius_m = 0.0025, rho_m = 0.045, depth_m = 0.03 },\n\
+             { grain_radius_m = 0.005 }",
+        ),
+    );
+    let p = SceneParams::default();
+    let (a, sa) = catalog::build_at(&path, &p, None, false).unwrap();
+    let (b, sb) = catalog::build_at("footpad-regolith-tiny", &p, None, true).unwrap();
+    assert_eq!(fingerprint(&a), fingerprint(&b));
+    assert_eq!(sa, sb);
+    let e = catalog::build_at(&path, &p, None, true)
+        .err()
+        .expect("no fine level");
+    assert!(e.to_string().contains("lays out its own bed"), "{e}");
 }

@@ -159,7 +159,17 @@ pub fn bed_at(
             Ground::Floor => unreachable!("legs stand on a bed"),
         },
     };
-    let size = if fine { size.fine() } else { size };
+    let size = if fine {
+        size.fine().ok_or_else(|| {
+            EngineError::InvalidParameter(format!(
+                "scene '{name}' lays out its own bed ([bed] with zones), and fidelity 'fine' \
+                 is the study's graded bed under the built-in pads: run it at fidelity \
+                 'coarse' (the file's zones say how fine its bed is)"
+            ))
+        })?
+    } else {
+        size
+    };
     Ok(Some(FootpadParams {
         seed: p.seed,
         slope_deg: p.slope_deg,

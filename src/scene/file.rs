@@ -12,6 +12,12 @@
 //! description = "a cobweb buffer of 4 spokes on the tiny bed"
 //! [bed]
 //! size = "tiny"             # a settled bed: tiny, full, wide, large, fine, fine-tiny, ...
+//! # or lay one out (the study's stepwise-graded bed at any scale, [`CustomBed`]):
+//! # pad_radius_m = 0.03     # the lander's plate
+//! # container_radius_m = 0.075   # default 2.5 pad radii (5 footprints across)
+//! # depth_m = 0.12          # default 4 pad radii
+//! # zones = [{ grain_radius_m = 0.0025, rho_m = 0.045, depth_m = 0.03 },
+//! #          { grain_radius_m = 0.005 }]   # finest first; the last fills the rest
 //! [buffer]
 //! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
 //! foil_mm = 0.0508
@@ -36,6 +42,7 @@ use serde::Deserialize;
 
 use super::cobweb::{Die, WebDie};
 use super::core::Core;
+use super::custom_bed::{CustomBed, MAX_ZONES};
 use super::footpad::BedSize;
 use super::honeycomb::{FoilMaterial, HoneycombSpec};
 use crate::engine::EngineError;
@@ -133,7 +140,94 @@ struct RawScene {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawBed {
-    size: String,
+    size: Option<String>,
+    pad_radius_m: Option<f64>,
+    container_radius_m: Option<f64>,
+    depth_m: Option<f64>,
+    zones: Option<Vec<RawZone>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawZone {
+    grain_radius_m: f64,
+    rho_m: Option<f64>,
+    depth_m: Option<f64>,
+}
+
+/// The study's container: five times the footprint across.
+const CONTAINER_PER_PAD: f64 = 2.5;
+/// Settled depth aimed at when a file gives none, in pad radii (the fine bed's).
+const DEPTH_PER_PAD: f64 = 4.0;
+
+/// A bed by name (`size`) or laid out by the file (`pad_radius_m` and `zones`; the
+/// container and depth default to the study's rule).
+fn bed(b: &RawBed) -> Result<BedSize, String> {
+    let laid_out = b.pad_radius_m.is_some()
+        || b.container_radius_m.is_some()
+        || b.depth_m.is_some()
+        || b.zones.is_some();
+    match (&b.size, laid_out) {
+        (Some(_), true) => {
+            return bad(
+                "bed: give size (a settled bed) or its layout (pad_radius_m, \
+                 container_radius_m, depth_m, zones), not both"
+                    .into(),
+            )
+        }
+        (Some(size), false) => return size.parse().map_err(|e| format!("bed.size: {e}")),
+        (None, false) => {
+            return bad(
+                "bed: give size = \"full\" (or tiny, ...) or lay it out with \
+                 pad_radius_m and zones"
+                    .into(),
+            )
+        }
+        (None, true) => {}
+    }
+    let pad = b
+        .pad_radius_m
+        .ok_or("bed: a laid-out bed needs pad_radius_m (the lander's plate)")?;
+    length("bed.pad_radius_m", pad)?;
+    let zones = b
+        .zones
+        .as_ref()
+        .ok_or("bed: a laid-out bed needs zones = [{ grain_radius_m = ... }, ...]")?;
+    if zones.is_empty() || zones.len() > MAX_ZONES {
+        return bad(format!(
+            "bed.zones: give 1 to {MAX_ZONES} zones, got {}",
+            zones.len()
+        ));
+    }
+    let mut c = CustomBed {
+        pad_radius: pad,
+        container_radius: b.container_radius_m.unwrap_or(CONTAINER_PER_PAD * pad),
+        depth: b.depth_m.unwrap_or(DEPTH_PER_PAD * pad),
+        zones: [[0.0; 3]; MAX_ZONES],
+        zone_count: zones.len() as u8,
+    };
+    for (k, z) in zones.iter().enumerate() {
+        let last = k + 1 == zones.len();
+        let bounds = match (last, z.rho_m, z.depth_m) {
+            (true, None, None) => [f64::INFINITY, f64::INFINITY],
+            (true, _, _) => {
+                return bad(format!(
+                    "bed.zones[{k}]: the last zone fills the rest of the container: it takes \
+                     no rho_m or depth_m"
+                ))
+            }
+            (false, Some(r), Some(d)) => [r, d],
+            (false, _, _) => {
+                return bad(format!(
+                    "bed.zones[{k}]: a zone before the last needs rho_m and depth_m (how far it \
+                     reaches from the axis and down from the surface)"
+                ))
+            }
+        };
+        c.zones[k] = [z.grain_radius_m, bounds[0], bounds[1]];
+    }
+    c.validate()?;
+    Ok(BedSize::Custom(c))
 }
 
 #[derive(Deserialize)]
@@ -194,11 +288,7 @@ impl Scene {
     pub fn from_toml(text: &str, dir: &Path) -> Result<Self, String> {
         let raw: RawScene = toml::from_str(text).map_err(|e| e.to_string())?;
         let ground = match (&raw.bed, &raw.floor) {
-            (Some(b), None) => Ground::Bed(
-                b.size
-                    .parse::<BedSize>()
-                    .map_err(|e| format!("bed.size: {e}"))?,
-            ),
+            (Some(b), None) => Ground::Bed(bed(b)?),
             (None, Some(_)) => Ground::Floor,
             (Some(_), Some(_)) => {
                 return bad("a scene stands on one ground: give [bed] or [floor], not both".into())

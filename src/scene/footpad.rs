@@ -8,6 +8,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::custom_bed::CustomBed;
+
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
 use crate::engine::material::{Material, MaterialTable};
@@ -148,6 +150,8 @@ pub enum BedSize {
     Fine,
     /// The same rule under the tiny scenes' 0.03 m pad ([`FINE_TINY_ZONES`]), for tests.
     FineTiny,
+    /// A graded bed a scene file lays out itself ([`CustomBed`]).
+    Custom(CustomBed),
 }
 
 /// Young's modulus of the [`BedSize::Stiff`] beds' grains over the scenes'.
@@ -193,6 +197,7 @@ impl BedSize {
             BedSize::Stiff(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
             BedSize::Fine => (0.1, 0.1 * FINE_ZONES[2].1, 0),
             BedSize::FineTiny => (0.03, 0.03 * FINE_TINY_ZONES[1].1, 0),
+            BedSize::Custom(c) => (c.pad_radius, c.container_radius, 0),
         }
     }
 
@@ -229,6 +234,22 @@ impl BedSize {
             }
             BedSize::Fine => Some(zones(&FINE_ZONES)),
             BedSize::FineTiny => Some(zones(&FINE_TINY_ZONES)),
+            BedSize::Custom(c) => {
+                let zs = c.zones();
+                let z = zs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, z)| {
+                        let last = k + 1 == zs.len();
+                        graded::Zone {
+                            radius: z[0],
+                            rho: if last { f64::INFINITY } else { z[1] },
+                            depth: if last { f64::INFINITY } else { z[2] },
+                        }
+                    })
+                    .collect();
+                Some((z, c.depth))
+            }
             _ => None,
         }
     }
@@ -245,6 +266,7 @@ impl BedSize {
             BedSize::Stiff(k) => format!("stiff{k}"),
             BedSize::Fine => "fine".into(),
             BedSize::FineTiny => "fine-tiny".into(),
+            BedSize::Custom(c) => c.name(),
         }
     }
 
@@ -254,11 +276,12 @@ impl BedSize {
     }
 
     /// The `fine` level's bed for a scene on this one: the study's graded bed under the
-    /// same pad.
-    pub fn fine(self) -> BedSize {
+    /// same pad. A scene file's own bed has none: the file already says how fine it is.
+    pub fn fine(self) -> Option<BedSize> {
         match self {
-            BedSize::Tiny | BedSize::FineTiny => BedSize::FineTiny,
-            _ => BedSize::Fine,
+            BedSize::Tiny | BedSize::FineTiny => Some(BedSize::FineTiny),
+            BedSize::Custom(_) => None,
+            _ => Some(BedSize::Fine),
         }
     }
 }
@@ -338,6 +361,9 @@ impl FootpadParams {
 
     /// Checks the ranges, naming the parameter.
     pub fn validate(&self) -> Result<(), EngineError> {
+        if let BedSize::Custom(c) = &self.size {
+            c.validate().map_err(EngineError::InvalidParameter)?;
+        }
         if !(self.slope_deg.is_finite() && self.slope_deg.abs() <= 30.0) {
             return Err(EngineError::InvalidParameter(format!(
                 "slope must lie in [-30, 30] deg, got {}",
@@ -825,8 +851,8 @@ mod tests {
             .filter(|(x, _)| x[0].hypot(x[1]) < pad_r && x[2] > h - 0.02)
             .collect();
         assert!(top.len() > 1000 && top.iter().all(|(_, r)| *r == FINE_ZONES[0].0));
-        assert_eq!(size.fine(), BedSize::Fine);
-        assert_eq!(BedSize::Tiny.fine(), BedSize::FineTiny);
+        assert_eq!(size.fine(), Some(BedSize::Fine));
+        assert_eq!(BedSize::Tiny.fine(), Some(BedSize::FineTiny));
         assert!(size.is_fine() && !BedSize::Full.is_fine());
     }
 

@@ -7,6 +7,7 @@ pub mod cobweb;
 pub mod cobweb_lander;
 pub mod compress;
 pub mod core;
+pub mod custom_bed;
 pub mod file;
 pub mod footpad;
 pub mod four_leg;

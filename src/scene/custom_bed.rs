@@ -1,0 +1,233 @@
+//! A regolith bed a scene file lays out itself (`[bed]` with `pad_radius_m`,
+//! `container_radius_m`, `depth_m` and `zones`) rather than naming one of the settled sizes:
+//! the study's stepwise-graded bed at whatever scale a lander needs.
+//!
+//! The zones run finest first, each the region within `rho_m` of the axis and `depth_m` of
+//! the surface less the finer zones' ([`super::graded`]); the last, without bounds, fills
+//! the rest of the container. The bed is settled and cached like every other
+//! ([`super::footpad::cached`]), under a name made of a checksum of its numbers.
+
+use serde::{Deserialize, Serialize};
+
+/// Most zones a bed may have.
+pub const MAX_ZONES: usize = 4;
+
+/// Most grains a bed may hold, estimated before it is poured: the study's fine bed of
+/// 90,176 grains took 23 minutes to settle on two cores, so this is hours.
+pub const MAX_GRAINS: f64 = 400_000.0;
+
+/// Settled packing fraction the grain estimate assumes (the scenes' beds settle at 0.55-0.6).
+const PACKING: f64 = 0.58;
+
+/// A bed's geometry, m; compared and hashed by its bits, so that it can key the bed cache.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct CustomBed {
+    /// The lander's plate (footpad) radius: the footprint the bed is placed under.
+    pub pad_radius: f64,
+    /// Radius of the container.
+    pub container_radius: f64,
+    /// Settled depth aimed at.
+    pub depth: f64,
+    /// (grain radius, rho bound, depth bound) of each zone, finest first; the last zone's
+    /// bounds are infinite. Only the first `zone_count` are used.
+    pub zones: [[f64; 3]; MAX_ZONES],
+    /// How many zones.
+    pub zone_count: u8,
+}
+
+impl CustomBed {
+    /// The used zones, finest first.
+    pub fn zones(&self) -> &[[f64; 3]] {
+        &self.zones[..self.zone_count as usize]
+    }
+
+    fn bits(&self) -> Vec<u64> {
+        let mut b = vec![
+            self.pad_radius.to_bits(),
+            self.container_radius.to_bits(),
+            self.depth.to_bits(),
+            self.zone_count as u64,
+        ];
+        for z in self.zones() {
+            b.extend(z.iter().map(|x| x.to_bits()));
+        }
+        b
+    }
+
+    /// A short stable name: a CRC-32 of the numbers (file names of the bed cache).
+    pub fn name(&self) -> String {
+        let bytes: Vec<u8> = self.bits().iter().flat_map(|b| b.to_le_bytes()).collect();
+        format!("custom-{:08x}", crc32fast::hash(&bytes))
+    }
+
+    /// Grains the bed will hold, estimated from each zone's settled volume.
+    pub fn estimated_grains(&self) -> f64 {
+        let zs = self.zones();
+        let region = |k: usize| -> f64 {
+            if k + 1 == zs.len() {
+                std::f64::consts::PI * self.container_radius.powi(2) * self.depth
+            } else {
+                let rho = zs[k][1].min(self.container_radius);
+                std::f64::consts::PI * rho * rho * zs[k][2].min(self.depth)
+            }
+        };
+        let mut n = 0.0;
+        let mut inner = 0.0;
+        for (k, z) in zs.iter().enumerate() {
+            let v = region(k);
+            let grain = 4.0 / 3.0 * std::f64::consts::PI * z[0].powi(3);
+            n += (v - inner).max(0.0) * PACKING / grain;
+            inner = v;
+        }
+        n
+    }
+
+    /// Checks the bed, naming the scene file's key at fault.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{key} must be a positive length in m, got {v}"))
+            }
+        };
+        pos("bed.pad_radius_m", self.pad_radius)?;
+        pos("bed.container_radius_m", self.container_radius)?;
+        pos("bed.depth_m", self.depth)?;
+        let zs = self.zones();
+        if zs.is_empty() || zs.len() > MAX_ZONES {
+            return Err(format!(
+                "bed.zones: give 1 to {MAX_ZONES} zones, got {}",
+                zs.len()
+            ));
+        }
+        for (k, z) in zs.iter().enumerate() {
+            pos(&format!("bed.zones[{k}].grain_radius_m"), z[0])?;
+            if k + 1 < zs.len() {
+                pos(&format!("bed.zones[{k}].rho_m"), z[1])?;
+                pos(&format!("bed.zones[{k}].depth_m"), z[2])?;
+            }
+            if k > 0 {
+                let p = zs[k - 1];
+                if z[0] <= p[0] {
+                    return Err(format!(
+                        "bed.zones[{k}].grain_radius_m {} m is not coarser than zone {}'s {} m: \
+                         zones run finest first",
+                        z[0],
+                        k - 1,
+                        p[0]
+                    ));
+                }
+                if k + 1 < zs.len() && (z[1] <= p[1] || z[2] <= p[2]) {
+                    return Err(format!(
+                        "bed.zones[{k}]: rho_m and depth_m must exceed zone {}'s ({} m, {} m): \
+                         each zone holds the finer ones",
+                        k - 1,
+                        p[1],
+                        p[2]
+                    ));
+                }
+            }
+        }
+        let coarsest = zs[zs.len() - 1][0];
+        if self.container_radius < self.pad_radius + 2.0 * coarsest {
+            return Err(format!(
+                "bed.container_radius_m {} m leaves less than a coarse grain's width between \
+                 the pad ({} m) and the wall: it must be at least {} m",
+                self.container_radius,
+                self.pad_radius,
+                self.pad_radius + 2.0 * coarsest
+            ));
+        }
+        if self.depth < 4.0 * coarsest {
+            return Err(format!(
+                "bed.depth_m {} m is less than two coarse grains deep: it must be at least {} m",
+                self.depth,
+                4.0 * coarsest
+            ));
+        }
+        let n = self.estimated_grains();
+        if n > MAX_GRAINS {
+            return Err(format!(
+                "bed: about {n:.0} grains, more than {MAX_GRAINS:.0} (the study's fine bed, \
+                 90,176 grains, settles in 23 minutes on two cores): coarsen its zones or \
+                 shrink it"
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl PartialEq for CustomBed {
+    fn eq(&self, other: &Self) -> bool {
+        self.bits() == other.bits()
+    }
+}
+
+impl Eq for CustomBed {}
+
+impl std::hash::Hash for CustomBed {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.bits().hash(state)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bed() -> CustomBed {
+        CustomBed {
+            pad_radius: 0.03,
+            container_radius: 0.075,
+            depth: 0.12,
+            zones: [
+                [0.0025, 0.045, 0.03],
+                [0.005, f64::INFINITY, f64::INFINITY],
+                [0.0; 3],
+                [0.0; 3],
+            ],
+            zone_count: 2,
+        }
+    }
+
+    /// The estimate against the two beds built by the same rule: fine-tiny (3,524 grains)
+    /// and fine (90,176). It assumes a packing of 0.58 where the lattice settles at
+    /// 0.55-0.6 and thins at the wall and the zones' edges, so within 25% (measured +9%
+    /// and -0.1%).
+    #[test]
+    fn the_grain_estimate_is_near_the_fine_beds() {
+        let n = bed().estimated_grains();
+        assert!((n / 3524.0 - 1.0).abs() < 0.25, "{n}");
+        assert!(bed().validate().is_ok());
+        let fine = CustomBed {
+            pad_radius: 0.1,
+            container_radius: 0.25,
+            depth: 0.4,
+            zones: [
+                [0.0025, 0.15, 0.1],
+                [0.005, 0.2, 0.2],
+                [0.01, f64::INFINITY, f64::INFINITY],
+                [0.0; 3],
+            ],
+            zone_count: 3,
+        };
+        let n = fine.estimated_grains();
+        assert!((n / 90_176.0 - 1.0).abs() < 0.25, "{n}");
+        assert!(fine.validate().is_ok());
+    }
+
+    #[test]
+    fn equal_numbers_are_one_bed() {
+        assert_eq!(bed(), bed());
+        assert_eq!(bed().name(), bed().name());
+        let mut b = bed();
+        b.depth = 0.1200001;
+        assert_ne!(b, bed());
+        assert_ne!(b.name(), bed().name());
+        // Unused zone slots do not count.
+        let mut c = bed();
+        c.zones[3] = [1.0; 3];
+        assert_eq!(c, bed());
+    }
+}
