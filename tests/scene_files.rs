@@ -353,6 +353,11 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "legs.half_span_m 0.04 m puts the feet's beds",
         ),
         (
+            "time scale below 1",
+            web(ok_die).replace("imperfection", "time_scale = 0.5\nimperfection"),
+            "buffer.time_scale must lie in [1, 100], got 0.5",
+        ),
+        (
             "bed by size and layout",
             "[bed]\nsize = \"tiny\"\npad_radius_m = 0.03\n".into(),
             "give size (a settled bed) or its layout",
@@ -495,4 +500,22 @@ fn a_bed_laid_out_by_the_studys_rule_is_the_fine_tiny_bed() {
         .err()
         .expect("no fine level");
     assert!(e.to_string().contains("lays out its own bed"), "{e}");
+}
+
+/// The example scene on the calibrated ductile foil reads: its material is the calibrated
+/// file's, time-scaled by 25 (modulus down, density up, strengths kept), at 2 per side.
+#[test]
+fn the_ductile_example_scene_reads_the_calibrated_foil_time_scaled() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sc = Scene::from_file(&root.join("examples/scenes/cobweb-lander-ductile.toml")).unwrap();
+    let b = sc.buffer.unwrap();
+    let file = FoilMaterial::from_toml(
+        &std::fs::read_to_string(root.join("assets/materials/al5052-ductile-r2.toml")).unwrap(),
+    )
+    .unwrap();
+    assert!(b.material.ductile && b.per_side == 2);
+    assert_eq!(b.material.young, file.young / 25.0);
+    assert_eq!(b.material.density, file.density * 25.0);
+    assert_eq!(b.material.tensile_strength, file.tensile_strength);
+    assert_eq!(b.material.shear_strength, file.shear_strength);
 }

@@ -601,6 +601,14 @@ impl Instance {
                 self.p.scene
             ));
         }
+        if level != Level::Fine && level != Level::Analytic && catalog::is_file(&self.p.scene) {
+            self.event(&format!(
+                "scene file '{}': the FMU ships the built-in scenes' beds only, so a bed this \
+                 file names or lays out is settled once per process (seconds for the tiny \
+                 beds, minutes for large ones) unless resources/beds holds it",
+                self.p.scene
+            ));
+        }
         // Settling runs rayon loops: inside our pool, never rayon's global one, whose threads
         // would outlive the library.
         let m = Model::build(level, &self.p.scene, &params, dir.as_deref(), Some(pool))

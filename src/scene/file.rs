@@ -25,6 +25,7 @@
 //! material = "al5052-lander" # a built-in foil, or a material file (`touchdown calibrate`)
 //! particles_per_side = 1
 //! imperfection = 0.05
+//! # time_scale = 25         # foil modulus / 25 and density x 25 (as al5052-lander is)
 //! [buffer.die]              # a spider web; or outline = "FILE" (x y per line, m);
 //! outer_radius_m = 0.03     # or, instead of [buffer.die], block_m = [0.06, 0.06]
 //! spokes = 4
@@ -246,6 +247,7 @@ struct RawBuffer {
     particles_per_side: usize,
     #[serde(default)]
     imperfection: f64,
+    time_scale: Option<f64>,
     block_m: Option<[f64; 2]>,
     die: Option<RawDie>,
 }
@@ -390,7 +392,16 @@ fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
         }
     };
     let height = length("buffer.height_m", b.height_m)?;
-    let material = material(&b.material, dir)?;
+    let mut material = material(&b.material, dir)?;
+    if let Some(k) = b.time_scale {
+        // As the built-in foil is scaled (src/scene/cobweb_lander.rs): the bonds' step
+        // grows by k, the strengths that set the crush stresses are kept.
+        if !(k.is_finite() && (1.0..=100.0).contains(&k)) {
+            return bad(format!("buffer.time_scale must lie in [1, 100], got {k}"));
+        }
+        material.young /= k;
+        material.density *= k;
+    }
     if b.particles_per_side == 0 || b.particles_per_side > 64 {
         return bad(format!(
             "buffer.particles_per_side must lie in [1, 64], got {}",
