@@ -474,6 +474,27 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["scene"], good.as_str(), "{v}");
     assert!(d.join("out/landing.csv").exists());
+
+    // `touchdown scene FILE` says what the file holds; the counts are the world's.
+    let out = Command::new(exe)
+        .args(["scene", "--json", &good, "--beds", d.join("beds").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (w, _) = catalog::build(&good, &SceneParams::default(), None).unwrap();
+    assert_eq!(v["particles"], w.particles().len(), "{v}");
+    assert_eq!(v["bonds"], w.bonds().len(), "{v}");
+    assert_eq!(
+        v["grains"].as_u64().unwrap() + v["buffer_particles"].as_u64().unwrap(),
+        w.particles().len() as u64
+    );
+    let out = Command::new(exe).args(["scene", "--json"]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["scenes"].as_array().unwrap().len(), catalog::SCENES.len());
+    let out = Command::new(exe).args(["scene", &bad]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown field `spoke`"));
 }
 
 /// A bed laid out by the study's rule under the tiny pad (2.5 mm grains within 1.5 pad

@@ -6,6 +6,7 @@ mod compress;
 mod land;
 mod regolith;
 mod scaling;
+mod scene;
 mod sweep;
 mod tradeoff;
 
@@ -33,6 +34,8 @@ enum Command {
     Penetrate(regolith::PenetrateArgs),
     /// Land the lander through the FMU's code path with a 6-DOF rigid-body master.
     Land(Box<land::LandArgs>),
+    /// What a scene (built-in, or a scene file) holds: particles, bonds, step; or list them.
+    Scene(scene::SceneArgs),
     /// Cost against bed size: one landing on three beds, wall time and memory, growth rates.
     Scaling(scaling::ScalingArgs),
     /// Landing-envelope sweep through the packed FMU on Dask (runs examples/sweep.py).
@@ -53,6 +56,7 @@ pub fn main() -> i32 {
         Command::Penetrate(a) => regolith::run_penetrate(a),
         Command::Land(a) => land::run(*a),
         Command::Scaling(a) => scaling::run(a),
+        Command::Scene(a) => scene::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Tradeoff(a) => tradeoff::run(*a),
     };

@@ -1,0 +1,139 @@
+//! `touchdown scene`: reads a scene (a built-in name or a scene file), builds it as the
+//! coarse level does and says what it holds, so a scene file can be checked before a
+//! landing is spent on it.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use serde_json::json;
+
+use crate::coupling::Coupling;
+use crate::scene::catalog::{self, SceneKind, SceneParams};
+use crate::scene::file::{Ground, Plan};
+
+/// Arguments of `touchdown scene`.
+#[derive(Args, Debug)]
+pub struct SceneArgs {
+    /// A built-in scene's name or a scene file's path (.toml); none: list the built-in scenes.
+    scene: Option<String>,
+    /// Terrain slope the bed is settled at, deg.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    slope: f64,
+    /// Folder of settled beds; a bed settled here is kept.
+    #[arg(long, default_value = "target/fmu/beds")]
+    beds: PathBuf,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `touchdown scene`.
+pub fn run(a: SceneArgs) -> Result<(), String> {
+    let Some(name) = a.scene else {
+        let list: Vec<_> = catalog::SCENES
+            .iter()
+            .map(|n| {
+                let s = catalog::scene(n).expect("built-in scenes read");
+                (n.to_string(), s.description)
+            })
+            .collect();
+        if a.json {
+            let scenes: Vec<_> = list
+                .iter()
+                .map(|(n, d)| json!({"name": n, "description": d}))
+                .collect();
+            println!("{}", json!({ "scenes": scenes }));
+        } else {
+            for (n, d) in list {
+                println!("{n:24} {d}");
+            }
+        }
+        return Ok(());
+    };
+    let sc = catalog::scene(&name).map_err(|e| e.to_string())?;
+    let p = SceneParams {
+        slope_deg: a.slope,
+        ..Default::default()
+    };
+    std::fs::create_dir_all(&a.beds).map_err(|e| format!("--beds {}: {e}", a.beds.display()))?;
+    let t0 = Instant::now();
+    let (world, spec) =
+        catalog::build(&name, &p, Some(&a.beds)).map_err(|e| format!("scene '{name}': {e}"))?;
+    let setup = t0.elapsed().as_secs_f64();
+    let ps = world.particles();
+    let grains = world
+        .materials()
+        .id("regolith")
+        .map(|m| ps.material.iter().filter(|&&x| x == m).count())
+        .unwrap_or(0);
+    let (particles, bonds) = (ps.len(), world.bonds().len());
+    let buffer_particles = particles - grains;
+    let dt = Coupling::new(world, spec.clone())
+        .map_err(|e| e.to_string())?
+        .nominal_dt();
+    let kind = match sc.kind() {
+        SceneKind::Footpad(_) => "rigid footpad on a bed",
+        SceneKind::Cobweb(_) => "buffer under the lander on a bed",
+        SceneKind::HexBlock => "buffer on a rigid floor, the lander its platen",
+        SceneKind::FourLeg => "four rigid feet on beds",
+    };
+    let ground = match sc.ground {
+        Ground::Bed(s) => format!(
+            "bed '{}': pad {} m, container {} m",
+            s.name(),
+            s.pad_radius(),
+            s.container_radius()
+        ),
+        Ground::Floor => "rigid floor".into(),
+    };
+    let buffer = sc.buffer.as_ref().map(|b| {
+        let plan = match &b.plan {
+            Plan::Die(d) => format!("die of {:.4} m2", d.area()),
+            Plan::Block(f) => format!("block {} x {} m", f[0], f[1]),
+        };
+        format!(
+            "{} core, {} m tall, foil '{}', {} per cell side, {plan}",
+            b.core.name(),
+            b.height,
+            b.material.name,
+            b.per_side
+        )
+    });
+    let mass = crate::landing::default_mass(&spec, p.gravity);
+    if a.json {
+        println!(
+            "{}",
+            json!({
+                "scene": name,
+                "description": sc.description,
+                "kind": kind,
+                "ground": ground,
+                "buffer": buffer,
+                "particles": particles,
+                "grains": grains,
+                "buffer_particles": buffer_particles,
+                "bonds": bonds,
+                "dem_dt_s": dt,
+                "bearing_area_m2": spec.bearing_area,
+                "default_mass_kg": mass,
+                "setup_s": setup,
+            })
+        );
+    } else {
+        println!("scene {name}: {}", sc.description);
+        println!("  {kind}; {ground}");
+        if let Some(b) = buffer {
+            println!("  buffer: {b}");
+        }
+        println!(
+            "  {} particles ({grains} grains, {buffer_particles} in the buffer), {} bonds",
+            particles, bonds
+        );
+        println!(
+            "  DEM step {:.3e} s; bearing area {:.4} m2, default mass {mass:.2} kg; built in {setup:.2} s",
+            dt, spec.bearing_area
+        );
+    }
+    Ok(())
+}
