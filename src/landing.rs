@@ -20,10 +20,9 @@ use serde::Serialize;
 
 use crate::coupling::{Coupling, Outputs, Pose, Twist};
 use crate::engine::vec3::*;
-use crate::engine::EngineError;
 use crate::fidelity::{Level, Model};
 use crate::scene::catalog::{self, SceneParams};
-use crate::scene::footpad::{self, LanderSpec};
+use crate::scene::footpad::LanderSpec;
 use crate::world::World;
 
 /// Standard gravity, m/s2: overload is reported in units of it, as the study does.
@@ -38,7 +37,7 @@ pub const SIZING_GRAVITY: f64 = 1.62;
 /// deg: the master stops there and says so (as `examples/land.py --stop-tilt` does).
 pub const TIP_OVER_DEG: f64 = 60.0;
 /// Largest vertical touchdown speed, m/s. The scenes choose their time step for impacts up
-/// to [`footpad::IMPACT_SPEED`] at a safety factor of 0.2 on the Hertz limit; that limit
+/// to [`crate::scene::footpad::IMPACT_SPEED`] at a safety factor of 0.2 on the Hertz limit; that limit
 /// falls as v^-1/5, so a 10 m/s impact runs at 0.23 of its own: still stable.
 pub const MAX_TOUCHDOWN_SPEED: f64 = 10.0;
 /// Largest horizontal touchdown speed, m/s.
@@ -479,17 +478,7 @@ pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     let pool = World::make_pool(cfg.threads).map_err(|e| e.to_string())?;
     let dir = cfg.beds.as_deref();
     let (world, spec) = pool
-        .install(|| -> Result<_, EngineError> {
-            // Keep a newly settled bed in the folder for the next run.
-            if let (Some(d), Some(bp)) = (dir, catalog::bed_at(&cfg.scene, &params, fine)?) {
-                let path = d.join(bp.file_name());
-                if !path.exists() && std::fs::create_dir_all(d).is_ok() {
-                    let (w, s) = footpad::cached(&bp, dir)?;
-                    let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));
-                }
-            }
-            catalog::build_at(&cfg.scene, &params, dir, fine)
-        })
+        .install(|| catalog::build_keeping(&cfg.scene, &params, dir, fine))
         .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     c.set_pool(Some(pool));

@@ -477,10 +477,20 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
 
     // `touchdown scene FILE` says what the file holds; the counts are the world's.
     let out = Command::new(exe)
-        .args(["scene", "--json", &good, "--beds", d.join("beds").to_str().unwrap()])
+        .args([
+            "scene",
+            "--json",
+            &good,
+            "--beds",
+            d.join("beds").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (w, _) = catalog::build(&good, &SceneParams::default(), None).unwrap();
     assert_eq!(v["particles"], w.particles().len(), "{v}");
@@ -489,7 +499,10 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
         v["grains"].as_u64().unwrap() + v["buffer_particles"].as_u64().unwrap(),
         w.particles().len() as u64
     );
-    let out = Command::new(exe).args(["scene", "--json"]).output().unwrap();
+    let out = Command::new(exe)
+        .args(["scene", "--json"])
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["scenes"].as_array().unwrap().len(), catalog::SCENES.len());
     let out = Command::new(exe).args(["scene", &bad]).output().unwrap();
@@ -539,4 +552,20 @@ fn the_ductile_example_scene_reads_the_calibrated_foil_time_scaled() {
     assert_eq!(b.material.density, file.density * 25.0);
     assert_eq!(b.material.tensile_strength, file.tensile_strength);
     assert_eq!(b.material.shear_strength, file.shear_strength);
+}
+
+/// Every example scene file reads (they are documentation as much as inputs).
+#[test]
+fn the_example_scene_files_read() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let sc = Scene::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!sc.description.is_empty(), "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "{n} example scenes");
 }

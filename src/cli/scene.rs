@@ -56,10 +56,9 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         slope_deg: a.slope,
         ..Default::default()
     };
-    std::fs::create_dir_all(&a.beds).map_err(|e| format!("--beds {}: {e}", a.beds.display()))?;
     let t0 = Instant::now();
-    let (world, spec) =
-        catalog::build(&name, &p, Some(&a.beds)).map_err(|e| format!("scene '{name}': {e}"))?;
+    let (world, spec) = catalog::build_keeping(&name, &p, Some(&a.beds), false)
+        .map_err(|e| format!("scene '{name}': {e}"))?;
     let setup = t0.elapsed().as_secs_f64();
     let ps = world.particles();
     let grains = world

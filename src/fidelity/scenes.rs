@@ -96,7 +96,7 @@ pub fn analytic_scene(
             b.law = cobweb_crush_law();
             a.rigid_ground = true;
             // The platen's centre and corners (hex_block's platen, PLATEN_MARGIN past it).
-            let h = 0.5 * side + 0.02;
+            let h = 0.5 * side + crate::scene::hex_block::PLATEN_MARGIN;
             let probes = vec![
                 [0.0, 0.0, -PAD_HALF_HEIGHT],
                 [h, h, -PAD_HALF_HEIGHT],

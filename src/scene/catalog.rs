@@ -209,3 +209,21 @@ pub fn build_at(
         _ => unreachable!("Scene::from_toml refuses what no builder makes"),
     }
 }
+
+/// [`build_at`], keeping a bed it had to settle in `beds` (a folder) for the next process.
+pub fn build_keeping(
+    name: &str,
+    p: &SceneParams,
+    beds: Option<&Path>,
+    fine: bool,
+) -> Result<(World, LanderSpec), EngineError> {
+    if let (Some(d), Some(bp)) = (beds, bed_at(name, p, fine)?) {
+        let path = d.join(bp.file_name());
+        if !path.exists() && std::fs::create_dir_all(d).is_ok() {
+            let (w, s) = footpad::cached(&bp, beds)?;
+            // A bed that cannot be kept is settled again next time: not an error.
+            let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));
+        }
+    }
+    build_at(name, p, beds, fine)
+}

@@ -31,7 +31,7 @@ use crate::world::{World, WorldSettings};
 
 /// How far the platen reaches past the specimen's footprint on each side, m (the built-in
 /// 60 mm block gets a 100 x 100 mm platen).
-const PLATEN_MARGIN: f64 = 0.02;
+pub const PLATEN_MARGIN: f64 = 0.02;
 
 fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
     (q * Vector3::from(v)).into()
