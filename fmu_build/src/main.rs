@@ -122,6 +122,16 @@ fn pack(
             0o644,
         )?;
     }
+    // The built-in scenes as files: a user copies one, changes it and names its path in
+    // the `scene` parameter.
+    for name in vars::SCENES {
+        let text = touchdown::scene::catalog::built_in_file(name).expect("built-in scene");
+        add(
+            &format!("resources/scenes/{name}.toml"),
+            text.as_bytes(),
+            0o644,
+        )?;
+    }
     if let Some(scene) = default_scene {
         // The library reads it at instantiate, so its start value matches this XML's.
         add("resources/default_scene.txt", scene.as_bytes(), 0o644)?;
@@ -209,7 +219,10 @@ fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
          `touchdown compress --material` reads.\n\n\
          The scenes are built in (the `scene` parameter): cobweb-lander (default),\n\
          cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny, hex-block,\n\
-         four-leg-lander; documentation/index.html describes them.\n\n",
+         four-leg-lander; documentation/index.html describes them.\n\n\
+         scenes/  the built-in scenes as TOML files. Copy one, change it (a web of other\n\
+         spokes, another core or foil, a bed laid out by graded zones) and give its path\n\
+         as the `scene` parameter; a file's bed is settled at initialization.\n\n",
     );
     for (n, b) in beds {
         s.push_str(&format!("  beds/{n}  {} bytes\n", b.len()));
@@ -270,6 +283,11 @@ wrench that the ground (and, in scenes with one, the crushable honeycomb buffer)
 lander. Inside, the regolith is a bed of Hertz-Mindlin spheres with rolling friction.</p>
 
 <h2>Scenes</h2>
+<p>The <code>scene</code> parameter takes a built-in scene's name or the path of a scene file
+(TOML; absolute, or relative to the importer's working directory). The built-in scenes are
+such files, shipped under <code>resources/scenes</code>: copy one and change what it holds (the
+web's spokes and rings, the core, the foil material, the bed's size or its graded zones).
+A malformed or impossible file is refused at <code>fmi2SetString</code>, the log naming the key.</p>
 <p>This version has the built-in scenes {scenes}. <code>cobweb-lander</code> (the default) is
 the study's lander: a cobweb ("spider web") honeycomb buffer, stamped by a web-shaped die
 (8 spokes, 3 rings, 15 mm strands, 0.1 m radius) out of a 3/8-.002 aluminium honeycomb panel

@@ -74,6 +74,11 @@ impl Scene {
     }
 }
 
+/// The scene file of built-in scene `name` (as `scenes/<name>.toml` holds it).
+pub fn built_in_file(name: &str) -> Option<&'static str> {
+    BUILT_IN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
 /// Whether `name` is a path to a scene file rather than a built-in scene's name.
 pub fn is_file(name: &str) -> bool {
     name.ends_with(".toml")

@@ -282,3 +282,45 @@ def test_shipped_materials_are_the_scenes_foils(tmp_path):
         assert r.returncode == 0, r.stderr
         runs[label] = (tmp_path / label / "curve.csv").read_text()
     assert runs["file"] == runs["builtin"]
+
+
+def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
+    """resources/scenes/*.toml are the built-in scenes as files: every built-in one is there,
+    and a descent through fmpy on the shipped footpad-regolith-tiny.toml, named by its path,
+    gives the built-in scene's outputs bit for bit; a copy with a misspelt key is refused at
+    fmi2SetString (the message naming the key is tested in tests/fmi2_exports.rs)."""
+    with zipfile.ZipFile(FMU) as z:
+        names = sorted(n for n in z.namelist() if n.startswith("resources/scenes/"))
+        (tmp_path / "pad.toml").write_bytes(z.read("resources/scenes/footpad-regolith-tiny.toml"))
+    assert names == sorted(
+        f"resources/scenes/{s}.toml"
+        for s in ("cobweb-lander", "cobweb-lander-tiny", "footpad-regolith",
+                  "footpad-regolith-tiny", "hex-block", "four-leg-lander")
+    ), names
+    stop, h = 0.01, 1e-3
+    z0 = start_z(md)
+    inp = np.array(
+        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
+    )
+    out = {}
+    for label, scene in (("file", str(tmp_path / "pad.toml")), ("builtin", "footpad-regolith-tiny")):
+        res = simulate_fmu(
+            str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+            start_values={"scene": scene},
+        )
+        out[label] = res
+    assert out["file"]["contact.force.z"][-1] > 0.0
+    for name in ("contact.force.z", "soil.sinkage", "energy.residual"):
+        assert np.array_equal(out["file"][name], out["builtin"][name]), name
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text((tmp_path / "pad.toml").read_text().replace("size", "sise"))
+    s = FMU2Slave(
+        guid=md.guid, unzipDirectory=UNZIPPED, modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="bad",
+    )
+    s.instantiate()
+    with pytest.raises(Exception):
+        s.setString([vr(md, "scene")], [str(bad)])
+    s.freeInstance()
