@@ -766,7 +766,9 @@ impl Landing {
             &dir.join("landing.png"),
             &format!(
                 "{} landing at {} m/s on a {} deg slope",
-                self.config.scene, self.config.speed, self.config.slope_deg
+                catalog::label(&self.config.scene),
+                self.config.speed,
+                self.config.slope_deg
             ),
             &t,
             "time (s)",
