@@ -356,18 +356,7 @@ impl Scene {
                 }
                 Ok(())
             }
-            (Ground::Bed(size), None, Some(l)) => {
-                let wall = size.container_radius();
-                if l.half_span <= wall {
-                    return bad(format!(
-                        "legs.half_span_m {} m puts the feet's beds ('{}', {wall} m in radius) \
-                         into each other: it must exceed {wall} m",
-                        l.half_span,
-                        size.name()
-                    ));
-                }
-                Ok(())
-            }
+            (Ground::Bed(size), None, Some(l)) => super::four_leg::check_span(*size, l.half_span),
             _ => Ok(()),
         }
     }

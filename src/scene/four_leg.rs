@@ -16,7 +16,9 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::footpad::{self, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS};
+use super::footpad::{
+    self, BedSize, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
+};
 use crate::engine::body::{Body, BodySet, Shape};
 use crate::engine::bond::BondSet;
 use crate::engine::particles::ParticleSet;
@@ -34,6 +36,20 @@ pub fn feet(half_span: f64) -> [[f64; 2]; 4] {
     [[a, a], [-a, a], [-a, -a], [a, -a]]
 }
 
+/// Refuses feet whose copies of bed `size` would overlap (each foot's bed is centred under
+/// it, so the span must exceed the container's radius).
+pub fn check_span(size: BedSize, half_span: f64) -> Result<(), String> {
+    let wall = size.container_radius();
+    if half_span.is_finite() && half_span > wall {
+        return Ok(());
+    }
+    Err(format!(
+        "legs.half_span_m {half_span} m puts the feet's beds ('{}', {wall} m in radius) into \
+         each other: it must exceed {wall} m",
+        size.name()
+    ))
+}
+
 /// Builds the scene for `p`: every foot, `half_span` (m) from the axis along x and y, stands
 /// on a copy of the bed `p` names (each foot the bed's pad).
 pub fn build(
@@ -41,14 +57,7 @@ pub fn build(
     beds: Option<&std::path::Path>,
     half_span: f64,
 ) -> Result<(World, LanderSpec), EngineError> {
-    let wall = p.size.container_radius();
-    if !(half_span.is_finite() && half_span > wall) {
-        return Err(EngineError::InvalidParameter(format!(
-            "legs.half_span_m {half_span} m puts the feet's beds ('{}', {wall} m in radius) \
-             into each other: it must exceed {wall} m",
-            p.size.name()
-        )));
-    }
+    check_span(p.size, half_span).map_err(EngineError::InvalidParameter)?;
     let pad_radius = p.size.pad_radius();
     let (w0, spec0) = footpad::cached(p, beds)?;
     let frame_rot = spec0.frame_rot;
