@@ -71,6 +71,8 @@ pub fn analytic_scene(
             check_law(buffer)?;
             let spec = buffer.spec();
             let hc = honeycomb::build(&spec)?;
+            // A disk of the plan's reach carrying the plan's area: exact for a web, the
+            // footprint's circumscribed disk for an outline or a block.
             let r = buffer.plan_radius();
             let area = match &buffer.plan {
                 Plan::Die(die) => die.area(),
