@@ -287,8 +287,8 @@ def test_shipped_materials_are_the_scenes_foils(tmp_path):
 def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
     """resources/scenes/*.toml are the built-in scenes as files: every built-in one is there,
     and a descent through fmpy on the shipped footpad-regolith-tiny.toml, named by its path,
-    gives the built-in scene's outputs bit for bit; a copy with a misspelt key is refused at
-    fmi2SetString (the message naming the key is tested in tests/fmi2_exports.rs)."""
+    gives the built-in scene's outputs bit for bit; a copy with a misspelt key is refused, the
+    log naming the key."""
     with zipfile.ZipFile(FMU) as z:
         names = sorted(n for n in z.namelist() if n.startswith("resources/scenes/"))
         (tmp_path / "pad.toml").write_bytes(z.read("resources/scenes/footpad-regolith-tiny.toml"))
@@ -316,11 +316,17 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
 
     bad = tmp_path / "bad.toml"
     bad.write_text((tmp_path / "pad.toml").read_text().replace("size", "sise"))
-    s = FMU2Slave(
-        guid=md.guid, unzipDirectory=UNZIPPED, modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="bad",
-    )
-    s.instantiate()
+    # Through simulate_fmu with a logger of our own: fmpy's default callbacks route the
+    # message through a logger proxy that an earlier simulate_fmu(logger=...) leaves
+    # pointing at a freed Python callback, and the error message would land there.
+    logs = []
+
+    def logger(env, name, status, category, message):
+        logs.append(message.decode())
+
     with pytest.raises(Exception):
-        s.setString([vr(md, "scene")], [str(bad)])
-    s.freeInstance()
+        simulate_fmu(
+            str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+            start_values={"scene": str(bad)}, debug_logging=True, logger=logger,
+        )
+    assert any("unknown field `sise`" in m for m in logs), logs
