@@ -227,8 +227,8 @@ impl World {
                 pipeline.prime(&mut sets, &settings);
                 st.primed = true;
             }
-            for _ in 0..n {
-                pipeline.step(&mut sets, &settings, st.steps);
+            for k in 0..n {
+                pipeline.step(&mut sets, &settings, st.steps, k + 1 < n);
                 st.steps += 1;
                 st.time += settings.dt;
             }

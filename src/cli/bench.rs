@@ -109,6 +109,8 @@ fn shares(c: &Counters) -> serde_json::Value {
         "contacts": c.contacts.as_secs_f64() / t,
         "neighbours": c.neighbours.as_secs_f64() / t,
         "integration": (c.integrate + c.gather).as_secs_f64() / t,
+        "kick_drift": c.integrate.as_secs_f64() / t,
+        "gather": c.gather.as_secs_f64() / t,
         "bodies": c.bodies.as_secs_f64() / t,
         "bonds": c.bonds.as_secs_f64() / t,
         "ledger": c.ledger.as_secs_f64() / t,

@@ -262,6 +262,9 @@ pub struct Pipeline {
     spills: Vec<Vec<Spill>>,
     /// True when `xr` and `side` hold the particles as they are now (packed by the drift).
     packed: bool,
+    /// Set when the last gather also made the next step's first half-kick and drift (see
+    /// [`Pipeline::step`]): whether some particle has moved half a skin since the rebuild.
+    drifted: Option<bool>,
     pair_ledger: Vec<PairLedger>,
     /// Per list entry: [`TOUCH`] if it touched this step (else its outputs are stale),
     /// [`OFFSET`] if its history may hold a finite offset. Zero: nothing to clear on parting.
@@ -321,7 +324,7 @@ impl Pipeline {
             self.rebuild(s);
         }
         let sums = self.forces(s, st, 0.0, true);
-        self.gather(s, st, 0.0, true);
+        self.gather(s, st, 0.0, true, false);
         let l = &mut *s.ledger;
         l.elastic_normal = sums.u_n;
         l.elastic_tangential = sums.u_t;
@@ -337,17 +340,26 @@ impl Pipeline {
 
     /// Advances the sets by one step of `st.dt`; `index` counts the steps taken before it
     /// (it picks the steps on which sleeping grains are checked, see [`Sleep`]).
-    pub fn step(&mut self, s: &mut Sets, st: &StepSettings, index: u64) {
+    ///
+    /// With `next` (the caller steps again at once, changing nothing in between), the
+    /// second half-kick of this step and the first half-kick and drift of the next are made
+    /// in one pass over the particles, where nothing watches the state between them: no
+    /// ledger, no sleeping, no bond broken this step. The arithmetic is the same, so are
+    /// the bits; one pass over the particles' arrays is saved.
+    pub fn step(&mut self, s: &mut Sets, st: &StepSettings, index: u64, next: bool) {
         let dt = st.dt;
         let t0 = Instant::now();
-        let moved = kick_drift(
-            s.particles,
-            dt,
-            st.sleep.is_some(),
-            &s.contacts.list,
-            &mut self.xr,
-            &mut self.side,
-        );
+        let moved = match self.drifted.take() {
+            Some(moved) => moved,
+            None => kick_drift(
+                s.particles,
+                dt,
+                st.sleep.is_some(),
+                &s.contacts.list,
+                &mut self.xr,
+                &mut self.side,
+            ),
+        };
         self.packed = true;
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, 0.5 * dt);
@@ -365,7 +377,8 @@ impl Pipeline {
             .sleep
             .is_some_and(|sl| index.is_multiple_of(sl.steps as u64));
         let sums = self.forces(s, st, dt, check);
-        let slept = self.gather(s, st, dt, check);
+        let fuse = next && !st.ledger && st.sleep.is_none() && sums.broke == 0 && dt > 0.0;
+        let slept = self.gather(s, st, dt, check, fuse);
         let t2 = Instant::now();
         let l = &mut *s.ledger;
         l.sleep += slept;
@@ -675,10 +688,18 @@ impl Pipeline {
                         // Pass 1, branch-free on the distance test (about half the entries touch,
                         // which no predictor guesses): the touching entries, in entry order.
                         let end = start[hi] as usize;
-                        cand.clear();
-                        cand.resize(end - base, 0);
-                        let cnt =
-                            touching(xr, &jlist[base..end], &owner[base..end], touch, hist, cand);
+                        // Written before it is read: only its length matters.
+                        if cand.len() < end - base {
+                            cand.resize(end - base, 0);
+                        }
+                        let cnt = touching(
+                            xr,
+                            &jlist[base..end],
+                            &owner[base..end],
+                            touch,
+                            hist,
+                            &mut cand[..end - base],
+                        );
                         // Pass 2: blocks of touching pairs.
                         let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
                         let mut used = 0;
@@ -698,9 +719,14 @@ impl Pipeline {
                                 )
                             };
                         }
-                        for &ki in &cand[..cnt] {
+                        for (q, &ki) in cand[..cnt].iter().enumerate() {
                             let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
                             let j = jlist[base + k] as usize;
+                            if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
+                                let ka = (ahead & 0xffff_ffff) as usize;
+                                prefetch(&hist[ka]);
+                                prefetch(&side[jlist[base + ka] as usize]);
+                            }
                             let off = hist[k].offset;
                             if sleep.is_some() {
                                 let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
@@ -848,7 +874,8 @@ impl Pipeline {
     /// grains put to sleep had, J.
     /// With `whole` (the forces included the pairs of sleeping grains), a sleeping grain
     /// whose force would bring it to the sleep speed within the sleep steps is woken.
-    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, whole: bool) -> f64 {
+    /// With `fuse`, each particle goes on to the next step's first half-kick and drift.
+    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, whole: bool, fuse: bool) -> f64 {
         let t0 = Instant::now();
         let bonds = &*s.bonds;
         let acc = &self.acc;
@@ -864,7 +891,13 @@ impl Pipeline {
         // Priming (dt = 0) evaluates forces only: nobody falls asleep.
         let sleep = st.sleep.filter(|_| dt > 0.0);
         let wake = &self.wake;
-        let slept: Vec<f64> = ps
+        let n = ps.len();
+        // Only the fused pass drifts: the others leave positions and the packed copies be.
+        let dn = if fuse { n } else { 0 };
+        let drift = Drift::new(&s.contacts.list, (&ps.mass, &ps.inertia, &ps.radius), dt, n);
+        let (pos, xr, side) = (&mut ps.pos[..dn], &mut self.xr[..dn], &mut self.side[..dn]);
+        let (mass, inertia) = (&ps.mass, &ps.inertia);
+        let parts: Vec<(f64, bool)> = ps
             .force
             .par_chunks_mut(CHUNK)
             .zip(ps.torque.par_chunks_mut(CHUNK))
@@ -872,128 +905,168 @@ impl Pipeline {
             .zip(ps.omega.par_chunks_mut(CHUNK))
             .zip(ps.flags.par_chunks_mut(CHUNK))
             .zip(ps.quiet.par_chunks_mut(CHUNK))
+            .zip(chunks_or_empty(pos, CHUNK, n))
+            .zip(chunks_or_empty(xr, CHUNK, n))
+            .zip(chunks_or_empty(side, CHUNK, n))
             .enumerate()
-            .map(|(ci, (((((fs, ts), vs), ws), fl), qs))| {
-                let mut slept = 0.0;
-                let lo = ci * CHUNK;
-                let hi = lo + fs.len();
-                // Each origin chunk's spills into this chunk, in chunk order.
-                let mut from: Vec<&[Spill]> = spills
-                    .iter()
-                    .filter_map(|v| {
-                        let a = v.partition_point(|x| (x.0 as usize) < lo);
-                        let b = v.partition_point(|x| (x.0 as usize) < hi);
-                        (a < b).then(|| &v[a..b])
-                    })
-                    .collect();
-                let mut bc = body.partition_point(|c| (c.p as usize) < lo);
-                for k in 0..fs.len() {
-                    let i = lo + k;
-                    let mut f = [0.0; 3];
-                    let mut t = [0.0; 3];
-                    // Body loads in contact order.
-                    while bc < body.len() && body[bc].p as usize == i {
-                        sub_assign(&mut f, body_out[bc].f_b);
-                        add_assign(&mut t, body_out[bc].t_p);
-                        bc += 1;
-                    }
-                    // Pair forces in a fixed order: this chunk's window, the previous
-                    // chunk's, then spills by chunk of origin.
-                    let own = acc[ci * WINDOW + k];
-                    add_assign(&mut f, own[0]);
-                    add_assign(&mut t, own[1]);
-                    if ci > 0 {
-                        let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
-                        add_assign(&mut f, prev[0]);
-                        add_assign(&mut t, prev[1]);
-                    }
-                    for src in &mut from {
-                        while let Some((x, rest)) = src.split_first() {
+            .map(
+                |(ci, ((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss))| {
+                    let mut slept = 0.0;
+                    let mut moved = false;
+                    let lo = ci * CHUNK;
+                    let hi = lo + fs.len();
+                    // Each origin chunk's spills into this chunk, by particle, then by chunk
+                    // of origin, then in order of arrival (a stable sort of them in chunk
+                    // order): the order in which they are summed.
+                    let mut mine: Vec<&Spill> = spills
+                        .iter()
+                        .flat_map(|v| {
+                            let a = v.partition_point(|x| (x.0 as usize) < lo);
+                            let b = v.partition_point(|x| (x.0 as usize) < hi);
+                            &v[a..b]
+                        })
+                        .collect();
+                    mine.sort_by_key(|x| x.0);
+                    let mut from = mine.as_slice();
+                    let mut bc = body.partition_point(|c| (c.p as usize) < lo);
+                    for k in 0..fs.len() {
+                        let i = lo + k;
+                        let mut f = [0.0; 3];
+                        let mut t = [0.0; 3];
+                        // Body loads in contact order.
+                        while bc < body.len() && body[bc].p as usize == i {
+                            sub_assign(&mut f, body_out[bc].f_b);
+                            add_assign(&mut t, body_out[bc].t_p);
+                            bc += 1;
+                        }
+                        // Pair forces in a fixed order: this chunk's window, the previous
+                        // chunk's, then spills by chunk of origin.
+                        let own = acc[ci * WINDOW + k];
+                        add_assign(&mut f, own[0]);
+                        add_assign(&mut t, own[1]);
+                        if ci > 0 {
+                            let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
+                            add_assign(&mut f, prev[0]);
+                            add_assign(&mut t, prev[1]);
+                        }
+                        while let Some((x, rest)) = from.split_first() {
                             if x.0 as usize != i {
                                 break;
                             }
                             add_assign(&mut f, x.1);
                             add_assign(&mut t, x.2);
-                            *src = rest;
+                            from = rest;
                         }
-                    }
-                    if has_bonds {
-                        for &(b, is_j) in
-                            &bonds.row[bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
-                        {
-                            let o = &bout[b as usize];
-                            if is_j {
-                                add_assign(&mut f, o.f_j);
-                                add_assign(&mut t, o.t_j);
-                            } else {
-                                sub_assign(&mut f, o.f_j);
-                                add_assign(&mut t, o.t_i);
+                        if has_bonds {
+                            for &(b, is_j) in &bonds.row
+                                [bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
+                            {
+                                let o = &bout[b as usize];
+                                if is_j {
+                                    add_assign(&mut f, o.f_j);
+                                    add_assign(&mut t, o.t_j);
+                                } else {
+                                    sub_assign(&mut f, o.f_j);
+                                    add_assign(&mut t, o.t_i);
+                                }
                             }
                         }
-                    }
-                    let m = ps.mass[i];
-                    f = add(f, add(scale(g, m), ps.ext_force[i]));
-                    if fl[k] & FIXED != 0 {
+                        let m = mass[i];
+                        f = add(f, add(scale(g, m), ps.ext_force[i]));
+                        if fl[k] & FIXED != 0 {
+                            fs[k] = f;
+                            ts[k] = t;
+                            if fuse {
+                                moved |= drift.one(
+                                    i,
+                                    false,
+                                    f,
+                                    t,
+                                    &mut vs[k],
+                                    &mut ws[k],
+                                    &mut xs[k],
+                                    &mut xrs[k],
+                                    &mut ss[k],
+                                );
+                            }
+                            continue;
+                        }
+                        if sleep.is_some() && fl[k] & ASLEEP != 0 {
+                            // At rest; its force lacks its sleeping neighbours' contacts.
+                            fs[k] = f;
+                            ts[k] = t;
+                            let mut up = wake[i].swap(false, Relaxed);
+                            if let Some(sl) = sleep.filter(|_| whole) {
+                                // Unbalanced: it would reach the sleep speed within its steps.
+                                let a = sl.speed / (sl.steps as f64 * dt);
+                                let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
+                                up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
+                            }
+                            if up {
+                                fl[k] |= WAKE;
+                            }
+                            continue;
+                        }
+                        if c > 0.0 {
+                            f = sub(f, scale(vs[k], c * m));
+                            t = sub(t, scale(ws[k], c * ps.inertia[i]));
+                        }
                         fs[k] = f;
                         ts[k] = t;
-                        continue;
-                    }
-                    if sleep.is_some() && fl[k] & ASLEEP != 0 {
-                        // At rest; its force lacks its sleeping neighbours' contacts.
-                        fs[k] = f;
-                        ts[k] = t;
-                        let mut up = wake[i].swap(false, Relaxed);
-                        if let Some(sl) = sleep.filter(|_| whole) {
-                            // Unbalanced: it would reach the sleep speed within its steps.
+                        vs[k] = add(vs[k], scale(f, half / m));
+                        ws[k] = add(ws[k], scale(t, half / inertia[i]));
+                        if fuse {
+                            moved |= drift.one(
+                                i,
+                                true,
+                                f,
+                                t,
+                                &mut vs[k],
+                                &mut ws[k],
+                                &mut xs[k],
+                                &mut xrs[k],
+                                &mut ss[k],
+                            );
+                        }
+                        if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
+                            let v2 = sl.speed * sl.speed;
+                            let r = ps.radius[i];
+                            // Still, and balanced by the test that would wake it.
                             let a = sl.speed / (sl.steps as f64 * dt);
-                            let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
-                            up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
-                        }
-                        if up {
-                            fl[k] |= WAKE;
-                        }
-                        continue;
-                    }
-                    if c > 0.0 {
-                        f = sub(f, scale(vs[k], c * m));
-                        t = sub(t, scale(ws[k], c * ps.inertia[i]));
-                    }
-                    fs[k] = f;
-                    ts[k] = t;
-                    vs[k] = add(vs[k], scale(f, half / m));
-                    ws[k] = add(ws[k], scale(t, half / ps.inertia[i]));
-                    if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
-                        let v2 = sl.speed * sl.speed;
-                        let r = ps.radius[i];
-                        // Still, and balanced by the test that would wake it.
-                        let a = sl.speed / (sl.steps as f64 * dt);
-                        let (fm, tm) = (m * a, ps.inertia[i] * a / r);
-                        if norm2(vs[k]) < v2
-                            && norm2(ws[k]) * r * r < v2
-                            && norm2(f) <= fm * fm
-                            && norm2(t) <= tm * tm
-                        {
-                            qs[k] = qs[k].saturating_add(1);
-                            if qs[k] >= sl.steps {
-                                slept += 0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
-                                vs[k] = [0.0; 3];
-                                ws[k] = [0.0; 3];
-                                fl[k] |= ASLEEP;
+                            let (fm, tm) = (m * a, ps.inertia[i] * a / r);
+                            if norm2(vs[k]) < v2
+                                && norm2(ws[k]) * r * r < v2
+                                && norm2(f) <= fm * fm
+                                && norm2(t) <= tm * tm
+                            {
+                                qs[k] = qs[k].saturating_add(1);
+                                if qs[k] >= sl.steps {
+                                    slept +=
+                                        0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
+                                    vs[k] = [0.0; 3];
+                                    ws[k] = [0.0; 3];
+                                    fl[k] |= ASLEEP;
+                                    qs[k] = 0;
+                                }
+                            } else {
                                 qs[k] = 0;
                             }
-                        } else {
-                            qs[k] = 0;
                         }
                     }
-                }
-                slept
-            })
+                    (slept, moved)
+                },
+            )
             .collect();
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, half);
         }
+        if fuse {
+            // The list's rebuild rule reads this at the next step, as it reads the drift's.
+            self.drifted = Some(parts.iter().any(|p| p.1) || !drift.listed);
+            self.packed = true;
+        }
         self.counters.gather += t0.elapsed();
-        slept.into_iter().sum()
+        parts.into_iter().map(|p| p.0).sum()
     }
 
     /// Books the step's work and dissipation with the end-of-step velocities.
@@ -1141,6 +1214,25 @@ fn separate(h: &mut ContactHistory, st: u8) {
             ..Default::default()
         };
     }
+}
+
+/// How many touching pairs ahead the pair loop asks for a partner's motion and a pair's
+/// history: the partner of a Morton-ordered row is often beyond the L2 cache, and the loop
+/// otherwise stalls on it (a third of its time, by perf).
+const PREFETCH: usize = 8;
+
+/// Asks the CPU to bring `x`'s cache line in; changes no value.
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint that reads nothing and cannot fault.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+            (x as *const T).cast(),
+        )
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Pass 1 of the pair loop over one chunk's entries (partners `jl`, rows `own`): writes the
@@ -1334,24 +1426,32 @@ fn kick_drift(
     xr: &mut Vec<[f64; 4]>,
     side: &mut Vec<Side>,
 ) -> bool {
-    let half = 0.5 * dt;
     let n = ps.len();
     xr.resize(n, [0.0; 4]);
     side.resize(n, Side::default());
-    let listed = list.x_ref.len() == n && list.start.len() == n + 1;
-    let x_ref: &[V3] = if listed { &list.x_ref } else { &[] };
-    let lim = 0.25 * list.skin * list.skin;
-    let (force, torque, mass, inertia, radius) =
-        (&ps.force, &ps.torque, &ps.mass, &ps.inertia, &ps.radius);
     // Sleeping off: the sleep bits mean nothing.
     let still = if sleep { FIXED | ASLEEP } else { FIXED };
-    let moved = ps
-        .pos
+    let ParticleSet {
+        pos,
+        vel,
+        omega,
+        force,
+        torque,
+        flags,
+        quiet,
+        mass,
+        inertia,
+        radius,
+        ..
+    } = ps;
+    let (force, torque) = (&*force, &*torque);
+    let drift = Drift::new(list, (mass, inertia, radius), dt, n);
+    let moved = pos
         .par_chunks_mut(CHUNK)
-        .zip(ps.vel.par_chunks_mut(CHUNK))
-        .zip(ps.omega.par_chunks_mut(CHUNK))
-        .zip(ps.flags.par_chunks_mut(CHUNK))
-        .zip(ps.quiet.par_chunks_mut(CHUNK))
+        .zip(vel.par_chunks_mut(CHUNK))
+        .zip(omega.par_chunks_mut(CHUNK))
+        .zip(flags.par_chunks_mut(CHUNK))
+        .zip(quiet.par_chunks_mut(CHUNK))
         .zip(xr.par_chunks_mut(CHUNK))
         .zip(side.par_chunks_mut(CHUNK))
         .enumerate()
@@ -1360,33 +1460,110 @@ fn kick_drift(
             let mut moved = false;
             for k in 0..xs.len() {
                 let i = lo + k;
-                if fl[k] & still == 0 {
-                    vs[k] = add(vs[k], scale(force[i], half / mass[i]));
-                    ws[k] = add(ws[k], scale(torque[i], half / inertia[i]));
-                }
+                let kick = fl[k] & still == 0;
                 if sleep && fl[k] & WAKE != 0 {
                     // Its force was gathered without its sleeping neighbours: no half-kick
                     // from it; the gather gives the first one from complete forces.
                     fl[k] &= !(ASLEEP | WAKE);
                     qs[k] = 0;
                 }
-                xs[k] = add(xs[k], scale(vs[k], dt));
-                let x = xs[k];
-                if let Some(r) = x_ref.get(i) {
-                    moved |= norm2(sub(x, *r)) > lim;
-                }
-                xrs[k] = [x[0], x[1], x[2], radius[i]];
-                ss[k] = Side {
-                    v: vs[k],
-                    m: mass[i],
-                    w: ws[k],
-                    inertia: inertia[i],
-                };
+                moved |= drift.one(
+                    i,
+                    kick,
+                    force[i],
+                    torque[i],
+                    &mut vs[k],
+                    &mut ws[k],
+                    &mut xs[k],
+                    &mut xrs[k],
+                    &mut ss[k],
+                );
             }
             moved
         })
         .reduce(|| false, |a, b| a | b);
-    moved || !listed
+    moved || !drift.listed
+}
+
+/// Mass, inertia and radius of every particle.
+type Fields<'a> = (&'a [f64], &'a [f64], &'a [f64]);
+
+/// `v` in chunks of `chunk`, or as many empty pieces as `n` items make chunks when `v` is
+/// empty (a pass that leaves these arrays alone).
+fn chunks_or_empty<T: Send>(v: &mut [T], chunk: usize, n: usize) -> Vec<&mut [T]> {
+    if v.is_empty() {
+        (0..n.div_ceil(chunk))
+            .map(|_| <&mut [T]>::default())
+            .collect()
+    } else {
+        v.chunks_mut(chunk).collect()
+    }
+}
+
+/// The first half-kick and drift of one particle, and its packing for the pair loop.
+struct Drift<'a> {
+    /// Positions at the list's rebuild (empty when the list is not for these particles).
+    x_ref: &'a [V3],
+    /// The list is for these particles.
+    listed: bool,
+    /// (half a skin)^2, m2.
+    lim: f64,
+    half: f64,
+    dt: f64,
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    radius: &'a [f64],
+}
+
+impl<'a> Drift<'a> {
+    fn new(list: &'a NeighborList, (mass, inertia, radius): Fields<'a>, dt: f64, n: usize) -> Self {
+        let listed = list.x_ref.len() == n && list.start.len() == n + 1;
+        Self {
+            x_ref: if listed { &list.x_ref } else { &[] },
+            listed,
+            lim: 0.25 * list.skin * list.skin,
+            half: 0.5 * dt,
+            dt,
+            mass,
+            inertia,
+            radius,
+        }
+    }
+
+    /// Kicks (when `kick`: not fixed, not asleep) with force `f` and torque `t`, drifts,
+    /// packs, and says whether the particle has moved half a skin since the rebuild.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn one(
+        &self,
+        i: usize,
+        kick: bool,
+        f: V3,
+        t: V3,
+        v: &mut V3,
+        w: &mut V3,
+        x: &mut V3,
+        xr: &mut [f64; 4],
+        side: &mut Side,
+    ) -> bool {
+        if kick {
+            *v = add(*v, scale(f, self.half / self.mass[i]));
+            *w = add(*w, scale(t, self.half / self.inertia[i]));
+        }
+        *x = add(*x, scale(*v, self.dt));
+        let moved = self
+            .x_ref
+            .get(i)
+            .is_some_and(|r| norm2(sub(*x, *r)) > self.lim);
+        *xr = [x[0], x[1], x[2], self.radius[i]];
+        *side = Side {
+            v: *v,
+            m: self.mass[i],
+            w: *w,
+            inertia: self.inertia[i],
+        };
+        moved
+    }
 }
 
 /// True when a particle of radius `r` moving as `s` goes faster than `sqrt(v2)` at its
