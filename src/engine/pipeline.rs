@@ -592,8 +592,10 @@ impl Pipeline {
                             }
                             let mine = &old[from..to];
                             let i = i as usize;
-                            let (x, v, w, r) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                            let (m, inertia) = (ps.mass[i], ps.inertia[i]);
+                            // The packed copies: two cache lines instead of six arrays.
+                            let (xr, sd) = (xr[i], side[i]);
+                            let (x, r) = ([xr[0], xr[1], xr[2]], xr[3]);
+                            let (v, w, m, inertia) = (sd.v, sd.w, sd.m, sd.inertia);
                             for &bi in &cand[cand_start[i] as usize..cand_start[i + 1] as usize] {
                                 let bi = bi as usize;
                                 let b = &bodies.bodies[bi];
@@ -707,6 +709,7 @@ impl Pipeline {
                         // Computes the gathered lanes and writes their results back.
                         macro_rules! flush {
                             () => {
+                                blk.gather(used, xr, side, hist);
                                 flush_block(
                                     blk,
                                     &lanes[..used],
@@ -772,7 +775,7 @@ impl Pipeline {
                                 blk.set_params(mats.pair(pair_key.0, pair_key.1));
                                 key = pair_key;
                             }
-                            blk.load(used, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
+                            blk.lane(used, i, j, k);
                             lanes[used] = (k, i, j);
                             used += 1;
                             if used == BLOCK {
@@ -866,6 +869,7 @@ impl Pipeline {
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
         self.counters.bodies += body_time + t2.elapsed();
+        if std::env::var_os("TD_BT").is_some() { eprintln!("bt {} {}", body_time.as_nanos(), t2.elapsed().as_nanos()); }
         contact_sums.add(bond_sums).add(body_sums)
     }
 

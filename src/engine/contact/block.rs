@@ -60,6 +60,10 @@ pub(crate) struct Block {
     pub u_n: [f64; B],
     pub u_t: [f64; B],
     pub u_r: [f64; B],
+    // lanes waiting for [`Block::gather`]: side a, side b, history entry
+    gi: [u32; B],
+    gj: [u32; B],
+    gk: [u32; B],
 }
 
 impl Block {
@@ -96,6 +100,9 @@ impl Block {
             u_n: [0.0; B],
             u_t: [0.0; B],
             u_r: [0.0; B],
+            gi: [0; B],
+            gj: [0; B],
+            gk: [0; B],
         })
     }
 
@@ -133,6 +140,55 @@ impl Block {
             }
             self.ii[k] = sa.inertia;
             self.ij[k] = sb.inertia;
+        }
+    }
+
+    /// Names lane `k`'s pair for [`Block::gather`]: particles `a` and `b` (`d = x_b - x_a`)
+    /// and history entry `h`.
+    #[inline(always)]
+    pub(crate) fn lane(&mut self, k: usize, a: usize, b: usize, h: usize) {
+        // Indices past u32 cannot reach here: the list stores them as u32.
+        self.gi[k] = a as u32;
+        self.gj[k] = b as u32;
+        self.gk[k] = h as u32;
+    }
+
+    /// Loads the first `used` lanes named by [`Block::lane`] from the packed particles and
+    /// the histories, as [`Block::load`] does one at a time; eight at a time where the CPU
+    /// gathers (the same values: a load and a subtraction are exact either way).
+    pub(crate) fn gather(
+        &mut self,
+        used: usize,
+        xr: &[[f64; 4]],
+        side: &[Side],
+        hist: &[ContactHistory],
+    ) {
+        assert!(used <= B);
+        let (n, nh) = (xr.len().min(side.len()), hist.len());
+        let fits = self.gi[..used]
+            .iter()
+            .zip(&self.gj[..used])
+            .zip(&self.gk[..used])
+            .fold(true, |ok, ((&i, &j), &k)| {
+                ok & ((i as usize) < n) & ((j as usize) < n) & ((k as usize) < nh)
+            });
+        assert!(fits, "a block lane names a particle or history beyond its arrays");
+        let mut done = 0;
+        #[cfg(target_arch = "x86_64")]
+        {
+            // Offsets are in f64 and 32-bit: the arrays must be small enough.
+            let f64s = |t: usize| (i32::MAX as usize) / t * std::mem::size_of::<f64>();
+            let small = n < f64s(std::mem::size_of::<Side>())
+                && nh < f64s(std::mem::size_of::<ContactHistory>());
+            if small && std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F; every index was checked above against the
+                // arrays it reads, and their f64 offsets fit the gathers' 32-bit offsets.
+                done = unsafe { gather_avx512(self, used, xr, side, hist) };
+            }
+        }
+        for l in done..used {
+            let (i, j, k) = (self.gi[l] as usize, self.gj[l] as usize, self.gk[l] as usize);
+            self.load(l, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
         }
     }
 
@@ -200,6 +256,75 @@ unsafe fn compute_avx2<const SD: bool>(b: &mut Block, dt: f64) {
 #[target_feature(enable = "avx512f")]
 unsafe fn compute_avx512<const SD: bool>(b: &mut Block, dt: f64) {
     compute_body::<SD>(b, dt)
+}
+
+/// [`Block::gather`] for the whole groups of eight lanes; returns how many lanes it loaded.
+///
+/// # Safety
+/// The CPU must have AVX-512F, and every lane's indices must be within the arrays, with
+/// f64 offsets below `i32::MAX`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn gather_avx512(
+    b: &mut Block,
+    used: usize,
+    xr: &[[f64; 4]],
+    side: &[Side],
+    hist: &[ContactHistory],
+) -> usize {
+    use std::arch::x86_64::*;
+    use std::mem::{offset_of, size_of};
+    const F: usize = size_of::<f64>();
+    let xp = xr.as_ptr().cast::<f64>();
+    let sp = side.as_ptr().cast::<f64>();
+    let hp = hist.as_ptr().cast::<f64>();
+    let (sv, sm, sw, si) = (
+        offset_of!(Side, v) / F,
+        offset_of!(Side, m) / F,
+        offset_of!(Side, w) / F,
+        offset_of!(Side, inertia) / F,
+    );
+    let (hx, hr, ho) = (
+        offset_of!(ContactHistory, xi) / F,
+        offset_of!(ContactHistory, roll) / F,
+        offset_of!(ContactHistory, offset) / F,
+    );
+    let sides = _mm256_set1_epi32((size_of::<Side>() / F) as i32);
+    let hsize = _mm256_set1_epi32((size_of::<ContactHistory>() / F) as i32);
+    let len = used / 8 * 8;
+    for g in (0..len).step_by(8) {
+        let ii = _mm256_loadu_si256(b.gi.as_ptr().add(g).cast());
+        let jj = _mm256_loadu_si256(b.gj.as_ptr().add(g).cast());
+        let kk = _mm256_loadu_si256(b.gk.as_ptr().add(g).cast());
+        let (xi4, xj4) = (_mm256_slli_epi32::<2>(ii), _mm256_slli_epi32::<2>(jj));
+        let (si8, sj8) = (_mm256_mullo_epi32(ii, sides), _mm256_mullo_epi32(jj, sides));
+        let hk = _mm256_mullo_epi32(kk, hsize);
+        let at = |base: *const f64, idx: __m256i, c: usize| {
+            _mm512_i32gather_pd::<8>(_mm256_add_epi32(idx, _mm256_set1_epi32(c as i32)), base.cast())
+        };
+        for c in 0..3 {
+            let d = _mm512_sub_pd(at(xp, xj4, c), at(xp, xi4, c));
+            _mm512_storeu_pd(b.d[c].as_mut_ptr().add(g), d);
+            _mm512_storeu_pd(b.vi[c].as_mut_ptr().add(g), at(sp, si8, sv + c));
+            _mm512_storeu_pd(b.vj[c].as_mut_ptr().add(g), at(sp, sj8, sv + c));
+            _mm512_storeu_pd(b.wi[c].as_mut_ptr().add(g), at(sp, si8, sw + c));
+            _mm512_storeu_pd(b.wj[c].as_mut_ptr().add(g), at(sp, sj8, sw + c));
+            _mm512_storeu_pd(b.xi[c].as_mut_ptr().add(g), at(hp, hk, hx + c));
+        }
+        _mm512_storeu_pd(b.ri.as_mut_ptr().add(g), at(xp, xi4, 3));
+        _mm512_storeu_pd(b.rj.as_mut_ptr().add(g), at(xp, xj4, 3));
+        _mm512_storeu_pd(b.off.as_mut_ptr().add(g), at(hp, hk, ho));
+        _mm512_storeu_pd(b.mi.as_mut_ptr().add(g), at(sp, si8, sm));
+        _mm512_storeu_pd(b.mj.as_mut_ptr().add(g), at(sp, sj8, sm));
+        if b.sd {
+            for c in 0..3 {
+                _mm512_storeu_pd(b.roll[c].as_mut_ptr().add(g), at(hp, hk, hr + c));
+            }
+            _mm512_storeu_pd(b.ii.as_mut_ptr().add(g), at(sp, si8, si));
+            _mm512_storeu_pd(b.ij.as_mut_ptr().add(g), at(sp, sj8, si));
+        }
+    }
+    len
 }
 
 #[inline(always)]
