@@ -36,6 +36,11 @@ enum What {
         /// Also run LIGGGHTS's deck in the same run (needs `liggghts` on the PATH).
         #[arg(long)]
         vs_liggghts: bool,
+        /// Timed runs, each followed by the peer's with --vs-liggghts: the figures printed
+        /// are the medians, and the ratio the median of each run's ratio to the peer's run
+        /// beside it (a shared machine's speed drifts between runs).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=25))]
+        rounds: u32,
         /// Folder holding the anchor decks (in.bench, in.bed, in.bed2).
         #[arg(long, default_value = "../shared/anchors/liggghts")]
         anchors: PathBuf,
@@ -67,6 +72,7 @@ pub(super) fn run(a: BenchArgs) -> Result<(), String> {
             steps,
             particles,
             vs_liggghts,
+            rounds,
             anchors,
             fresh,
             json,
@@ -74,8 +80,8 @@ pub(super) fn run(a: BenchArgs) -> Result<(), String> {
             threads,
             steps,
             particles,
-            vs_liggghts,
-            &anchors,
+            vs_liggghts.then_some(anchors.as_path()),
+            rounds as usize,
             fresh,
             json,
         ),
@@ -145,23 +151,19 @@ fn settled_bed(particles: usize, fresh: bool, quiet: bool) -> Result<World, Stri
     Ok(w)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn bed(
-    threads: usize,
-    steps: u64,
-    particles: usize,
-    vs: bool,
-    anchors: &Path,
-    fresh: bool,
-    json_out: bool,
-) -> Result<(), String> {
-    let saved = settled_bed(particles, fresh, json_out)?.save();
-    let mut w = World::restore(&saved).map_err(|e| e.to_string())?;
+/// One timed run of the bench bed.
+struct BedRun {
+    wall: f64,
+    rate: f64,
+    counters: Counters,
+    world: World,
+}
+
+fn time_bed(saved: &[u8], threads: usize, steps: u64) -> Result<BedRun, String> {
+    let mut w = World::restore(saved).map_err(|e| e.to_string())?;
     let pool = World::make_pool(threads).map_err(|e| e.to_string())?;
-    let nthreads = pool.current_num_threads();
     w.set_pool(Some(pool));
     let before = w.counters();
-    let rebuilds0 = w.contacts().list.rebuilds;
     let t0 = Instant::now();
     w.step_n(steps);
     let wall = t0.elapsed().as_secs_f64();
@@ -173,38 +175,108 @@ fn bed(
     c.bodies -= before.bodies;
     c.bonds -= before.bonds;
     c.ledger -= before.ledger;
-    let n = w.particles().len();
-    let rate = (n as f64 * steps as f64) / wall;
-    let touching = w.touching_pairs();
-    let digest = state_digest(&w);
-    let peer = if vs {
-        Some(liggghts(anchors, steps, nthreads, json_out)?)
+    c.rebuilds -= before.rebuilds;
+    Ok(BedRun {
+        wall,
+        rate: (w.particles().len() as f64 * steps as f64) / wall,
+        counters: c,
+        world: w,
+    })
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let m = s.len() / 2;
+    if s.len() % 2 == 1 {
+        s[m]
     } else {
-        None
-    };
+        0.5 * (s[m - 1] + s[m])
+    }
+}
+
+fn bed(
+    threads: usize,
+    steps: u64,
+    particles: usize,
+    peer_decks: Option<&Path>,
+    rounds: usize,
+    fresh: bool,
+    json_out: bool,
+) -> Result<(), String> {
+    let saved = settled_bed(particles, fresh, json_out)?.save();
+    let nthreads = World::make_pool(threads)
+        .map_err(|e| e.to_string())?
+        .current_num_threads();
+    let mut runs = Vec::with_capacity(rounds);
+    let mut peers = Vec::new();
+    let pb = progress(rounds as u64, "rounds", json_out || rounds == 1);
+    for _ in 0..rounds {
+        runs.push(time_bed(&saved, threads, steps)?);
+        if let Some(anchors) = peer_decks {
+            peers.push(liggghts(anchors, steps, nthreads, json_out)?);
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    // Every run is the same computation: their digests agree or something is broken.
+    let digests: Vec<u64> = runs.iter().map(|r| state_digest(&r.world)).collect();
+    if digests.iter().any(|&d| d != digests[0]) {
+        return Err(format!(
+            "bench bed: the runs' state digests differ: {digests:x?}"
+        ));
+    }
+    let digest = digests[0];
+    let rates: Vec<f64> = runs.iter().map(|r| r.rate).collect();
+    let rate = median(&rates);
+    // The run reported in detail: the median one (the upper middle for an even count).
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    order.sort_by(|&a, &b| rates[a].total_cmp(&rates[b]));
+    let mid = order[order.len() / 2];
+    let BedRun {
+        wall,
+        counters: c,
+        world: w,
+        ..
+    } = &runs[mid];
+    let ratios: Vec<f64> = rates.iter().zip(&peers).map(|(r, p)| r / p).collect();
+    let n = w.particles().len();
+    let touching = w.touching_pairs();
     if json_out {
         let mut v = json!({
             "bench": "bed",
             "particles": n,
             "steps": steps,
             "threads": nthreads,
+            "rounds": rounds,
             "wall_s": wall,
             "particle_steps_per_s": rate,
+            "particle_steps_per_s_runs": rates,
             "touching_per_particle": touching as f64 / n as f64,
             "list_entries_per_particle": w.contacts().list.len() as f64 / n as f64,
-            "rebuilds": w.contacts().list.rebuilds - rebuilds0,
-            "shares": shares(&c),
+            "rebuilds": c.rebuilds,
+            "shares": shares(c),
             "state_digest": format!("{digest:016x}"),
         });
-        if let Some(p) = peer {
-            v["liggghts_particle_steps_per_s"] = json!(p);
-            v["ratio_vs_liggghts"] = json!(rate / p);
+        if !peers.is_empty() {
+            v["liggghts_particle_steps_per_s"] = json!(median(&peers));
+            v["liggghts_particle_steps_per_s_runs"] = json!(peers);
+            v["ratio_vs_liggghts"] = json!(median(&ratios));
+            v["ratio_vs_liggghts_runs"] = json!(ratios);
         }
         super::print_json(&v);
     } else {
-        let s = shares(&c);
+        let s = shares(c);
         println!("bench bed: {n} spheres, {steps} steps on {nthreads} thread(s) in {wall:.2} s");
-        println!("  {:.2} M particle-steps/s", rate / 1e6);
+        if rounds > 1 {
+            println!(
+                "  {:.2} M particle-steps/s (median of {rounds} runs: {})",
+                rate / 1e6,
+                list(&rates, 1e-6)
+            );
+        } else {
+            println!("  {:.2} M particle-steps/s", rate / 1e6);
+        }
         println!(
             "  {:.2} touching contacts and {:.2} list entries per particle; {} wall contacts \
              of {} particles near walls; {} list rebuilds",
@@ -212,7 +284,7 @@ fn bed(
             w.contacts().list.len() as f64 / n as f64,
             w.contacts().body.len(),
             w.contacts().cand_particles.len(),
-            w.contacts().list.rebuilds - rebuilds0
+            c.rebuilds
         );
         println!(
             "  time shares: contacts {:.0}%, neighbours {:.0}%, integration {:.0}%, walls {:.0}%",
@@ -222,15 +294,29 @@ fn bed(
             100.0 * s["bodies"].as_f64().unwrap()
         );
         println!("  state digest {digest:016x} (equal digests: bit-identical runs)");
-        if let Some(p) = peer {
+        if !peers.is_empty() {
             println!(
                 "  LIGGGHTS on {nthreads} core(s): {:.2} M particle-steps/s; ratio {:.2}",
-                p / 1e6,
-                rate / p
+                median(&peers) / 1e6,
+                median(&ratios)
             );
+            if rounds > 1 {
+                println!(
+                    "  ratios run by run: {} (LIGGGHTS: {} M)",
+                    list(&ratios, 1.0),
+                    list(&peers, 1e-6)
+                );
+            }
         }
     }
     Ok(())
+}
+
+fn list(v: &[f64], scale: f64) -> String {
+    v.iter()
+        .map(|x| format!("{:.2}", x * scale))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A hash of every particle's position, velocity and spin in id order, so two runs (other

@@ -172,7 +172,10 @@ impl Block {
             .fold(true, |ok, ((&i, &j), &k)| {
                 ok & ((i as usize) < n) & ((j as usize) < n) & ((k as usize) < nh)
             });
-        assert!(fits, "a block lane names a particle or history beyond its arrays");
+        assert!(
+            fits,
+            "a block lane names a particle or history beyond its arrays"
+        );
         let mut done = 0;
         #[cfg(target_arch = "x86_64")]
         {
@@ -187,7 +190,11 @@ impl Block {
             }
         }
         for l in done..used {
-            let (i, j, k) = (self.gi[l] as usize, self.gj[l] as usize, self.gk[l] as usize);
+            let (i, j, k) = (
+                self.gi[l] as usize,
+                self.gj[l] as usize,
+                self.gk[l] as usize,
+            );
             self.load(l, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
         }
     }
@@ -300,7 +307,10 @@ unsafe fn gather_avx512(
         let (si8, sj8) = (_mm256_mullo_epi32(ii, sides), _mm256_mullo_epi32(jj, sides));
         let hk = _mm256_mullo_epi32(kk, hsize);
         let at = |base: *const f64, idx: __m256i, c: usize| {
-            _mm512_i32gather_pd::<8>(_mm256_add_epi32(idx, _mm256_set1_epi32(c as i32)), base.cast())
+            _mm512_i32gather_pd::<8>(
+                _mm256_add_epi32(idx, _mm256_set1_epi32(c as i32)),
+                base.cast(),
+            )
         };
         for c in 0..3 {
             let d = _mm512_sub_pd(at(xp, xj4, c), at(xp, xi4, c));
