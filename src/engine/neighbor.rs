@@ -6,7 +6,7 @@ use std::collections::{HashMap, HashSet};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::contact::ContactHistory;
+use super::contact::{ContactHistory, Histories};
 use super::particles::ParticleSet;
 use super::vec3::*;
 
@@ -133,7 +133,7 @@ pub struct NeighborList {
     /// Partner index of each entry.
     pub j: Vec<u32>,
     /// History of each entry, side a = the row's particle, side b = the partner.
-    pub hist: Vec<ContactHistory>,
+    pub hist: Histories,
     /// Positions at the last rebuild, m.
     pub x_ref: Vec<V3>,
     /// Verlet skin, m.
@@ -170,7 +170,7 @@ impl NeighborList {
         let mut map = HashMap::new();
         for i in 0..self.start.len().saturating_sub(1) {
             for e in self.start[i] as usize..self.start[i + 1] as usize {
-                let h = self.hist[e];
+                let h = self.hist.get(e);
                 if h == ContactHistory::default() {
                     continue;
                 }
@@ -208,7 +208,7 @@ impl NeighborList {
         if rows.is_empty() {
             self.start.resize(n + 1, 0);
         }
-        self.hist = vec![ContactHistory::default(); self.j.len()];
+        self.hist = Histories::new(self.j.len());
         if !old.is_empty() || !bonded.is_empty() {
             for i in 0..n {
                 for e in self.start[i] as usize..self.start[i + 1] as usize {
@@ -219,10 +219,10 @@ impl NeighborList {
                         old.get(&(b, a)).map(|h| h.flipped())
                     };
                     if let Some(h) = h {
-                        self.hist[e] = h;
+                        self.hist.set(e, h);
                     } else if bonded.contains(&(a.min(b), a.max(b))) {
                         // The bond carries the pair; its contact waits for the bond to break.
-                        self.hist[e].offset = f64::INFINITY;
+                        self.hist.set_offset(e, f64::INFINITY);
                     }
                 }
             }

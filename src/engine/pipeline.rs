@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
 use super::contact::block::{Block, Side, B as BLOCK};
-use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics};
+use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics, HistMut};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
 use super::neighbor::{spatial_order, NeighborList};
@@ -401,7 +401,7 @@ impl Pipeline {
                 let row = list.start[i] as usize..list.start[i + 1] as usize;
                 if let Some(e) = row.into_iter().find(|&e| list.j[e] as usize == j) {
                     let overlap = ps.radius[i] + ps.radius[j] - norm(sub(ps.pos[j], ps.pos[i]));
-                    list.hist[e].offset = overlap.max(0.0);
+                    list.hist.set_offset(e, overlap.max(0.0));
                     if let Some(t) = self.touch.get_mut(e) {
                         *t |= OFFSET;
                     }
@@ -536,7 +536,7 @@ impl Pipeline {
         let mats = s.materials;
         let start = &list.start;
         let jlist = &list.j;
-        let hist_chunks = split_at_ends(&mut list.hist, &ends);
+        let hist_chunks = list.hist.split_at_ends(&ends);
         let acc_chunks = self.acc.chunks_mut(WINDOW);
         let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
@@ -669,7 +669,7 @@ impl Pipeline {
                 .zip(touch_chunks)
                 .zip(self.spills.par_iter_mut())
                 .enumerate()
-                .map(|(c, ((((hist, acc), led), touch), spill))| {
+                .map(|(c, ((((mut hist, acc), led), touch), spill))| {
                     let mut sums = Sums::default();
                     // Pairs of sleeping grains, summed apart so the order of the block
                     // flushes does not mix with theirs.
@@ -699,7 +699,7 @@ impl Pipeline {
                             &jlist[base..end],
                             &owner[base..end],
                             touch,
-                            hist,
+                            &mut hist,
                             &mut cand[..end - base],
                         );
                         // Pass 2: blocks of touching pairs.
@@ -709,11 +709,11 @@ impl Pipeline {
                         // Computes the gathered lanes and writes their results back.
                         macro_rules! flush {
                             () => {
-                                blk.gather(used, xr, side, hist);
+                                blk.gather(used, xr, side, &hist);
                                 flush_block(
                                     blk,
                                     &lanes[..used],
-                                    hist,
+                                    &mut hist,
                                     &mut out,
                                     led,
                                     keep_ledger,
@@ -727,10 +727,11 @@ impl Pipeline {
                             let j = jlist[base + k] as usize;
                             if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
                                 let ka = (ahead & 0xffff_ffff) as usize;
-                                prefetch(&hist[ka]);
+                                prefetch(&hist.xi[ka]);
+                                prefetch(&hist.offset[ka]);
                                 prefetch(&side[jlist[base + ka] as usize]);
                             }
-                            let off = hist[k].offset;
+                            let off = hist.offset[k];
                             if sleep.is_some() {
                                 let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
                                 if si && sj && off == 0.0 && !all {
@@ -738,7 +739,7 @@ impl Pipeline {
                                     if keep_ledger {
                                         let p = mats.pair(ps.material[i], ps.material[j]);
                                         let (un, ut, ur) =
-                                            frozen_energy(p, &xr[i], &xr[j], &hist[k]);
+                                            frozen_energy(p, &xr[i], &xr[j], &hist.get(k));
                                         frozen.u_n += un;
                                         frozen.u_t += ut;
                                         frozen.u_r += ur;
@@ -1208,17 +1209,17 @@ const OFFSET: u8 = 2;
 /// Ends a pair's history when it parts (state `st`); a broken pair meets afresh next time,
 /// and a bonded pair (infinite offset) keeps its mark.
 #[inline]
-fn separate(h: &mut ContactHistory, st: u8) {
-    if st & TOUCH != 0 || (h.offset != 0.0 && h.offset.is_finite()) {
-        let offset = if h.offset.is_infinite() {
-            h.offset
-        } else {
-            0.0
-        };
-        *h = ContactHistory {
-            offset,
-            ..Default::default()
-        };
+fn separate(h: &mut HistMut, k: usize, st: u8) {
+    let off = h.offset[k];
+    if st & TOUCH != 0 || (off != 0.0 && off.is_finite()) {
+        let offset = if off.is_infinite() { off } else { 0.0 };
+        h.set(
+            k,
+            ContactHistory {
+                offset,
+                ..Default::default()
+            },
+        );
     }
 }
 
@@ -1249,7 +1250,7 @@ fn touching(
     jl: &[u32],
     own: &[u32],
     touch: &mut [u8],
-    hist: &mut [ContactHistory],
+    hist: &mut HistMut,
     cand: &mut [u64],
 ) -> usize {
     let len = jl.len();
@@ -1274,7 +1275,7 @@ fn touching(
         cand[cnt] = k as u64 | ((own[k] as u64) << 32);
         cnt += hit as usize;
         if !hit & (touch[k] != 0) {
-            separate(&mut hist[k], touch[k]);
+            separate(hist, k, touch[k]);
             touch[k] = 0;
         }
     }
@@ -1290,7 +1291,7 @@ unsafe fn touching_avx512(
     jl: &[u32],
     own: &[u32],
     touch: &mut [u8],
-    hist: &mut [ContactHistory],
+    hist: &mut HistMut,
     cand: &mut [u64],
 ) -> (usize, usize) {
     use std::arch::x86_64::*;
@@ -1326,7 +1327,7 @@ unsafe fn touching_avx512(
         let mut parted = _mm512_test_epi64_mask(t, t) & !hit;
         while parted != 0 {
             let k = g + parted.trailing_zeros() as usize;
-            separate(&mut hist[k], touch[k]);
+            separate(hist, k, touch[k]);
             touch[k] = 0;
             parted &= parted - 1;
         }
@@ -1385,7 +1386,7 @@ impl Accum<'_> {
 fn flush_block(
     blk: &mut Block,
     lanes: &[(usize, usize, usize)],
-    hist: &mut [ContactHistory],
+    hist: &mut HistMut,
     out: &mut Accum,
     led: &mut [PairLedger],
     keep_ledger: bool,
@@ -1397,10 +1398,9 @@ fn flush_block(
     let lanes = &lanes[..lanes.len().min(BLOCK)];
     for (l, &(k, i, j)) in lanes.iter().enumerate() {
         // The offset stays, and a constant-torque pair keeps no rolling history.
-        let h = &mut hist[k];
-        h.xi = [blk.xi[0][l], blk.xi[1][l], blk.xi[2][l]];
+        hist.xi[k] = [blk.xi[0][l], blk.xi[1][l], blk.xi[2][l]];
         if blk.sd {
-            h.roll = [blk.roll[0][l], blk.roll[1][l], blk.roll[2][l]];
+            hist.roll[k] = [blk.roll[0][l], blk.roll[1][l], blk.roll[2][l]];
         }
         let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
         let f = g(&blk.f);

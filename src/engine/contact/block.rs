@@ -4,6 +4,7 @@
 //! pairs go through one path or the other depending only on the scene, never on threads.
 
 use super::hertz_mindlin::ContactHistory;
+use super::histories::HistMut;
 use crate::engine::material::{PairParams, RollingModel};
 use crate::engine::vec3::V3;
 
@@ -156,13 +157,7 @@ impl Block {
     /// Loads the first `used` lanes named by [`Block::lane`] from the packed particles and
     /// the histories, as [`Block::load`] does one at a time; eight at a time where the CPU
     /// gathers (the same values: a load and a subtraction are exact either way).
-    pub(crate) fn gather(
-        &mut self,
-        used: usize,
-        xr: &[[f64; 4]],
-        side: &[Side],
-        hist: &[ContactHistory],
-    ) {
+    pub(crate) fn gather(&mut self, used: usize, xr: &[[f64; 4]], side: &[Side], hist: &HistMut) {
         assert!(used <= B);
         let (n, nh) = (xr.len().min(side.len()), hist.len());
         let fits = self.gi[..used]
@@ -181,8 +176,8 @@ impl Block {
         {
             // Offsets are in f64 and 32-bit: the arrays must be small enough.
             let f64s = |t: usize| (i32::MAX as usize) / t * std::mem::size_of::<f64>();
-            let small = n < f64s(std::mem::size_of::<Side>())
-                && nh < f64s(std::mem::size_of::<ContactHistory>());
+            let small =
+                n < f64s(std::mem::size_of::<Side>()) && nh < f64s(std::mem::size_of::<V3>());
             if small && std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has AVX-512F; every index was checked above against the
                 // arrays it reads, and their f64 offsets fit the gathers' 32-bit offsets.
@@ -195,7 +190,7 @@ impl Block {
                 self.gj[l] as usize,
                 self.gk[l] as usize,
             );
-            self.load(l, &xr[i], &xr[j], &side[i], &side[j], &hist[k]);
+            self.load(l, &xr[i], &xr[j], &side[i], &side[j], &hist.get(k));
         }
     }
 
@@ -277,27 +272,26 @@ unsafe fn gather_avx512(
     used: usize,
     xr: &[[f64; 4]],
     side: &[Side],
-    hist: &[ContactHistory],
+    hist: &HistMut,
 ) -> usize {
     use std::arch::x86_64::*;
     use std::mem::{offset_of, size_of};
     const F: usize = size_of::<f64>();
     let xp = xr.as_ptr().cast::<f64>();
     let sp = side.as_ptr().cast::<f64>();
-    let hp = hist.as_ptr().cast::<f64>();
+    let (hx, hr, ho) = (
+        hist.xi.as_ptr().cast::<f64>(),
+        hist.roll.as_ptr().cast::<f64>(),
+        hist.offset.as_ptr(),
+    );
     let (sv, sm, sw, si) = (
         offset_of!(Side, v) / F,
         offset_of!(Side, m) / F,
         offset_of!(Side, w) / F,
         offset_of!(Side, inertia) / F,
     );
-    let (hx, hr, ho) = (
-        offset_of!(ContactHistory, xi) / F,
-        offset_of!(ContactHistory, roll) / F,
-        offset_of!(ContactHistory, offset) / F,
-    );
     let sides = _mm256_set1_epi32((size_of::<Side>() / F) as i32);
-    let hsize = _mm256_set1_epi32((size_of::<ContactHistory>() / F) as i32);
+    let three = _mm256_set1_epi32(3);
     let len = used / 8 * 8;
     for g in (0..len).step_by(8) {
         let ii = _mm256_loadu_si256(b.gi.as_ptr().add(g).cast());
@@ -305,7 +299,7 @@ unsafe fn gather_avx512(
         let kk = _mm256_loadu_si256(b.gk.as_ptr().add(g).cast());
         let (xi4, xj4) = (_mm256_slli_epi32::<2>(ii), _mm256_slli_epi32::<2>(jj));
         let (si8, sj8) = (_mm256_mullo_epi32(ii, sides), _mm256_mullo_epi32(jj, sides));
-        let hk = _mm256_mullo_epi32(kk, hsize);
+        let hk3 = _mm256_mullo_epi32(kk, three);
         let at = |base: *const f64, idx: __m256i, c: usize| {
             _mm512_i32gather_pd::<8>(
                 _mm256_add_epi32(idx, _mm256_set1_epi32(c as i32)),
@@ -319,16 +313,16 @@ unsafe fn gather_avx512(
             _mm512_storeu_pd(b.vj[c].as_mut_ptr().add(g), at(sp, sj8, sv + c));
             _mm512_storeu_pd(b.wi[c].as_mut_ptr().add(g), at(sp, si8, sw + c));
             _mm512_storeu_pd(b.wj[c].as_mut_ptr().add(g), at(sp, sj8, sw + c));
-            _mm512_storeu_pd(b.xi[c].as_mut_ptr().add(g), at(hp, hk, hx + c));
+            _mm512_storeu_pd(b.xi[c].as_mut_ptr().add(g), at(hx, hk3, c));
         }
         _mm512_storeu_pd(b.ri.as_mut_ptr().add(g), at(xp, xi4, 3));
         _mm512_storeu_pd(b.rj.as_mut_ptr().add(g), at(xp, xj4, 3));
-        _mm512_storeu_pd(b.off.as_mut_ptr().add(g), at(hp, hk, ho));
+        _mm512_storeu_pd(b.off.as_mut_ptr().add(g), at(ho, kk, 0));
         _mm512_storeu_pd(b.mi.as_mut_ptr().add(g), at(sp, si8, sm));
         _mm512_storeu_pd(b.mj.as_mut_ptr().add(g), at(sp, sj8, sm));
         if b.sd {
             for c in 0..3 {
-                _mm512_storeu_pd(b.roll[c].as_mut_ptr().add(g), at(hp, hk, hr + c));
+                _mm512_storeu_pd(b.roll[c].as_mut_ptr().add(g), at(hr, hk3, c));
             }
             _mm512_storeu_pd(b.ii.as_mut_ptr().add(g), at(sp, si8, si));
             _mm512_storeu_pd(b.ij.as_mut_ptr().add(g), at(sp, sj8, si));

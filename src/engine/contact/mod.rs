@@ -2,8 +2,11 @@
 
 pub(crate) mod block;
 mod hertz_mindlin;
+mod histories;
 mod rolling;
 
 pub use hertz_mindlin::{
     hertz_mindlin, normal_energy, ContactHistory, ContactKinematics, ContactOutput,
 };
+pub(crate) use histories::HistMut;
+pub use histories::Histories;
