@@ -806,40 +806,44 @@ impl Pipeline {
         // Bonds.
         let nb = s.bonds.bonds.len();
         self.bond_out.resize(nb, BondOutput::default());
-        let bond_sums: Sums = s
-            .bonds
-            .bonds
-            .par_chunks_mut(BOND_CHUNK)
-            .zip(self.bond_out.par_chunks_mut(BOND_CHUNK))
-            .map(|(bonds, outs)| {
-                let mut sums = Sums::default();
-                for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
-                    if !b.intact {
-                        *o = BondOutput::default();
-                        continue;
+        // No bonds, no parallel pass: a fork-join costs thread wake-ups even over nothing.
+        let bond_sums: Sums = if nb == 0 {
+            Sums::default()
+        } else {
+            s.bonds
+                .bonds
+                .par_chunks_mut(BOND_CHUNK)
+                .zip(self.bond_out.par_chunks_mut(BOND_CHUNK))
+                .map(|(bonds, outs)| {
+                    let mut sums = Sums::default();
+                    for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
+                        if !b.intact {
+                            *o = BondOutput::default();
+                            continue;
+                        }
+                        let (i, j) = (b.i as usize, b.j as usize);
+                        *o = bond_forces(
+                            b,
+                            ps.pos[i],
+                            ps.pos[j],
+                            ps.vel[i],
+                            ps.vel[j],
+                            ps.omega[i],
+                            ps.omega[j],
+                            ps.radius[i],
+                            ps.radius[j],
+                            dt,
+                        );
+                        sums.u_b += o.energy;
+                        sums.released += o.released;
+                        sums.broke += o.broke as u64;
                     }
-                    let (i, j) = (b.i as usize, b.j as usize);
-                    *o = bond_forces(
-                        b,
-                        ps.pos[i],
-                        ps.pos[j],
-                        ps.vel[i],
-                        ps.vel[j],
-                        ps.omega[i],
-                        ps.omega[j],
-                        ps.radius[i],
-                        ps.radius[j],
-                        dt,
-                    );
-                    sums.u_b += o.energy;
-                    sums.released += o.released;
-                    sums.broke += o.broke as u64;
-                }
-                sums
-            })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold(Sums::default(), Sums::add);
+                    sums
+                })
+                .collect::<Vec<_>>()
+                .into_iter()
+                .fold(Sums::default(), Sums::add)
+        };
         let t2 = Instant::now();
         self.counters.bonds += t2 - t1;
 
