@@ -569,3 +569,61 @@ fn the_example_scene_files_read() {
     }
     assert!(n >= 2, "{n} example scenes");
 }
+
+/// Top of the bed (m, terrain frame) over the grains whose centre lies `lo..hi` from the
+/// axis: the mean over 1 cm columns of each column's highest grain top, so one loose grain
+/// does not set it.
+fn surface(w: &World, lo: f64, hi: f64) -> f64 {
+    let ps = w.particles();
+    let mut tops: std::collections::HashMap<(i64, i64), f64> = Default::default();
+    for k in 0..ps.len() {
+        let [x, y, z] = ps.pos[k];
+        if (lo..hi).contains(&x.hypot(y)) {
+            let key = ((x / 0.01).floor() as i64, (y / 0.01).floor() as i64);
+            let t = tops.entry(key).or_insert(f64::NEG_INFINITY);
+            *t = t.max(z + ps.radius[k]);
+        }
+    }
+    assert!(tops.len() >= 4, "{} columns in {lo}..{hi} m", tops.len());
+    tops.values().sum::<f64>() / tops.len() as f64
+}
+
+/// A raised middle part (the study's "middle protrusion"), as the example scene lays it out:
+/// a disk 0.06 m in radius raised 15 mm over a graded bed. After settling, the middle
+/// (within the pad's radius) stands above the rest of the surface (near the wall) by the
+/// height asked, within 35%: the top layer is three 5 mm grains thick, so the surface is
+/// known to half a grain (17%), and the lattice's stretch assumes a settled packing of 0.6
+/// where beds settle at 0.55-0.6 (9%). Without the raised part the same bed's middle
+/// stands less than half as high above its rim (measured: 14.0 mm with, 4.3 mm without:
+/// the fine zone settles a little proud of the coarse one), so the rise is the raised
+/// part's.
+#[test]
+fn a_raised_middle_part_stands_above_the_bed_after_settling() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let example = root.join("examples/scenes/footpad-raised.toml");
+    let text = std::fs::read_to_string(&example).unwrap();
+    let d = dir("raised");
+    let raised = write(&d, "raised.toml", &text);
+    let flat = write(
+        &d,
+        "flat.toml",
+        &text.replace("raised = { radius_m = 0.06, height_m = 0.015 }", ""),
+    );
+    let p = SceneParams::default();
+    let (w, _) = catalog::build_at(&raised, &p, None, false).unwrap();
+    let (mid, rim) = (surface(&w, 0.0, 0.03), surface(&w, 0.09, 0.11));
+    let (f, _) = catalog::build_at(&flat, &p, None, false).unwrap();
+    let (fmid, frim) = (surface(&f, 0.0, 0.03), surface(&f, 0.09, 0.11));
+    eprintln!("raised: middle {mid:.4} m, near the wall {rim:.4} m; flat: {fmid:.4}, {frim:.4}");
+    let rise = mid - rim;
+    assert!(
+        (0.65 * 0.015..1.35 * 0.015).contains(&rise),
+        "the middle stands {rise} m above the rest, 0.015 m asked"
+    );
+    assert!(
+        (fmid - frim).abs() < 0.5 * rise,
+        "the flat bed's middle and rim differ by {} m, the raised one's by {rise} m",
+        fmid - frim
+    );
+    assert!(w.particles().len() > f.particles().len());
+}

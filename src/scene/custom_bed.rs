@@ -33,12 +33,23 @@ pub struct CustomBed {
     pub zones: [[f64; 3]; MAX_ZONES],
     /// How many zones.
     pub zone_count: u8,
+    /// A raised middle part: its radius and settled height above the rest of the surface;
+    /// zero height: none.
+    pub raised: [f64; 2],
 }
 
 impl CustomBed {
     /// The used zones, finest first.
     pub fn zones(&self) -> &[[f64; 3]] {
         &self.zones[..self.zone_count as usize]
+    }
+
+    /// The raised middle part, if the bed has one.
+    pub fn raised(&self) -> Option<super::graded::Raised> {
+        (self.raised[1] != 0.0).then_some(super::graded::Raised {
+            radius: self.raised[0],
+            height: self.raised[1],
+        })
     }
 
     fn bits(&self) -> Vec<u64> {
@@ -50,6 +61,10 @@ impl CustomBed {
         ];
         for z in self.zones() {
             b.extend(z.iter().map(|x| x.to_bits()));
+        }
+        // A flat bed keeps the name it had before beds could be raised.
+        if self.raised().is_some() {
+            b.extend(self.raised.iter().map(|x| x.to_bits()));
         }
         b
     }
@@ -73,11 +88,22 @@ impl CustomBed {
         };
         let mut n = 0.0;
         let mut inner = 0.0;
+        let (raised_r, raised_h) = (self.raised[0].min(self.container_radius), self.raised[1]);
+        let mut inner_disk = 0.0;
         for (k, z) in zs.iter().enumerate() {
             let v = region(k);
             let grain = 4.0 / 3.0 * std::f64::consts::PI * z[0].powi(3);
             n += (v - inner).max(0.0) * PACKING / grain;
             inner = v;
+            // The raised part is as graded as the surface under it, zone by zone outwards.
+            let rho = if k + 1 == zs.len() {
+                raised_r
+            } else {
+                zs[k][1].min(raised_r)
+            };
+            let disk = std::f64::consts::PI * rho * rho * raised_h;
+            n += (disk - inner_disk).max(0.0) * PACKING / grain;
+            inner_disk = disk.max(inner_disk);
         }
         n
     }
@@ -146,6 +172,31 @@ impl CustomBed {
                 4.0 * coarsest
             ));
         }
+        if let Some(r) = self.raised() {
+            pos("bed.raised.radius_m", r.radius)?;
+            pos("bed.raised.height_m", r.height)?;
+            if r.radius < self.pad_radius {
+                return Err(format!(
+                    "bed.raised.radius_m {} m is smaller than the pad ({} m): the pad lands on \
+                     the raised part, not on its rim",
+                    r.radius, self.pad_radius
+                ));
+            }
+            if r.radius > self.container_radius - 2.0 * coarsest {
+                return Err(format!(
+                    "bed.raised.radius_m {} m leaves less than a coarse grain's width to the \
+                     wall: it must be at most {} m",
+                    r.radius,
+                    self.container_radius - 2.0 * coarsest
+                ));
+            }
+            if r.height > self.depth {
+                return Err(format!(
+                    "bed.raised.height_m {} m is more than the bed's depth ({} m)",
+                    r.height, self.depth
+                ));
+            }
+        }
         let n = self.estimated_grains();
         if n > MAX_GRAINS {
             return Err(format!(
@@ -188,6 +239,7 @@ mod tests {
                 [0.0; 3],
             ],
             zone_count: 2,
+            raised: [0.0; 2],
         }
     }
 
@@ -211,6 +263,7 @@ mod tests {
                 [0.0; 3],
             ],
             zone_count: 3,
+            raised: [0.0; 2],
         };
         let n = fine.estimated_grains();
         assert!((n / 90_176.0 - 1.0).abs() < 0.25, "{n}");

@@ -18,6 +18,8 @@
 //! # depth_m = 0.12          # default 4 pad radii
 //! # zones = [{ grain_radius_m = 0.0025, rho_m = 0.045, depth_m = 0.03 },
 //! #          { grain_radius_m = 0.005 }]   # finest first; the last fills the rest
+//! # raised = { radius_m = 0.05, height_m = 0.015 }  # optional: a raised middle part,
+//! #                         # the study's "middle protrusion" (its rim slumps as it settles)
 //! [buffer]
 //! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
 //! foil_mm = 0.0508
@@ -146,6 +148,14 @@ struct RawBed {
     container_radius_m: Option<f64>,
     depth_m: Option<f64>,
     zones: Option<Vec<RawZone>>,
+    raised: Option<RawRaised>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRaised {
+    radius_m: f64,
+    height_m: f64,
 }
 
 #[derive(Deserialize)]
@@ -167,12 +177,13 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
     let laid_out = b.pad_radius_m.is_some()
         || b.container_radius_m.is_some()
         || b.depth_m.is_some()
-        || b.zones.is_some();
+        || b.zones.is_some()
+        || b.raised.is_some();
     match (&b.size, laid_out) {
         (Some(_), true) => {
             return bad(
                 "bed: give size (a settled bed) or its layout (pad_radius_m, \
-                 container_radius_m, depth_m, zones), not both"
+                 container_radius_m, depth_m, zones, raised), not both"
                     .into(),
             )
         }
@@ -206,7 +217,18 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         depth: b.depth_m.unwrap_or(DEPTH_PER_PAD * pad),
         zones: [[0.0; 3]; MAX_ZONES],
         zone_count: zones.len() as u8,
+        raised: [0.0; 2],
     };
+    if let Some(r) = &b.raised {
+        // Zero would read as "none": a raised part must be there to be named.
+        if r.height_m.is_nan() || r.height_m <= 0.0 {
+            return bad(format!(
+                "bed.raised.height_m must be a positive length in m, got {}",
+                r.height_m
+            ));
+        }
+        c.raised = [r.radius_m, r.height_m];
+    }
     for (k, z) in zones.iter().enumerate() {
         let last = k + 1 == zones.len();
         let bounds = match (last, z.rho_m, z.depth_m) {

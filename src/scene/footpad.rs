@@ -254,6 +254,14 @@ impl BedSize {
         }
     }
 
+    /// The raised middle part of a laid-out bed that has one.
+    fn raised(self) -> Option<graded::Raised> {
+        match self {
+            BedSize::Custom(c) => c.raised(),
+            _ => None,
+        }
+    }
+
     /// The bed's name, as scene files (`[bed] size`) and the bed cache's file names give it.
     pub fn name(self) -> String {
         match self {
@@ -466,10 +474,11 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     // enough that the bed does not stay crystalline.
     let a = 2.3 * r;
     let poured = if let Some((zones, depth)) = p.size.graded() {
-        for (x, rg) in graded::grains(&zones, cont_r, depth, &mut rng) {
+        let raised = p.size.raised();
+        for (x, rg) in graded::grains(&zones, cont_r, depth, raised, &mut rng) {
             ps.add(x, [0.0; 3], rg, regolith().density, grain)?;
         }
-        graded::pour_height(depth)
+        graded::poured_top(depth, raised)
     } else {
         let m = (cont_r / a).ceil() as i64;
         let mut layer = 0;
@@ -799,7 +808,7 @@ mod tests {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
         let (pad_r, cont_r) = (0.1, 0.26);
         let (zones, depth) = BedSize::Zoned(2).graded().unwrap();
-        let g = graded::grains(&zones, cont_r, depth, &mut rng);
+        let g = graded::grains(&zones, cont_r, depth, None, &mut rng);
         let h = graded::pour_height(depth);
         let (fine, coarse): (Vec<_>, Vec<_>) = g.iter().partition(|(_, r)| *r == GRAIN_RADIUS);
         assert_eq!(fine.len() + coarse.len(), g.len());
@@ -843,7 +852,7 @@ mod tests {
         let (zones, depth) = size.graded().unwrap();
         assert!((depth - 4.0 * pad_r).abs() < 1e-12);
         let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-        let g = graded::grains(&zones, size.container_radius(), depth, &mut rng);
+        let g = graded::grains(&zones, size.container_radius(), depth, None, &mut rng);
         assert!((85_000..115_000).contains(&g.len()), "{} grains", g.len());
         let h = graded::pour_height(depth);
         let top: Vec<_> = g

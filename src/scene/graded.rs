@@ -25,6 +25,24 @@ pub struct Zone {
     pub depth: f64,
 }
 
+/// A raised middle part on top of the bed: the study's bed has one, "the middle protrusion
+/// simulates the highland plain of the lunar surface". A disk of grains above the
+/// surface, as graded as the surface under it; its rim slumps as the bed settles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Raised {
+    /// Radius of the raised part, m.
+    pub radius: f64,
+    /// Settled height above the rest of the surface aimed at, m.
+    pub height: f64,
+}
+
+/// Height of the loose lattice at the axis: [`pour_height`] and the raised part's height,
+/// stretched by the same ratio.
+pub fn poured_top(depth: f64, raised: Option<Raised>) -> f64 {
+    let h = pour_height(depth);
+    h + raised.map_or(0.0, |r| r.height * h / depth)
+}
+
 /// Lattice spacing over grain radius: loose enough to fall freely, dense enough to settle
 /// in a fraction of a second.
 const SPACING: f64 = 2.3;
@@ -36,10 +54,18 @@ pub fn pour_height(depth: f64) -> f64 {
 }
 
 /// Centres and radii of a graded bed's loose lattice in a container of radius `cont_r`
-/// (m) settling to `depth` (m). `zones` runs finest first; the last one's bounds are
-/// ignored (it fills the rest).
-pub fn grains(zones: &[Zone], cont_r: f64, depth: f64, rng: &mut impl Rng) -> Vec<(V3, f64)> {
+/// (m) settling to `depth` (m), with an optional raised middle part. `zones` runs finest
+/// first; the last one's bounds are ignored (it fills the rest).
+pub fn grains(
+    zones: &[Zone],
+    cont_r: f64,
+    depth: f64,
+    raised: Option<Raised>,
+    rng: &mut impl Rng,
+) -> Vec<(V3, f64)> {
     let h = pour_height(depth);
+    let top = poured_top(depth, raised);
+    let raised_r = raised.map_or(0.0, |r| r.radius);
     let stretch = h / depth;
     // Region k in the poured column, grown by `margin`: rho < rho_k + margin and
     // z > top_k - margin, where top_k is the poured height of the zone's lower bound.
@@ -67,9 +93,15 @@ pub fn grains(zones: &[Zone], cont_r: f64, depth: f64, rng: &mut impl Rng) -> Ve
         let mut layer = 0;
         loop {
             let z = r * 1.2 + layer as f64 * a;
-            if z > h - r {
+            if z > top - r {
                 break;
             }
+            // Above the surface, only the raised part.
+            let reach = if z > h - r {
+                raised_r - 1.05 * r
+            } else {
+                f64::INFINITY
+            };
             let off = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
             for i in -m..=m {
                 for j in -m..=m {
@@ -77,7 +109,7 @@ pub fn grains(zones: &[Zone], cont_r: f64, depth: f64, rng: &mut impl Rng) -> Ve
                     // zone's grains do not depend on which points the others take.
                     let x = i as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
                     let y = j as f64 * a + off + rng.gen_range(-0.1..0.1) * r;
-                    if x.hypot(y) > cont_r - 1.05 * r {
+                    if x.hypot(y) > cont_r - 1.05 * r || x.hypot(y) > reach {
                         continue;
                     }
                     // In this zone's region, and clear of the finer zones' grown by this
@@ -146,7 +178,7 @@ mod tests {
             },
         ];
         let (cont_r, depth) = (0.1, 0.12);
-        let g = grains(&zones, cont_r, depth, &mut rng);
+        let g = grains(&zones, cont_r, depth, None, &mut rng);
         let h = pour_height(depth);
         let s = h / depth;
         let mut count = [0usize; 3];
