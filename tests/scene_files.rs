@@ -410,6 +410,40 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "unknown field `grain_radius`",
         ),
         (
+            "raised part on a named bed",
+            "[bed]\nsize = \"tiny\"\nraised = { radius_m = 0.05, height_m = 0.01 }\n".into(),
+            "bed: give size (a settled bed) or its layout",
+        ),
+        (
+            "raised part narrower than the pad",
+            laid_out("{ grain_radius_m = 0.005 }")
+                + "raised = { radius_m = 0.02, height_m = 0.01 }\n",
+            "bed.raised.radius_m 0.02 m is smaller than the pad",
+        ),
+        (
+            "raised part to the wall",
+            laid_out("{ grain_radius_m = 0.005 }")
+                + "raised = { radius_m = 0.075, height_m = 0.01 }\n",
+            "bed.raised.radius_m 0.075 m leaves less than a coarse grain's width",
+        ),
+        (
+            "raised part of no height",
+            laid_out("{ grain_radius_m = 0.005 }")
+                + "raised = { radius_m = 0.05, height_m = 0.0 }\n",
+            "bed.raised.height_m must be a positive length",
+        ),
+        (
+            "raised part higher than the bed is deep",
+            laid_out("{ grain_radius_m = 0.005 }")
+                + "raised = { radius_m = 0.05, height_m = 0.5 }\n",
+            "bed.raised.height_m 0.5 m is more than the bed's depth",
+        ),
+        (
+            "unknown raised key",
+            laid_out("{ grain_radius_m = 0.005 }") + "raised = { radius = 0.05, height_m = 0.01 }\n",
+            "unknown field `radius`",
+        ),
+        (
             "missing outline file",
             web("outline = \"no-such-outline.txt\""),
             "buffer.die.outline: die outline",
