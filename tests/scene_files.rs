@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use touchdown::engine::body::Shape;
 use touchdown::engine::vec3::*;
 use touchdown::landing::{self, LandingConfig};
 use touchdown::scene::catalog::{self, SceneParams};
@@ -410,6 +411,49 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "unknown field `grain_radius`",
         ),
         (
+            "housing wall and mesh",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nradius_m = 0.04\nmesh = \"cup.stl\"\n",
+            "buffer.housing: give a wall (radius_m, height_m) or a mesh",
+        ),
+        (
+            "housing scale without a mesh",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nscale = 0.001\n",
+            "buffer.housing.scale scales a mesh",
+        ),
+        (
+            "negative housing radius",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nradius_m = -0.04\n",
+            "buffer.housing.radius_m must be a positive length",
+        ),
+        (
+            "housing below the buffer",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nheight_m = 0.05\n",
+            "buffer.housing.height_m 0.05 m reaches below the buffer",
+        ),
+        (
+            "missing housing mesh",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nmesh = \"no-such.stl\"\n",
+            "buffer.housing.mesh: i/o: cannot read STL",
+        ),
+        (
+            "unknown housing key",
+            web("outer_radius_m = 0.03\nspokes = 4\nrings = 1\nstrand_width_m = 0.015")
+                + "[buffer.housing]\nshape = \"cone\"\n",
+            "unknown field `shape`",
+        ),
+        (
+            "housing on a floor",
+            "[floor]\n[buffer]\ncore = \"3/8-.002\"\nheight_m = 0.03\nmaterial = \"al5052-lander\"\n\
+             block_m = [0.04, 0.04]\n[buffer.housing]\nradius_m = 0.05\n"
+                .into(),
+            "buffer.housing: a buffer on a [floor]",
+        ),
+        (
             "raised part on a named bed",
             "[bed]\nsize = \"tiny\"\nraised = { radius_m = 0.05, height_m = 0.01 }\n".into(),
             "bed: give size (a settled bed) or its layout",
@@ -660,4 +704,116 @@ fn a_raised_middle_part_stands_above_the_bed_after_settling() {
         fmid - frim
     );
     assert!(w.particles().len() > f.particles().len());
+}
+
+/// An ASCII STL of an open cup wall: a cylinder of `radius` about z from z = 0 down to
+/// `-depth`, in `segments` flat panels (two facets each), coordinates in mm.
+fn cup_stl(radius_mm: f64, depth_mm: f64, segments: usize) -> String {
+    let mut s = String::from("solid cup\n");
+    let at = |k: usize| {
+        let a = k as f64 * std::f64::consts::TAU / segments as f64;
+        (radius_mm * a.cos(), radius_mm * a.sin())
+    };
+    for k in 0..segments {
+        let ((x0, y0), (x1, y1)) = (at(k), at(k + 1));
+        for tri in [
+            [(x0, y0, 0.0), (x1, y1, 0.0), (x1, y1, -depth_mm)],
+            [(x0, y0, 0.0), (x1, y1, -depth_mm), (x0, y0, -depth_mm)],
+        ] {
+            s += "facet normal 0 0 0\n outer loop\n";
+            for (x, y, z) in tri {
+                s += &format!("  vertex {x} {y} {z}\n");
+            }
+            s += " endloop\nendfacet\n";
+        }
+    }
+    s + "endsolid cup\n"
+}
+
+/// The housing as an STL mesh (`[buffer.housing] mesh`, in mm with scale 0.001): a cup of
+/// 64 panels, 33.5 mm in radius and 15 mm deep, on the tiny cobweb scene. It builds as a
+/// mesh body hung from the plate, lands with the books closed (residual within 2% of the
+/// impact energy, as every landing test), and gives the peak overload of a smooth wall of
+/// the same radius and height (`radius_m`, `height_m`) within 10%: the panels sit within
+/// 0.04 mm of that circle, and moving the smooth wall by 0.05 mm (33.5 / 33.55 / 33.6 mm)
+/// moves this short landing's peak by 4-6% each way (68.4 / 65.5 / 64.0 g, measured:
+/// crushed foil brushes the wall), so 10% is that spread, twice. A cup too narrow, or one
+/// left in mm, is refused naming the key.
+#[test]
+fn a_mesh_housing_is_the_lander_s_rigid_housing() {
+    let d = dir("housing");
+    let tiny = std::fs::read_to_string(scenes_dir().join("cobweb-lander-tiny.toml")).unwrap();
+    std::fs::write(d.join("cup.stl"), cup_stl(33.5, 15.0, 64)).unwrap();
+    std::fs::write(d.join("narrow.stl"), cup_stl(25.0, 15.0, 64)).unwrap();
+    let with = |h: &str| format!("{tiny}\n[buffer.housing]\n{h}\n");
+    let cup = write(&d, "cup.toml", &with("mesh = \"cup.stl\"\nscale = 0.001"));
+    let (w, spec) = catalog::build(&cup, &SceneParams::default(), None).unwrap();
+    let housing = w
+        .bodies()
+        .bodies
+        .iter()
+        .find(|b| b.name == "housing")
+        .expect("a housing body");
+    assert!(matches!(housing.shape, Shape::Mesh(_)));
+    assert!(spec
+        .bodies
+        .iter()
+        .any(|b| w.bodies().bodies[b.id].name == "housing"));
+
+    let land = |scene: &str| {
+        let cfg = LandingConfig {
+            scene: scene.into(),
+            speed: 3.6,
+            duration: 0.02,
+            threads: 1,
+            ..Default::default()
+        };
+        landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {})
+            .unwrap()
+            .summary()
+    };
+    let smooth = write(
+        &d,
+        "wall.toml",
+        &with("radius_m = 0.0335\nheight_m = 0.015"),
+    );
+    let (m, wall) = (land(&cup), land(&smooth));
+    eprintln!(
+        "mesh housing: peak {:.2} g, stroke {:.2} mm, residual {:.4} J of {:.2} J; \
+         wall: peak {:.2} g, stroke {:.2} mm",
+        m.peak_overload_g,
+        m.stroke_m * 1e3,
+        m.energy_residual_j,
+        m.impact_energy_j,
+        wall.peak_overload_g,
+        wall.stroke_m * 1e3
+    );
+    assert!(m.energy_residual_j.abs() < 0.02 * m.impact_energy_j);
+    assert!(m.stroke_m > 0.0 && m.stroke_m < 0.03);
+    assert!(
+        (m.peak_overload_g / wall.peak_overload_g - 1.0).abs() < 0.10,
+        "mesh {} g against the wall's {} g",
+        m.peak_overload_g,
+        wall.peak_overload_g
+    );
+
+    for (what, h, want) in [
+        (
+            "narrow",
+            "mesh = \"narrow.stl\"\nscale = 0.001",
+            "buffer.housing.mesh narrow.stl: it cuts through",
+        ),
+        (
+            "in mm",
+            "mesh = \"cup.stl\"",
+            "buffer.housing.mesh cup.stl: it reaches 15.0000 m below the plate",
+        ),
+    ] {
+        let path = write(&d, &format!("{what}.toml"), &with(h));
+        let e = catalog::build(&path, &SceneParams::default(), None)
+            .err()
+            .unwrap_or_else(|| panic!("{what}: built"))
+            .to_string();
+        assert!(e.contains(want), "{what}: {e}");
+    }
 }

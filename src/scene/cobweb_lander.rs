@@ -32,7 +32,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::core::Core;
-use super::file::Buffer;
+use super::file::{Buffer, Housing};
 use super::footpad::{
     self, BufferSpec, Clamped, FootpadParams, LanderSpec, StrokeFrame, PAD_HALF_HEIGHT,
 };
@@ -108,20 +108,37 @@ pub fn build(
     }
     // The housing and the rim probes follow the buffer's plan, whatever its shape.
     let die_r = buffer.plan_radius();
-    let housing_r = die_r + 1.1 * r;
-    let housing_h = 0.25 * info.height;
     let pad_mat = spec_material(&world, "pad")?;
-    let housing = Body::kinematic(
-        "housing",
-        Shape::Cylinder {
-            radius: housing_r,
-            half_height: housing_h,
-            wall: true,
-        },
-        pad_mat,
-        to_engine([0.0, 0.0, plate_face - housing_h]),
-    )
-    .with_rotation(spec.frame_rot.inverse() * start_rot);
+    // Where the housing's reference point sits in the lander frame, and its shape.
+    let (housing_z, shape) = match &buffer.housing {
+        Housing::Wall { radius, height } => {
+            let housing_r = radius.unwrap_or(die_r + 1.1 * r);
+            if housing_r < die_r + r {
+                return Err(EngineError::InvalidParameter(format!(
+                    "buffer.housing.radius_m {housing_r} m cuts the buffer: its plan reaches \
+                     {die_r} m and its particles {r} m beyond"
+                )));
+            }
+            let housing_h = height.map_or(0.25 * info.height, |h| 0.5 * h);
+            let shape = Shape::Cylinder {
+                radius: housing_r,
+                half_height: housing_h,
+                wall: true,
+            };
+            (plate_face - housing_h, shape)
+        }
+        Housing::Mesh { file, mesh } => {
+            check_mesh_housing(mesh, &offsets, r, plate_face, &ps.radius).map_err(|e| {
+                EngineError::InvalidParameter(format!(
+                    "buffer.housing.mesh {}: {e}",
+                    file.display()
+                ))
+            })?;
+            (plate_face, Shape::Mesh(mesh.clone()))
+        }
+    };
+    let housing = Body::kinematic("housing", shape, pad_mat, to_engine([0.0, 0.0, housing_z]))
+        .with_rotation(spec.frame_rot.inverse() * start_rot);
     let (off, ids) = world.extend(
         std::slice::from_ref(&hc.material),
         &ps,
@@ -149,7 +166,7 @@ pub fn build(
     );
     spec.bodies.push(footpad::LanderBody {
         id: ids[0],
-        offset_pos: [0.0, 0.0, plate_face - housing_h],
+        offset_pos: [0.0, 0.0, housing_z],
         offset_rot: UnitQuaternion::identity(),
     });
     spec.start_pos = start_pos;
@@ -173,6 +190,45 @@ pub fn build(
     });
     world.prime();
     Ok((world, spec))
+}
+
+/// A mesh housing must start clear of the buffer (`offsets`: its particles' lander-frame
+/// centres, `radii` theirs) and must not reach below the buffer's lowest point, or it would
+/// meet the ground first. `plate_face` is the plate's lower face, the mesh's origin.
+fn check_mesh_housing(
+    mesh: &crate::engine::body::TriMesh,
+    offsets: &[V3],
+    r: f64,
+    plate_face: f64,
+    radii: &[f64],
+) -> Result<(), String> {
+    let mut hits = Vec::new();
+    let cut = offsets
+        .iter()
+        .zip(radii)
+        .filter(|(x, &rk)| {
+            mesh.sphere_contacts([x[0], x[1], x[2] - plate_face], rk, &mut hits);
+            !hits.is_empty()
+        })
+        .count();
+    if cut > 0 {
+        return Err(format!(
+            "it cuts through {cut} of the buffer's {} particles at the start: the mesh's origin \
+             is the centre of the plate's lower face, z up the axis (is it in mm? give scale = \
+             0.001)",
+            offsets.len()
+        ));
+    }
+    let lowest = offsets.iter().map(|x| x[2]).fold(f64::INFINITY, f64::min) - r - plate_face;
+    let (lo, _) = mesh.aabb();
+    if lo[2] < lowest - 1e-9 {
+        return Err(format!(
+            "it reaches {:.4} m below the plate, past the buffer's bottom ({:.4} m): it would \
+             meet the ground first",
+            -lo[2], -lowest
+        ));
+    }
+    Ok(())
 }
 
 fn spec_material(w: &World, name: &str) -> Result<u16, EngineError> {

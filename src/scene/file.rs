@@ -33,6 +33,11 @@
 //! spokes = 4
 //! rings = 1
 //! strand_width_m = 0.015
+//! # [buffer.housing]        # optional, on a bed: the rigid housing round the buffer,
+//! # radius_m = 0.034        # a wall (default: the plan's radius + 1.1 r, half the
+//! # height_m = 0.015        # buffer's height, from the plate down), or
+//! # mesh = "housing.stl"    # an STL mesh, origin at the plate's lower face, z up,
+//! # scale = 0.001           # scaled to m (0.001: a file in mm)
 //! ```
 //!
 //! Every key is checked: an unknown one, a missing one, a value out of range or a
@@ -48,6 +53,7 @@ use super::core::Core;
 use super::custom_bed::{CustomBed, MAX_ZONES};
 use super::footpad::BedSize;
 use super::honeycomb::{FoilMaterial, HoneycombSpec};
+use crate::engine::body::TriMesh;
 use crate::engine::EngineError;
 
 /// What the lander lands on.
@@ -83,6 +89,57 @@ pub struct Buffer {
     pub imperfection: f64,
     /// Shape in plan.
     pub plan: Plan,
+    /// The rigid housing fixed to the lander round the buffer (scenes on a bed).
+    pub housing: Housing,
+}
+
+/// The housing: a rigid body fixed to the lander, round the buffer, that keeps the crushed
+/// foil in. It hangs from the plate's lower face.
+#[derive(Clone, Debug)]
+pub enum Housing {
+    /// A thin cylinder wall about the axis, `radius` m from it, from the plate down
+    /// `height` m; by default the buffer's plan radius plus 1.1 particle radii, and half
+    /// the buffer's height.
+    Wall {
+        /// Radius, m; `None`: the default.
+        radius: Option<f64>,
+        /// Height below the plate, m; `None`: the default.
+        height: Option<f64>,
+    },
+    /// A triangle mesh from an STL file, in the lander frame with its origin at the centre
+    /// of the plate's lower face (z up the axis, so the housing lies at z < 0), scaled to m.
+    Mesh {
+        /// The STL file, as the scene names it.
+        file: PathBuf,
+        /// The mesh, scaled.
+        mesh: TriMesh,
+    },
+}
+
+impl Housing {
+    /// The housing of a buffer that names none.
+    pub const DEFAULT: Housing = Housing::Wall {
+        radius: None,
+        height: None,
+    };
+}
+
+impl PartialEq for Housing {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (
+                Housing::Wall { radius, height },
+                Housing::Wall {
+                    radius: r2,
+                    height: h2,
+                },
+            ) => radius == r2 && height == h2,
+            (Housing::Mesh { file, mesh }, Housing::Mesh { file: f2, mesh: m2 }) => {
+                file == f2 && mesh.vertices() == m2.vertices() && mesh.triangles() == m2.triangles()
+            }
+            _ => false,
+        }
+    }
 }
 
 impl Buffer {
@@ -272,6 +329,61 @@ struct RawBuffer {
     time_scale: Option<f64>,
     block_m: Option<[f64; 2]>,
     die: Option<RawDie>,
+    housing: Option<RawHousing>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHousing {
+    radius_m: Option<f64>,
+    height_m: Option<f64>,
+    mesh: Option<String>,
+    scale: Option<f64>,
+}
+
+fn housing(h: Option<RawHousing>, dir: &Path) -> Result<Housing, String> {
+    let Some(h) = h else {
+        return Ok(Housing::DEFAULT);
+    };
+    match (&h.mesh, h.radius_m.is_some() || h.height_m.is_some()) {
+        (Some(_), true) => bad(
+            "buffer.housing: give a wall (radius_m, height_m) or a mesh (an STL file), not both"
+                .into(),
+        ),
+        (Some(file), false) => {
+            let path = dir.join(file);
+            let mut mesh = TriMesh::from_stl_file(&path)
+                .map_err(|e| format!("buffer.housing.mesh: {}", message(e)))?;
+            if let Some(s) = h.scale {
+                if !(s.is_finite() && s > 0.0) {
+                    return bad(format!(
+                        "buffer.housing.scale must be a positive factor (0.001 for a file in \
+                         mm), got {s}"
+                    ));
+                }
+                mesh = mesh.scaled(s);
+            }
+            Ok(Housing::Mesh {
+                file: PathBuf::from(file),
+                mesh,
+            })
+        }
+        (None, _) => {
+            if h.scale.is_some() {
+                return bad("buffer.housing.scale scales a mesh: give mesh = \"FILE.stl\"".into());
+            }
+            Ok(Housing::Wall {
+                radius: h
+                    .radius_m
+                    .map(|r| length("buffer.housing.radius_m", r))
+                    .transpose()?,
+                height: h
+                    .height_m
+                    .map(|v| length("buffer.housing.height_m", v))
+                    .transpose()?,
+            })
+        }
+    }
 }
 
 fn one() -> usize {
@@ -355,6 +467,11 @@ impl Scene {
             (_, Some(_), Some(_)) => bad(
                 "[legs] with a [buffer]: a buffer on each leg is not built; the four feet are \
                  rigid pads"
+                    .into(),
+            ),
+            (Ground::Floor, Some(b), _) if b.housing != Housing::DEFAULT => bad(
+                "buffer.housing: a buffer on a [floor] is a block between platens, with no \
+                 housing"
                     .into(),
             ),
             (Ground::Floor, None, _) => bad(
@@ -449,7 +566,20 @@ fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
         per_side: b.particles_per_side,
         imperfection: b.imperfection,
         plan,
+        housing: housing(b.housing, dir)?,
     };
+    if let Housing::Wall {
+        height: Some(h), ..
+    } = buffer.housing
+    {
+        if h > buffer.height {
+            return bad(format!(
+                "buffer.housing.height_m {h} m reaches below the buffer ({} m tall): the \
+                 housing would meet the ground before the buffer",
+                buffer.height
+            ));
+        }
+    }
     if let Plan::Die(d) = &buffer.plan {
         d.validate(&buffer.core)
             .map_err(|e| format!("buffer.die: {}", message(e)))?;
