@@ -461,6 +461,14 @@ impl Coupling {
             added +=
                 0.5 * (ps.mass[i] * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i])) - before;
         }
+        if let Some(id) = buf.footplate {
+            // The footplate under the buffer comes down with it.
+            let b = &mut self.world.bodies_mut().bodies[id];
+            let before = b.kinetic_energy();
+            b.vel = add(v, cross(w, sub(b.pos, o)));
+            b.omega = w;
+            added += b.kinetic_energy() - before;
+        }
         self.books.jump_work += added;
     }
 

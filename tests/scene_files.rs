@@ -817,3 +817,141 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
         assert!(e.contains(want), "{what}: {e}");
     }
 }
+
+/// A footplate (`[buffer.footplate]`: a rigid disk of its own mass under the buffer, free,
+/// not fixed to the lander) on the tiny cobweb scene. It is built as a dynamic body, the
+/// lander's lowest point: its bottom START_CLEARANCE above the highest grain, the buffer
+/// resting just above it. Landing at 2 m/s the books close (residual within 2% of the
+/// impact energy, as every landing test), and the lander lands as on a rigid pad: the
+/// buffer's crush load, 1.47 MPa on its 0.0026 m2 plan (3.8 kN, 56 g on 6.98 kg), is more
+/// than a rigid pad's peak, so the buffer stays elastic on the plate and the peak overload
+/// is the rigid footpad scene's within 15% (the chaotic spread of these short landings is
+/// 4-6%, see the housing test, and the plate adds 4% to the mass the soil stops) where the
+/// bare buffer's, digging in grain by grain, is 40% lower (measured 42.2, 44.5, 26.2 g).
+#[test]
+fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
+    let d = dir("footplate");
+    let tiny = std::fs::read_to_string(scenes_dir().join("cobweb-lander-tiny.toml")).unwrap();
+    let with = |f: &str| format!("{tiny}\n[buffer.footplate]\n{f}\n");
+    let path = write(
+        &d,
+        "plate.toml",
+        &with("thickness_m = 0.004\nmass_kg = 0.3\nradius_m = 0.03"),
+    );
+    let (w, spec) = catalog::build(&path, &SceneParams::default(), None).unwrap();
+    let plate = w
+        .bodies()
+        .bodies
+        .iter()
+        .find(|b| b.name == "footplate")
+        .expect("a footplate body");
+    assert!((plate.mass() - 0.3).abs() < 1e-12);
+    assert!(!spec
+        .bodies
+        .iter()
+        .any(|b| w.bodies().bodies[b.id].name == "footplate"));
+    // World frame: the bed puts its highest grain under the pad at z = 0.
+    let to_world = |x: V3| {
+        let v = spec.frame_rot * nalgebra::Vector3::from(x);
+        add([v[0], v[1], v[2]], spec.frame_pos)
+    };
+    let plate_bottom = to_world(plate.pos)[2] - 0.002;
+    assert!(
+        (plate_bottom - START_CLEARANCE).abs() < 1e-9,
+        "plate bottom at {plate_bottom} m"
+    );
+    let foil = w.materials().id("al5052-lander").unwrap();
+    let ps = w.particles();
+    let lowest = (0..ps.len())
+        .filter(|&i| ps.material[i] == foil)
+        .map(|i| to_world(ps.pos[i])[2] - ps.radius[i])
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest > plate_bottom + 0.004 && lowest < plate_bottom + 0.0045,
+        "buffer bottom {lowest} m over a plate from {plate_bottom} m"
+    );
+
+    let land = |scene: &str| {
+        let cfg = LandingConfig {
+            scene: scene.into(),
+            speed: 2.0,
+            duration: 0.03,
+            threads: 1,
+            ..Default::default()
+        };
+        landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {})
+            .unwrap()
+            .summary()
+    };
+    let (s, pad, bare) = (
+        land(&path),
+        land("footpad-regolith-tiny"),
+        land("cobweb-lander-tiny"),
+    );
+    eprintln!(
+        "footplate: peak {:.2} g, stroke {:.2} mm, sinkage {:.2} mm, residual {:.4} J of {:.2} J; \
+         rigid pad {:.2} g; bare buffer {:.2} g",
+        s.peak_overload_g,
+        s.stroke_m * 1e3,
+        s.sinkage_m * 1e3,
+        s.energy_residual_j,
+        s.impact_energy_j,
+        pad.peak_overload_g,
+        bare.peak_overload_g
+    );
+    assert!(s.energy_residual_j.abs() < 0.02 * s.impact_energy_j);
+    assert!(s.sinkage_m > 0.0 && s.stroke_m < 0.03);
+    assert!(
+        (s.peak_overload_g / pad.peak_overload_g - 1.0).abs() < 0.15,
+        "footplate {} g against the rigid pad's {} g",
+        s.peak_overload_g,
+        pad.peak_overload_g
+    );
+    assert!(bare.peak_overload_g < 0.8 * pad.peak_overload_g);
+
+    let cfg = LandingConfig {
+        scene: path.clone(),
+        fidelity: touchdown::fidelity::Level::Analytic,
+        ..Default::default()
+    };
+    let e = landing::model(&cfg)
+        .err()
+        .expect("analytic refuses a footplate")
+        .to_string();
+    assert!(e.contains("buffer.footplate: the analytic level"), "{e}");
+
+    for (what, f, want) in [
+        (
+            "narrow",
+            "thickness_m = 0.004\nmass_kg = 0.3\nradius_m = 0.02",
+            "buffer.footplate.radius_m 0.02 m is smaller than the buffer's plan",
+        ),
+        (
+            "wide",
+            "thickness_m = 0.004\nmass_kg = 0.3\nradius_m = 0.05",
+            "buffer.footplate.radius_m 0.05 m reaches past the lander's plate",
+        ),
+        (
+            "massless",
+            "thickness_m = 0.004\nmass_kg = 0.0",
+            "buffer.footplate.mass_kg must be a positive mass",
+        ),
+        (
+            "flat",
+            "thickness_m = -0.004\nmass_kg = 0.3",
+            "buffer.footplate.thickness_m must be a positive length",
+        ),
+        (
+            "unknown key",
+            "thickness_m = 0.004\nmass = 0.3",
+            "unknown field `mass`",
+        ),
+    ] {
+        let p = write(&d, &format!("{what}.toml"), &with(f));
+        let e = catalog::scene(&p)
+            .err()
+            .unwrap_or_else(|| panic!("{what}: read"))
+            .to_string();
+        assert!(e.contains(want), "{what}: {e}");
+    }
+}

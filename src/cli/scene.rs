@@ -10,7 +10,7 @@ use serde_json::json;
 
 use crate::coupling::Coupling;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
-use crate::scene::file::{Ground, Plan};
+use crate::scene::file::{Ground, Housing, Plan};
 
 /// Arguments of `touchdown scene`.
 #[derive(Args, Debug)]
@@ -91,8 +91,27 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             Plan::Die(d) => format!("die of {:.4} m2", d.area()),
             Plan::Block(f) => format!("block {} x {} m", f[0], f[1]),
         };
+        let housing = match &b.housing {
+            Housing::Wall {
+                radius: None,
+                height: None,
+            } => String::new(),
+            Housing::Wall { radius, height } => format!(
+                "; housing wall{}{}",
+                radius.map_or(String::new(), |r| format!(", radius {r} m")),
+                height.map_or(String::new(), |h| format!(", {h} m deep")),
+            ),
+            Housing::Mesh { file, mesh } => format!(
+                "; housing mesh {} ({} triangles)",
+                file.display(),
+                mesh.triangle_count()
+            ),
+        };
+        let footplate = b.footplate.map_or(String::new(), |f| {
+            format!("; footplate {} kg, {} m thick", f.mass, f.thickness)
+        });
         format!(
-            "{} core, {} m tall, foil '{}', {} per cell side, {plan}",
+            "{} core, {} m tall, foil '{}', {} per cell side, {plan}{housing}{footplate}",
             b.core.name(),
             b.height,
             b.material.name,

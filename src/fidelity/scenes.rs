@@ -171,6 +171,13 @@ fn check_law(b: &Buffer) -> Result<(), EngineError> {
             b.per_side
         )));
     }
+    if b.footplate.is_some() {
+        return Err(EngineError::InvalidParameter(
+            "buffer.footplate: the analytic level puts the crush law straight on the bearing \
+             law, with no free plate's mass between them: run it at fidelity 'coarse'"
+                .into(),
+        ));
+    }
     Ok(())
 }
 

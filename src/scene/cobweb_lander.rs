@@ -86,10 +86,14 @@ pub fn build(
     let r = info.radius;
     let nc = info.columns;
     let top = info.layers - 1;
+    // A footplate is the lowest point: the buffer rests PLATE_GAP r above it.
+    let lift = buffer
+        .footplate
+        .map_or(0.0, |f| f.thickness + PLATE_GAP * r);
     // Lander-frame z of a honeycomb particle (whose block's bottom face is at z = 0).
-    let z_shift = -PAD_HALF_HEIGHT;
+    let z_shift = -PAD_HALF_HEIGHT + lift;
     let reach = PAD_HALF_HEIGHT;
-    let plate_face = info.height + PLATE_GAP * r - PAD_HALF_HEIGHT;
+    let plate_face = info.height + PLATE_GAP * r - PAD_HALF_HEIGHT + lift;
     let start_pos = footpad::START_POS;
     let start_rot = UnitQuaternion::identity();
     let to_engine = |x_l: V3| {
@@ -137,14 +141,32 @@ pub fn build(
             (plate_face, Shape::Mesh(mesh.clone()))
         }
     };
+    let body_rot = spec.frame_rot.inverse() * start_rot;
     let housing = Body::kinematic("housing", shape, pad_mat, to_engine([0.0, 0.0, housing_z]))
-        .with_rotation(spec.frame_rot.inverse() * start_rot);
-    let (off, ids) = world.extend(
-        std::slice::from_ref(&hc.material),
-        &ps,
-        &hc.bonds,
-        vec![housing],
-    )?;
+        .with_rotation(body_rot);
+    let mut bodies = vec![housing];
+    if let Some(f) = buffer.footplate {
+        // As wide as the lander's plate unless the file says: the bed is placed by its
+        // grains under the plate, so nothing lower may reach past it.
+        let radius = f.radius.unwrap_or(p.size.pad_radius());
+        let (m, t) = (f.mass, f.thickness);
+        let across = m * (3.0 * radius * radius + t * t) / 12.0;
+        let plate = Body::dynamic(
+            "footplate",
+            Shape::Cylinder {
+                radius,
+                half_height: 0.5 * t,
+                wall: false,
+            },
+            pad_mat,
+            to_engine([0.0, 0.0, -PAD_HALF_HEIGHT + 0.5 * t]),
+            m,
+            [across, across, 0.5 * m * radius * radius],
+        )?
+        .with_rotation(body_rot);
+        bodies.push(plate);
+    }
+    let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &hc.bonds, bodies)?;
     let id_of = |k: usize| world.particles().id[off + k];
     let clamped = (0..nc)
         .map(|c| {
@@ -187,6 +209,7 @@ pub fn build(
             .id(&hc.material.name)
             .expect("the buffer's material was just added"),
         height: info.height,
+        footplate: buffer.footplate.map(|_| ids[1]),
     });
     world.prime();
     Ok((world, spec))

@@ -38,6 +38,10 @@
 //! # height_m = 0.015        # buffer's height, from the plate down), or
 //! # mesh = "housing.stl"    # an STL mesh, origin at the plate's lower face, z up,
 //! # scale = 0.001           # scaled to m (0.001: a file in mm)
+//! # [buffer.footplate]      # optional, on a bed: a free rigid disk under the buffer
+//! # thickness_m = 0.004
+//! # mass_kg = 0.3
+//! # radius_m = 0.03         # default: the lander's plate's
 //! ```
 //!
 //! Every key is checked: an unknown one, a missing one, a value out of range or a
@@ -91,6 +95,20 @@ pub struct Buffer {
     pub plan: Plan,
     /// The rigid housing fixed to the lander round the buffer (scenes on a bed).
     pub housing: Housing,
+    /// A footplate under the buffer (scenes on a bed), if it has one.
+    pub footplate: Option<Footplate>,
+}
+
+/// A rigid plate with its own mass between the buffer and the ground: a solid disk the
+/// buffer's bottom rests on, free (a dynamic body), not fixed to the lander.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footplate {
+    /// Thickness, m.
+    pub thickness: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Radius, m; `None`: the lander's plate's (the bed's pad radius).
+    pub radius: Option<f64>,
 }
 
 /// The housing: a rigid body fixed to the lander, round the buffer, that keeps the crushed
@@ -330,6 +348,15 @@ struct RawBuffer {
     block_m: Option<[f64; 2]>,
     die: Option<RawDie>,
     housing: Option<RawHousing>,
+    footplate: Option<RawFootplate>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFootplate {
+    thickness_m: f64,
+    mass_kg: f64,
+    radius_m: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -469,6 +496,11 @@ impl Scene {
                  rigid pads"
                     .into(),
             ),
+            (Ground::Floor, Some(b), _) if b.footplate.is_some() => bad(
+                "buffer.footplate: a buffer on a [floor] is a block between platens, with no \
+                 footplate"
+                    .into(),
+            ),
             (Ground::Floor, Some(b), _) if b.housing != Housing::DEFAULT => bad(
                 "buffer.housing: a buffer on a [floor] is a block between platens, with no \
                  housing"
@@ -492,6 +524,20 @@ impl Scene {
                          bed.size with a larger pad (full: 0.1 m) or a smaller buffer",
                         size.name()
                     ));
+                }
+                if let Some(r) = b.footplate.and_then(|f| f.radius) {
+                    if r < reach {
+                        return bad(format!(
+                            "buffer.footplate.radius_m {r} m is smaller than the buffer's plan \
+                             ({reach:.4} m): the buffer would hang over its edge"
+                        ));
+                    }
+                    if r > plate * (1.0 + 1e-9) {
+                        return bad(format!(
+                            "buffer.footplate.radius_m {r} m reaches past the lander's plate \
+                             ({plate} m): the bed is placed by its grains under the plate"
+                        ));
+                    }
                 }
                 Ok(())
             }
@@ -567,6 +613,24 @@ fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
         imperfection: b.imperfection,
         plan,
         housing: housing(b.housing, dir)?,
+        footplate: match b.footplate {
+            Some(f) => Some(Footplate {
+                thickness: length("buffer.footplate.thickness_m", f.thickness_m)?,
+                mass: if f.mass_kg.is_finite() && f.mass_kg > 0.0 {
+                    f.mass_kg
+                } else {
+                    return bad(format!(
+                        "buffer.footplate.mass_kg must be a positive mass in kg, got {}",
+                        f.mass_kg
+                    ));
+                },
+                radius: f
+                    .radius_m
+                    .map(|r| length("buffer.footplate.radius_m", r))
+                    .transpose()?,
+            }),
+            None => None,
+        },
     };
     if let Housing::Wall {
         height: Some(h), ..

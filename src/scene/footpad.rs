@@ -118,6 +118,10 @@ pub struct BufferSpec {
     pub material: u16,
     /// Modelled height of the buffer, m (the stroke cannot reach it).
     pub height: f64,
+    /// Body id of a footplate under the buffer (a dynamic body): it moves with the lander
+    /// until it lands, as the buffer's particles do.
+    #[serde(default)]
+    pub footplate: Option<usize>,
 }
 
 /// Bed size.

@@ -124,6 +124,7 @@ pub fn build(
             frame: StrokeFrame::Ground,
             material: 0,
             height: info.height,
+            footplate: None,
         }),
         bearing_area: spec.footprint[0] * spec.footprint[1],
     };
