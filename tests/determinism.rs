@@ -11,6 +11,11 @@ use touchdown::engine::particles::ParticleSet;
 use touchdown::{World, WorldSettings};
 
 fn pour() -> World {
+    pour_with(true)
+}
+
+/// The pour, keeping the energy ledger or not.
+fn pour_with(ledger: bool) -> World {
     let mut mats = MaterialTable::new();
     let mut m = steel(0.6, 0.4, 0.1, RollingModel::SpringDashpot);
     m.young = 5e6;
@@ -51,6 +56,7 @@ fn pour() -> World {
     bodies.add(paddle).unwrap();
     let settings = WorldSettings {
         gravity: [0.0, 0.0, -9.81],
+        ledger,
         ..Default::default()
     };
     World::new(mats, ps, bonds, bodies, settings).unwrap()
@@ -106,6 +112,32 @@ fn same_bits_on_one_and_two_threads_and_after_restore() {
     b.step_n(steps - steps / 2);
     assert_eq!(fingerprint(&a), fingerprint(&one));
     assert_eq!(fingerprint(&b), fingerprint(&one), "restored run diverged");
+}
+
+/// Steps taken in a row (`step_n`, where the gather also makes the next step's drift when
+/// nothing watches between them: no ledger, no sleep, no bond broken) are the same steps
+/// taken one at a time, bit for bit, on 1 and 2 threads, bonds breaking on the way.
+#[test]
+fn steps_in_a_row_are_the_steps_one_at_a_time() {
+    let steps = 600;
+    let mut one_by_one = pour_with(false);
+    one_by_one.set_pool(Some(World::make_pool(1).unwrap()));
+    for _ in 0..steps {
+        one_by_one.step();
+    }
+    assert!(one_by_one.bonds().broken > 0, "the test should break bonds");
+    assert!(one_by_one.contacts().list.rebuilds > 1);
+    for threads in [1, 2] {
+        let mut row = pour_with(false);
+        row.set_pool(Some(World::make_pool(threads).unwrap()));
+        row.step_n(steps / 3);
+        row.step_n(steps - steps / 3);
+        assert_eq!(
+            fingerprint(&row),
+            fingerprint(&one_by_one),
+            "{threads} thread(s): steps in a row differ from single steps"
+        );
+    }
 }
 
 #[test]
