@@ -441,6 +441,28 @@ pub struct Summary {
     pub overload_peaks: Vec<[f64; 2]>,
 }
 
+/// Residual, as a share of the impact energy, past which a landing's books are said not to
+/// close: the landing tests hold every scene within 2%.
+pub const BOOKS_CAUTION: f64 = 0.05;
+
+impl Summary {
+    /// A warning when the energy books do not close, so that a run the DEM step did not
+    /// resolve is not read as a result.
+    pub fn books_caution(&self) -> Option<String> {
+        let e = self.impact_energy_j;
+        let r = self.energy_residual_j;
+        (!(r.abs() <= BOOKS_CAUTION * e.abs())).then(|| {
+            format!(
+                "the energy books do not close: a residual of {r:.3e} J against {e:.3e} J of \
+                 impact energy (more than {:.0}%): something in the scene is not resolved by \
+                 the DEM step (a body too light, a step forced past its limit); do not trust \
+                 these figures",
+                100.0 * BOOKS_CAUTION
+            )
+        })
+    }
+}
+
 /// The distinct peaks of a signal `g(t)`, in time order: local maxima above 30% of its
 /// largest value, each separated from the previous peak by a dip below 70% of the smaller
 /// of the two (a smaller bump on a shoulder is not a peak; a higher one replaces it).

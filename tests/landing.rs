@@ -173,3 +173,31 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
     let a = landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {}).unwrap();
     assert!(a.bed.is_none());
 }
+
+/// A landing whose energy books do not close says so: the residual beside the impact
+/// energy, against the 5% past which `books_caution` warns (the landing tests hold every
+/// scene within 2%), and a NaN residual counts as not closing.
+#[test]
+fn books_that_do_not_close_are_flagged() {
+    let s = run(1).summary();
+    assert!(s.books_caution().is_none(), "{:?}", s.books_caution());
+    let e = s.impact_energy_j;
+    for (residual, flagged) in [(0.04 * e, false), (-0.06 * e, true), (f64::NAN, true)] {
+        let t = touchdown::landing::Summary {
+            energy_residual_j: residual,
+            ..s.clone()
+        };
+        assert_eq!(
+            t.books_caution().is_some(),
+            flagged,
+            "residual {residual} J of {e} J"
+        );
+    }
+    let msg = touchdown::landing::Summary {
+        energy_residual_j: 0.5 * e,
+        ..s
+    }
+    .books_caution()
+    .unwrap();
+    assert!(msg.contains("the energy books do not close"), "{msg}");
+}

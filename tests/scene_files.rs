@@ -954,4 +954,25 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
             .to_string();
         assert!(e.contains(want), "{what}: {e}");
     }
+    // Read, but refused when built: a plate the particles would ring (seen before this
+    // check: a residual of 1e15 J at 1e-5 kg), and one a particle could pass through.
+    for (what, f, want) in [
+        (
+            "too light",
+            "thickness_m = 0.004\nmass_kg = 0.00001",
+            "buffer.footplate.mass_kg 0.00001 kg is too light for the DEM step",
+        ),
+        (
+            "too thin",
+            "thickness_m = 0.001\nmass_kg = 0.3",
+            "buffer.footplate.thickness_m 0.001 m is thinner than the buffer's particles",
+        ),
+    ] {
+        let p = write(&d, &format!("{what}.toml"), &with(f));
+        let e = catalog::build(&p, &SceneParams::default(), None)
+            .err()
+            .unwrap_or_else(|| panic!("{what}: built"))
+            .to_string();
+        assert!(e.contains(want), "{what}: {e}");
+    }
 }

@@ -132,7 +132,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
     l.write(&out)?;
     let s = l.summary();
     if a.json {
-        let mut v = serde_json::to_value(s).map_err(|e| e.to_string())?;
+        let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
         v["wall_s"] = json!(wall);
         v["setup_s"] = json!(setup);
         v["scene"] = json!(cfg.scene);
@@ -149,6 +149,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["particles"] = json!(l.particles);
         v["bed"] = json!(l.bed);
         v["bed_caution"] = json!(l.bed.and_then(|b| b.caution()));
+        v["books_caution"] = json!(s.books_caution());
         v["csv"] = json!(out.join("landing.csv").display().to_string());
         v["plot"] = json!(out.join("landing.png").display().to_string());
         super::print_json(&v);
@@ -204,6 +205,9 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         );
     }
     if let Some(c) = l.bed.and_then(|b| b.caution()) {
+        eprintln!("warning: {c}");
+    }
+    if let Some(c) = s.books_caution() {
         eprintln!("warning: {c}");
     }
     Ok(())

@@ -3,12 +3,20 @@
 use serde::{Deserialize, Serialize};
 
 use super::bond::BondSet;
-use super::material::MaterialTable;
+use super::material::{MaterialTable, PairParams};
 use super::particles::ParticleSet;
 use super::EngineError;
 
 /// Default safety factor applied to the smallest limit.
 pub const DEFAULT_SAFETY: f64 = 0.2;
+
+/// Normal stiffness (N/m) of a Hertz contact of effective mass `m_eff` (kg) and radius
+/// `r_eff` (m) at its deepest after an impact at `v` (m/s): 2 E* sqrt(R* delta_max).
+pub fn impact_stiffness(p: &PairParams, m_eff: f64, r_eff: f64, v: f64) -> f64 {
+    let v = v.max(1e-3);
+    let delta = (15.0 * m_eff * v * v / (16.0 * p.e_star * r_eff.sqrt())).powf(0.4);
+    2.0 * p.e_star * (r_eff * delta).sqrt()
+}
 
 /// The stability limits of a world, s. Infinity where a limit does not apply.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,9 +58,7 @@ impl StepLimits {
             // Head-on impact of two equal spheres at v_max (the stiffest case of this size).
             let p = mats.pair(ps.material[i], ps.material[i]);
             let (m_eff, r_eff) = (0.5 * ps.mass[i], 0.5 * r);
-            let v = v_max.max(1e-3);
-            let delta = (15.0 * m_eff * v * v / (16.0 * p.e_star * r_eff.sqrt())).powf(0.4);
-            let s_n = 2.0 * p.e_star * (r_eff * delta).sqrt();
+            let s_n = impact_stiffness(p, m_eff, r_eff, v_max);
             hertz = hertz.min(2.0 * (m_eff / s_n).sqrt());
         }
         let mut bond = f64::INFINITY;

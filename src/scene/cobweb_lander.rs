@@ -145,10 +145,19 @@ pub fn build(
     let housing = Body::kinematic("housing", shape, pad_mat, to_engine([0.0, 0.0, housing_z]))
         .with_rotation(body_rot);
     let mut bodies = vec![housing];
+    let mut footplate_radius = 0.0;
     if let Some(f) = buffer.footplate {
         // As wide as the lander's plate unless the file says: the bed is placed by its
         // grains under the plate, so nothing lower may reach past it.
         let radius = f.radius.unwrap_or(p.size.pad_radius());
+        footplate_radius = radius;
+        if f.thickness < r {
+            return Err(EngineError::InvalidParameter(format!(
+                "buffer.footplate.thickness_m {} m is thinner than the buffer's particles' \
+                 radius ({r} m): a particle pressed into it could pass through",
+                f.thickness
+            )));
+        }
         let (m, t) = (f.mass, f.thickness);
         let across = m * (3.0 * radius * radius + t * t) / 12.0;
         let plate = Body::dynamic(
@@ -167,6 +176,9 @@ pub fn build(
         bodies.push(plate);
     }
     let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &hc.bonds, bodies)?;
+    if let Some(f) = buffer.footplate {
+        check_footplate_mass(&world, f.mass, footplate_radius, off, pad_mat)?;
+    }
     let id_of = |k: usize| world.particles().id[off + k];
     let clamped = (0..nc)
         .map(|c| {
@@ -250,6 +262,61 @@ fn check_mesh_housing(
              meet the ground first",
             -lo[2], -lowest
         ));
+    }
+    Ok(())
+}
+
+/// The footplate is integrated with the world's step like a particle, but every particle
+/// that can rest on it or under it pushes on it at once: its own stability limit is
+/// 2 sqrt(M / K), K the summed impact stiffness of a face-full of the lightest of each kind
+/// (the buffer's particles above, numbered from `buffer_from`, the finest grains below),
+/// and the step must keep the same safety factor to it as the particles' limits do. A
+/// lighter plate would ring and feed energy into the books unbounded (seen: 1e15 J).
+fn check_footplate_mass(
+    w: &World,
+    mass: f64,
+    radius: f64,
+    buffer_from: usize,
+    plate_mat: u16,
+) -> Result<(), EngineError> {
+    use crate::engine::timestep::{impact_stiffness, DEFAULT_SAFETY};
+    let ps = w.particles();
+    let mats = w.materials();
+    let v = w.world_settings().max_impact_speed;
+    let area = std::f64::consts::PI * radius * radius;
+    // The lightest particle of each side: the buffer's, and the bed's.
+    let lightest = |range: std::ops::Range<usize>| {
+        range.fold(None::<usize>, |best, i| match best {
+            Some(b) if ps.mass[b] <= ps.mass[i] => Some(b),
+            _ => Some(i),
+        })
+    };
+    // Summed stiffness for a plate of mass `mp` (the contacts stiffen with the pair's
+    // effective mass, which grows with the plate's up to the particle's own).
+    let stiffness = |mp: f64| {
+        let mut k = 0.0;
+        for i in [lightest(buffer_from..ps.len()), lightest(0..buffer_from)]
+            .into_iter()
+            .flatten()
+        {
+            let (m, r) = (ps.mass[i], ps.radius[i]);
+            let pair = mats.pair(ps.material[i], plate_mat);
+            let n = area / (std::f64::consts::PI * r * r);
+            let m_eff = if mp.is_finite() { m * mp / (m + mp) } else { m };
+            k += n * impact_stiffness(pair, m_eff, r, v);
+        }
+        k
+    };
+    let limit = 2.0 * (mass / stiffness(mass)).sqrt();
+    let dt = w.dt();
+    if dt > DEFAULT_SAFETY * limit {
+        // Enough whatever the plate's mass does to the contacts' stiffness.
+        let need = stiffness(f64::INFINITY) * (dt / (2.0 * DEFAULT_SAFETY)).powi(2);
+        return Err(EngineError::InvalidParameter(format!(
+            "buffer.footplate.mass_kg {mass} kg is too light for the DEM step {dt:.3e} s: the \
+             particles that can touch it make its stability limit {limit:.3e} s, and the step \
+             must be at most {DEFAULT_SAFETY} of that; give at least {need:.3e} kg"
+        )));
     }
     Ok(())
 }
