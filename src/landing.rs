@@ -451,7 +451,7 @@ impl Summary {
     pub fn books_caution(&self) -> Option<String> {
         let e = self.impact_energy_j;
         let r = self.energy_residual_j;
-        (!(r.abs() <= BOOKS_CAUTION * e.abs())).then(|| {
+        (r.is_nan() || r.abs() > BOOKS_CAUTION * e.abs()).then(|| {
             format!(
                 "the energy books do not close: a residual of {r:.3e} J against {e:.3e} J of \
                  impact energy (more than {:.0}%): something in the scene is not resolved by \
