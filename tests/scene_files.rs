@@ -61,6 +61,28 @@ fn fingerprint(w: &World) -> (Vec<u64>, usize) {
     (bits, w.bonds().len())
 }
 
+/// The error building the scene file `path` gives; panics, naming `what`, if it builds.
+fn build_error(path: &str, what: &str) -> String {
+    catalog::build(path, &SceneParams::default(), None)
+        .err()
+        .unwrap_or_else(|| panic!("{what}: built"))
+        .to_string()
+}
+
+/// A short landing on `scene` from `speed` (m/s) for `duration` (s), on one thread.
+fn land_briefly(scene: &str, speed: f64, duration: f64) -> landing::Summary {
+    let cfg = LandingConfig {
+        scene: scene.into(),
+        speed,
+        duration,
+        threads: 1,
+        ..Default::default()
+    };
+    landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {})
+        .unwrap()
+        .summary()
+}
+
 #[test]
 fn the_built_in_scenes_are_the_files_in_scenes() {
     let mut on_disk: Vec<String> = std::fs::read_dir(scenes_dir())
@@ -760,18 +782,7 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
         .iter()
         .any(|b| w.bodies().bodies[b.id].name == "housing"));
 
-    let land = |scene: &str| {
-        let cfg = LandingConfig {
-            scene: scene.into(),
-            speed: 3.6,
-            duration: 0.02,
-            threads: 1,
-            ..Default::default()
-        };
-        landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {})
-            .unwrap()
-            .summary()
-    };
+    let land = |scene: &str| land_briefly(scene, 3.6, 0.02);
     let smooth = write(
         &d,
         "wall.toml",
@@ -809,11 +820,7 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
             "buffer.housing.mesh cup.stl: it reaches 15.0000 m below the plate",
         ),
     ] {
-        let path = write(&d, &format!("{what}.toml"), &with(h));
-        let e = catalog::build(&path, &SceneParams::default(), None)
-            .err()
-            .unwrap_or_else(|| panic!("{what}: built"))
-            .to_string();
+        let e = build_error(&write(&d, &format!("{what}.toml"), &with(h)), what);
         assert!(e.contains(want), "{what}: {e}");
     }
 }
@@ -871,18 +878,7 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         "buffer bottom {lowest} m over a plate from {plate_bottom} m"
     );
 
-    let land = |scene: &str| {
-        let cfg = LandingConfig {
-            scene: scene.into(),
-            speed: 2.0,
-            duration: 0.03,
-            threads: 1,
-            ..Default::default()
-        };
-        landing::land(&cfg, landing::model(&cfg).unwrap(), |_| {})
-            .unwrap()
-            .summary()
-    };
+    let land = |scene: &str| land_briefly(scene, 2.0, 0.03);
     let (s, pad, bare) = (
         land(&path),
         land("footpad-regolith-tiny"),
@@ -968,11 +964,7 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
             "buffer.footplate.thickness_m 0.001 m is thinner than the buffer's particles",
         ),
     ] {
-        let p = write(&d, &format!("{what}.toml"), &with(f));
-        let e = catalog::build(&p, &SceneParams::default(), None)
-            .err()
-            .unwrap_or_else(|| panic!("{what}: built"))
-            .to_string();
+        let e = build_error(&write(&d, &format!("{what}.toml"), &with(f)), what);
         assert!(e.contains(want), "{what}: {e}");
     }
 }
