@@ -1228,8 +1228,9 @@ fn separate(h: &mut HistMut, k: usize, st: u8) {
 }
 
 /// How many touching pairs ahead the pair loop asks for a partner's motion and a pair's
-/// history: the partner of a Morton-ordered row is often beyond the L2 cache, and the loop
-/// otherwise stalls on it (a third of its time, by perf).
+/// history: the partner of a Morton-ordered row is often beyond the L2 cache, and perf shows
+/// the loop stalling on it. Measured alone, the prefetch's gain was within this machine's
+/// noise (a few percent); it changes no value.
 const PREFETCH: usize = 8;
 
 /// Asks the CPU to bring `x`'s cache line in; changes no value.
