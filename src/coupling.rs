@@ -13,7 +13,7 @@ use crate::engine::body::Motion;
 use crate::engine::particles::{ParticleSet, ASLEEP, FIXED};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
-use crate::scene::footpad::{LanderSpec, StrokeFrame};
+use crate::scene::footpad::{BufferSpec, LanderSpec, StrokeFrame};
 use crate::world::World;
 
 /// Most DEM sub-steps one communication step may take; a longer step is refused rather than
@@ -86,20 +86,27 @@ struct Books {
     dissipated0: f64,
     residual0: f64,
     max_sinkage: f64,
-    /// Crush work done on the buffer so far, J.
-    buffer_energy: f64,
-    /// Current crush of the buffer, m (what the crush work is booked against).
-    stroke: f64,
-    /// Deepest crush so far, m: the output. Once the lander rebounds, the torn-off bottom
-    /// layer stays on the ground and the current figure falls with it, though the core
-    /// crushed is not restored.
-    max_stroke: f64,
+    /// One per buffer of the spec, in its order.
+    buffers: Vec<BufferBooks>,
     /// Whether a step has been taken (the first one sets a hanging buffer in motion).
     started: bool,
     /// Outputs of the last step.
     last: Outputs,
     /// End of the last step, s.
     time: f64,
+}
+
+/// What one buffer has been through.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct BufferBooks {
+    /// Crush work done on the buffer so far, J.
+    energy: f64,
+    /// Current crush of the buffer, m (what the crush work is booked against).
+    stroke: f64,
+    /// Deepest crush so far, m: the output. Once the lander rebounds, the torn-off bottom
+    /// layer stays on the ground and the current figure falls with it, though the core
+    /// crushed is not restored.
+    max_stroke: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -201,6 +208,15 @@ impl Coupling {
                 )));
             }
         }
+        for (k, b) in spec.buffers.iter().enumerate() {
+            if b.probes.start > b.probes.end || b.probes.end > spec.probes.len() {
+                return Err(EngineError::InvalidParameter(format!(
+                    "buffer {k} names probes {:?} of the lander's {}",
+                    b.probes,
+                    spec.probes.len()
+                )));
+            }
+        }
         let l = world.ledger();
         let books = Books {
             dt_nominal: world.dt(),
@@ -208,9 +224,7 @@ impl Coupling {
             dissipated0: l.dissipated(),
             residual0: l.residual(),
             max_sinkage: 0.0,
-            buffer_energy: 0.0,
-            stroke: 0.0,
-            max_stroke: 0.0,
+            buffers: vec![BufferBooks::default(); spec.buffers.len()],
             started: false,
             last: Outputs::default(),
             time: 0.0,
@@ -315,13 +329,15 @@ impl Coupling {
         let g = self.world.world_settings().gravity;
         let mut clamp = self.clamped_indices();
         let mut clamp_jumps = Vec::with_capacity(clamp.len());
-        if let Some(buf) = &self.spec.buffer {
+        for (buf, idx) in self.spec.buffers.iter().zip(&clamp) {
             let ps = self.world.particles_mut();
-            for (c, &i) in buf.clamped.iter().zip(&clamp) {
+            let mut jumps = Vec::with_capacity(idx.len());
+            for (c, &i) in buf.clamped.iter().zip(idx) {
                 let x = add(o0, rotate(&rot, c.offset));
-                clamp_jumps.push((sub(x, ps.pos[i]), interaction(ps, i, g)));
+                jumps.push((sub(x, ps.pos[i]), interaction(ps, i, g)));
                 ps.pos[i] = x;
             }
+            clamp_jumps.push(jumps);
         }
         let mut rebuilds = self.world.contacts().list.rebuilds;
         let mut bottom = self.bottom_indices();
@@ -343,7 +359,7 @@ impl Coupling {
             }
             {
                 let ps = self.world.particles_mut();
-                for &i in &clamp {
+                for &i in clamp.iter().flatten() {
                     ps.vel[i] = add(v, cross(w, sub(ps.pos[i], o)));
                     ps.omega[i] = w;
                 }
@@ -357,10 +373,10 @@ impl Coupling {
                 clamp = self.clamped_indices();
                 bottom = self.bottom_indices();
             }
-            if let Some(buf) = &self.spec.buffer {
+            for (nb, buf) in self.spec.buffers.iter().enumerate() {
                 let ps = self.world.particles();
                 let mut f_sum = [0.0; 3];
-                for (n_c, &i) in clamp.iter().enumerate() {
+                for (n_c, &i) in clamp[nb].iter().enumerate() {
                     let f = interaction(ps, i, g);
                     add_assign(&mut f_sum, f);
                     add_assign(
@@ -368,7 +384,7 @@ impl Coupling {
                         scale(add(cross(sub(ps.pos[i], o), f), ps.torque[i]), dt),
                     );
                     if k == 0 {
-                        let (dx, f0) = clamp_jumps[n_c];
+                        let (dx, f0) = clamp_jumps[nb][n_c];
                         self.books.jump_work -= 0.5 * dot(add(f0, f), dx);
                     }
                 }
@@ -383,10 +399,11 @@ impl Coupling {
                         add(a, self.world.bodies().bodies[lb.id].force)
                     }),
                 };
-                let stroke = self.stroke_now(&bottom, o, &lander_rot);
-                self.books.buffer_energy += dot(push, axis) * (stroke - self.books.stroke);
-                self.books.stroke = stroke;
-                self.books.max_stroke = self.books.max_stroke.max(stroke);
+                let stroke = self.stroke_now(buf, &bottom[nb], o, &lander_rot);
+                let bb = &mut self.books.buffers[nb];
+                bb.energy += dot(push, axis) * (stroke - bb.stroke);
+                bb.stroke = stroke;
+                bb.max_stroke = bb.max_stroke.max(stroke);
             }
             let bodies = &self.world.bodies().bodies;
             if k == 0 {
@@ -406,13 +423,7 @@ impl Coupling {
             }
             let lander_rot =
                 bodies[self.spec.bodies[0].id].rot * self.spec.bodies[0].offset_rot.inverse();
-            // The buffer's bottom is as deep as the probes under it less the crush (a
-            // specimen's crush is its platen's mean depth: measure the same way).
-            let depth = match self.spec.buffer.as_ref().map(|b| b.frame) {
-                Some(StrokeFrame::Ground) => self.mean_depth(o, &lander_rot),
-                _ => self.depth(o, &lander_rot),
-            };
-            deepest = deepest.max(depth - self.books.stroke);
+            deepest = deepest.max(self.sinkage_now(o, &lander_rot));
         }
 
         let mut impulse = clamp_impulse;
@@ -442,17 +453,25 @@ impl Coupling {
     /// motion by its glued face, a stress wave the lander would feel as a false first
     /// peak. The kinetic energy given is booked as work of the master's placing.
     fn launch_buffer(&mut self, o: V3, v: V3, w: V3) {
-        let Some(buf) = &self.spec.buffer else {
-            return;
-        };
-        if buf.frame != StrokeFrame::Lander {
+        // Buffers under the lander, by material: the legs of a four-legged lander share one.
+        let mut mats: Vec<u16> = Vec::new();
+        let mut plates = Vec::new();
+        for buf in &self.spec.buffers {
+            if buf.frame != StrokeFrame::Lander {
+                continue;
+            }
+            if !mats.contains(&buf.material) {
+                mats.push(buf.material);
+            }
+            plates.extend(buf.footplate);
+        }
+        if mats.is_empty() {
             return;
         }
-        let mat = buf.material;
         let ps = self.world.particles_mut();
         let mut added = 0.0;
         for i in 0..ps.len() {
-            if ps.material[i] != mat || ps.flags[i] & FIXED != 0 {
+            if !mats.contains(&ps.material[i]) || ps.flags[i] & FIXED != 0 {
                 continue;
             }
             let before = 0.5 * (ps.mass[i] * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i]));
@@ -461,7 +480,7 @@ impl Coupling {
             added +=
                 0.5 * (ps.mass[i] * norm2(ps.vel[i]) + ps.inertia[i] * norm2(ps.omega[i])) - before;
         }
-        if let Some(id) = buf.footplate {
+        for id in plates {
             // The footplate under the buffer comes down with it.
             let b = &mut self.world.bodies_mut().bodies[id];
             let before = b.kinetic_energy();
@@ -472,32 +491,40 @@ impl Coupling {
         self.books.jump_work += added;
     }
 
-    /// Indices of the buffer's glued particles, in the order of the spec's list.
-    fn clamped_indices(&self) -> Vec<usize> {
-        match &self.spec.buffer {
-            Some(b) => indices_of(self.world.particles(), b.clamped.iter().map(|c| c.id)),
-            None => Vec::new(),
-        }
+    /// Indices of each buffer's glued particles, in the order of the spec's lists.
+    fn clamped_indices(&self) -> Vec<Vec<usize>> {
+        let ps = self.world.particles();
+        self.spec
+            .buffers
+            .iter()
+            .map(|b| indices_of(ps, b.clamped.iter().map(|c| c.id)))
+            .collect()
     }
 
-    fn bottom_indices(&self) -> Vec<usize> {
-        match &self.spec.buffer {
-            Some(b) => indices_of(self.world.particles(), b.bottom.iter().copied()),
-            None => Vec::new(),
-        }
+    fn bottom_indices(&self) -> Vec<Vec<usize>> {
+        let ps = self.world.particles();
+        self.spec
+            .buffers
+            .iter()
+            .map(|b| indices_of(ps, b.bottom.iter().copied()))
+            .collect()
     }
 
-    /// The buffer's crush, m, with the lander origin at `o` and orientation `rot` (engine
-    /// frame): under a lander, how far the median of its bottom layer has risen along the
-    /// lander's axis from where it started; a specimen on the ground, how far the lander's
-    /// face has gone below the specimen's top (the mean of its probes below the spec's
-    /// surface: the face's centre, so that the push times the crush is the push's work; the
-    /// deepest probe would add the tilt's sweep of the face's edge, booking tens of joules
-    /// of crush that no force did in a hard, slightly tilted crush).
-    fn stroke_now(&self, bottom: &[usize], o: V3, rot: &UnitQuaternion<f64>) -> f64 {
-        let Some(buf) = &self.spec.buffer else {
-            return 0.0;
-        };
+    /// The crush of buffer `buf`, m, with the lander origin at `o` and orientation `rot`
+    /// (engine frame): under a lander, how far the median of its bottom layer (`bottom`,
+    /// its indices) has risen along the lander's axis from where it started; a specimen on
+    /// the ground, how far the lander's face has gone below the specimen's top (the mean of
+    /// its probes below the spec's surface: the face's centre, so that the push times the
+    /// crush is the push's work; the deepest probe would add the tilt's sweep of the face's
+    /// edge, booking tens of joules of crush that no force did in a hard, slightly tilted
+    /// crush).
+    fn stroke_now(
+        &self,
+        buf: &BufferSpec,
+        bottom: &[usize],
+        o: V3,
+        rot: &UnitQuaternion<f64>,
+    ) -> f64 {
         let moved = match buf.frame {
             StrokeFrame::Lander => {
                 if bottom.is_empty() {
@@ -513,49 +540,83 @@ impl Coupling {
                 let (_, m, _) = z.select_nth_unstable_by(mid, f64::total_cmp);
                 *m - buf.bottom_z0
             }
-            StrokeFrame::Ground => self.mean_depth(o, rot),
+            StrokeFrame::Ground => self.mean_depth(self.probes_of(buf), o, rot),
         };
         moved.clamp(0.0, buf.height)
     }
 
-    /// Mean depth of the probes below the undisturbed surface, m (negative: above), with the
-    /// lander origin at `o` and orientation `rot`, both in the engine frame.
-    fn mean_depth(&self, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
-        let s = &self.spec;
-        let sum: f64 = s
-            .probes
-            .iter()
-            .map(|p| {
-                let xw = add(rotate(&s.frame_rot, add(o, rotate(rot, *p))), s.frame_pos);
-                -dot(sub(xw, s.surface_point), s.surface_normal)
-            })
-            .sum();
-        sum / s.probes.len().max(1) as f64
+    /// The probes under buffer `buf` (checked in range by [`Coupling::new`]).
+    fn probes_of(&self, buf: &BufferSpec) -> &[V3] {
+        self.spec.probes.get(buf.probes.clone()).unwrap_or(&[])
     }
 
-    /// Depth of the deepest probe below the undisturbed surface, m (negative: above), with
-    /// the lander origin at `o` and orientation `rot`, both in the engine frame.
-    fn depth(&self, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
+    /// How deep the lander's underside is below the undisturbed surface now, m: each
+    /// buffer's bottom as deep as the probes under it less its crush (a specimen's crush is
+    /// its platen's mean depth: measured the same way), a rigid part as deep as its probes.
+    fn sinkage_now(&self, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
         let s = &self.spec;
         let mut deepest = f64::NEG_INFINITY;
-        for p in &s.probes {
-            let x = add(o, rotate(rot, *p));
-            let xw = add(rotate(&s.frame_rot, x), s.frame_pos);
-            deepest = deepest.max(-dot(sub(xw, s.surface_point), s.surface_normal));
+        for (buf, bb) in s.buffers.iter().zip(&self.books.buffers) {
+            let probes = self.probes_of(buf);
+            let d = match buf.frame {
+                StrokeFrame::Ground => self.mean_depth(probes, o, rot),
+                StrokeFrame::Lander => self.depth(probes.iter(), o, rot),
+            };
+            deepest = deepest.max(d - bb.stroke);
         }
-        deepest
+        let bare = s
+            .probes
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !s.buffers.iter().any(|b| b.probes.contains(i)))
+            .map(|(_, p)| p);
+        deepest.max(self.depth(bare, o, rot))
+    }
+
+    /// Depth of probe `p` (lander frame) below the undisturbed surface, m (negative: above),
+    /// with the lander origin at `o` and orientation `rot`, both in the engine frame.
+    fn probe_depth(&self, p: &V3, o: V3, rot: &UnitQuaternion<f64>) -> f64 {
+        let s = &self.spec;
+        let xw = add(rotate(&s.frame_rot, add(o, rotate(rot, *p))), s.frame_pos);
+        -dot(sub(xw, s.surface_point), s.surface_normal)
+    }
+
+    /// Mean depth of `probes` below the undisturbed surface, m.
+    fn mean_depth(&self, probes: &[V3], o: V3, rot: &UnitQuaternion<f64>) -> f64 {
+        let sum: f64 = probes.iter().map(|p| self.probe_depth(p, o, rot)).sum();
+        sum / probes.len().max(1) as f64
+    }
+
+    /// Depth of the deepest of `probes` below the undisturbed surface, m (minus infinity
+    /// for none).
+    fn depth<'a>(
+        &self,
+        probes: impl Iterator<Item = &'a V3>,
+        o: V3,
+        rot: &UnitQuaternion<f64>,
+    ) -> f64 {
+        probes
+            .map(|p| self.probe_depth(p, o, rot))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Each buffer's deepest crush so far, m, in the spec's order (empty without one).
+    pub fn strokes(&self) -> Vec<f64> {
+        self.books.buffers.iter().map(|b| b.max_stroke).collect()
     }
 
     fn diagnostics(&self, force: V3, torque: V3, substeps: u64) -> Outputs {
         let l = self.world.ledger();
+        let buffers = &self.books.buffers;
+        let buffer_energy = buffers.iter().fold(0.0, |a, b| a + b.energy);
         Outputs {
             force,
             torque,
-            stroke: self.books.max_stroke,
-            buffer_energy: self.books.buffer_energy,
-            // What the engine dissipated that the buffer's crush work does not account for.
-            soil_energy: (l.dissipated() - self.books.dissipated0 - self.books.buffer_energy)
-                .max(0.0),
+            // The deepest-crushed buffer's, as the analytic level's legs report theirs.
+            stroke: buffers.iter().map(|b| b.max_stroke).fold(0.0, f64::max),
+            buffer_energy,
+            // What the engine dissipated that the buffers' crush work does not account for.
+            soil_energy: (l.dissipated() - self.books.dissipated0 - buffer_energy).max(0.0),
             sinkage: self.books.max_sinkage.max(0.0),
             bonds_broken: self.world.bonds().broken,
             particles_active: self

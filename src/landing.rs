@@ -320,6 +320,9 @@ pub struct Landing {
     pub start: RigidBody,
     /// The regolith bed's size against the footprint at the start (DEM scenes with a bed).
     pub bed: Option<BedGeometry>,
+    /// Each buffer's deepest crush at the end, m, in the scene's order (one per leg of a
+    /// four-legged lander; empty without a buffer).
+    pub strokes: Vec<f64>,
 }
 
 /// How big a scene's regolith bed is against its footprint.
@@ -343,15 +346,23 @@ pub const BED_DEPTH_MEASURED: f64 = 1.9;
 
 impl BedGeometry {
     /// The bed of a DEM world: the container cylinder and the grains of the regolith
-    /// material (none: no bed).
+    /// material (none: no bed). A lander on legs has a container under each foot, and its
+    /// footprint is one foot's share of the bearing area.
     pub fn of(w: &World, spec: &LanderSpec) -> Option<Self> {
         use crate::engine::body::Shape;
-        let radius_m = w.bodies().bodies.iter().find_map(|b| match b.shape {
-            Shape::Cylinder {
-                radius, wall: true, ..
-            } => Some(radius),
-            _ => None,
-        })?;
+        let containers: Vec<f64> = w
+            .bodies()
+            .bodies
+            .iter()
+            .filter(|b| b.name.starts_with("container"))
+            .filter_map(|b| match b.shape {
+                Shape::Cylinder {
+                    radius, wall: true, ..
+                } => Some(radius),
+                _ => None,
+            })
+            .collect();
+        let radius_m = *containers.first()?;
         let mats = w.materials();
         let ps = w.particles();
         let depth_m = (0..ps.len())
@@ -359,7 +370,8 @@ impl BedGeometry {
             .map(|k| ps.pos[k][2] + ps.radius[k])
             .fold(f64::NEG_INFINITY, f64::max);
         depth_m.is_finite().then(|| Self {
-            pad_radius_m: (spec.bearing_area / std::f64::consts::PI).sqrt(),
+            pad_radius_m: (spec.bearing_area / (std::f64::consts::PI * containers.len() as f64))
+                .sqrt(),
             radius_m,
             depth_m,
         })
@@ -408,8 +420,11 @@ pub struct Summary {
     pub peak_angular_acc_radps2: f64,
     /// Time of the peak angular acceleration, s.
     pub peak_angular_acc_t: f64,
-    /// buffer.stroke at the end (the deepest crush), m.
+    /// buffer.stroke at the end (the deepest crush: the deepest-crushed buffer's), m.
     pub stroke_m: f64,
+    /// Each buffer's deepest crush at the end, m ([`Landing::strokes`]): one per leg of a
+    /// four-legged lander, so that which leg took the landing shows.
+    pub strokes_m: Vec<f64>,
     /// soil.sinkage at the end, m.
     pub sinkage_m: f64,
     /// Largest upward speed along the surface normal after first contact, m/s.
@@ -619,6 +634,7 @@ pub fn land_on(
         particles: c.particles(),
         start,
         bed,
+        strokes: c.strokes(),
     })
 }
 
@@ -636,6 +652,7 @@ impl Landing {
             peak_angular_acc_radps2: 0.0,
             peak_angular_acc_t: 0.0,
             stroke_m: 0.0,
+            strokes_m: self.strokes.clone(),
             sinkage_m: 0.0,
             rebound_speed_mps: 0.0,
             slide_m: 0.0,

@@ -183,6 +183,10 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
             s.peak_angular_acc_radps2, s.peak_angular_acc_t
         );
         println!("  stroke              {:.4} m", s.stroke_m);
+        if s.strokes_m.len() > 1 {
+            let legs: Vec<String> = s.strokes_m.iter().map(|x| format!("{x:.4}")).collect();
+            println!("    per buffer        {} m", legs.join(", "));
+        }
         println!("  sinkage             {:.4} m", s.sinkage_m);
         println!("  rebound speed       {:.4} m/s", s.rebound_speed_mps);
         println!(

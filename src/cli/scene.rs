@@ -75,6 +75,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         SceneKind::Footpad(_) => "rigid footpad on a bed",
         SceneKind::Cobweb(_) => "buffer under the lander on a bed",
         SceneKind::HexBlock => "buffer on a rigid floor, the lander its platen",
+        SceneKind::FourLeg if sc.buffer.is_some() => "four feet on beds, a buffer under each",
         SceneKind::FourLeg => "four rigid feet on beds",
     };
     let ground = match sc.ground {
@@ -131,6 +132,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "particles": particles,
                 "grains": grains,
                 "buffer_particles": buffer_particles,
+                "buffers": spec.buffers.len(),
                 "bonds": bonds,
                 "dem_dt_s": dt,
                 "bearing_area_m2": spec.bearing_area,
@@ -145,8 +147,14 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             println!("  buffer: {b}");
         }
         println!(
-            "  {} particles ({grains} grains, {buffer_particles} in the buffer), {} bonds",
-            particles, bonds
+            "  {} particles ({grains} grains, {buffer_particles} in the {}), {} bonds",
+            particles,
+            if spec.buffers.len() > 1 {
+                "buffers"
+            } else {
+                "buffer"
+            },
+            bonds
         );
         println!(
             "  DEM step {:.3e} s; bearing area {:.4} m2, default mass {mass:.2} kg; built in {setup:.2} s",

@@ -148,6 +148,18 @@ impl Model {
         }
     }
 
+    /// Each buffer's deepest crush so far, m (one per leg with a buffer; empty without one).
+    pub fn strokes(&self) -> Vec<f64> {
+        match self {
+            Model::Analytic { legs, .. } => legs
+                .iter()
+                .filter(|l| l.params().buffer.is_some())
+                .map(|l| l.outputs().stroke)
+                .collect(),
+            Model::Dem(c, _) => c.strokes(),
+        }
+    }
+
     /// End of the last step, s.
     pub fn time(&self) -> f64 {
         match self {

@@ -8,7 +8,8 @@
 //!   regolith.
 //! - hex-block: the same crush law on a rigid floor (no soil), the block's whole-cell area.
 //! - four-leg-lander: four rigid pads of the tiny bed's radius at the feet, one model each
-//!   (pad offsets at +-0.12 m), on the footpad bearing law; their wrenches add.
+//!   (pad offsets at +-0.12 m), on the footpad bearing law; their wrenches add. With a
+//!   `[buffer]` (a scene file), each foot is that buffer's model instead.
 //!
 //! # The ground
 //! Each DEM scene puts the highest grain a vertically descending lander meets at the world
@@ -59,7 +60,7 @@ pub fn analytic_scene(
             let Ground::Bed(size) = scene.ground else {
                 unreachable!("legs stand on a bed")
             };
-            return four_leg(p, size.pad_radius(), legs.half_span);
+            return four_leg(p, size.pad_radius(), legs.half_span, scene.buffer.as_ref());
         }
         (SceneKind::Footpad(size), _, _) => {
             let r = size.pad_radius();
@@ -68,18 +69,8 @@ pub fn analytic_scene(
             (a, std::f64::consts::PI * r * r, round_probes(r))
         }
         (SceneKind::Cobweb(size), Some(buffer), _) => {
-            check_law(buffer)?;
-            let spec = buffer.spec();
-            let hc = honeycomb::build(&spec)?;
-            // A disk of the plan's reach carrying the plan's area: exact for a web, the
-            // footprint's circumscribed disk for an outline or a block.
-            let r = buffer.plan_radius();
-            let area = match &buffer.plan {
-                Plan::Die(die) => die.area(),
-                Plan::Block(f) => f[0] * f[1],
-            };
-            let fraction = area / (std::f64::consts::PI * r * r);
-            let a = AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)?;
+            let a = buffer_law(slope, buffer)?;
+            let r = a.pad_radius;
             // The lander's weight bears on the bed's pad area, as in the DEM scene.
             let pad = size.pad_radius();
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
@@ -145,9 +136,24 @@ fn lander(
         surface_point,
         surface_normal,
         probes,
-        buffer: None,
+        buffers: Vec::new(),
         bearing_area,
     }
+}
+
+/// The model of `buffer` on the regolith: a disk of the plan's reach carrying the plan's
+/// area (exact for a web, the footprint's circumscribed disk for an outline or a block),
+/// crushing by the fitted law over the DEM lattice's gauge, on the lander's axis.
+fn buffer_law(slope: f64, buffer: &Buffer) -> Result<AnalyticParams, EngineError> {
+    check_law(buffer)?;
+    let hc = honeycomb::build(&buffer.spec())?;
+    let r = buffer.plan_radius();
+    let area = match &buffer.plan {
+        Plan::Die(die) => die.area(),
+        Plan::Block(f) => f[0] * f[1],
+    };
+    let fraction = area / (std::f64::consts::PI * r * r);
+    AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)
 }
 
 /// The analytic crush law ([`cobweb_crush_law`]) is a fit to one buffer's material and
@@ -181,32 +187,42 @@ fn check_law(b: &Buffer) -> Result<(), EngineError> {
     Ok(())
 }
 
-/// The four-leg lander: a footpad model per foot, each of radius `r` (m), `half_span`
-/// (m) from the axis along x and y.
+/// The four-leg lander: a model per foot, `half_span` (m) from the axis along x and y,
+/// each a rigid footpad of the bed's pad radius `r` (m) or, with `buffer`, that buffer's
+/// model ([`buffer_law`]).
 fn four_leg(
     p: &SceneParams,
     r: f64,
     half_span: f64,
+    buffer: Option<&Buffer>,
 ) -> Result<(Vec<AnalyticParams>, LanderSpec), EngineError> {
     let slope = p.slope_deg;
-    let reach = half_span + r;
+    let foot = match buffer {
+        Some(b) => buffer_law(slope, b)?,
+        None => {
+            let mut a = AnalyticParams::footpad(slope)?;
+            a.pad_radius = r;
+            a
+        }
+    };
+    let reach = half_span + foot.pad_radius;
     let surface_point = [0.0, 0.0, -reach * slope.to_radians().tan().abs()];
     let mut legs = Vec::new();
     let mut probes = Vec::new();
     for f in four_leg::feet(half_span) {
-        let mut a = AnalyticParams::footpad(slope)?;
-        a.pad_radius = r;
+        let mut a = foot.clone();
         a.pad_offset = [f[0], f[1], -PAD_HALF_HEIGHT];
         a.surface_point = surface_point;
         a.validate()?;
         probes.extend(
-            round_probes(r)
+            round_probes(a.pad_radius)
                 .into_iter()
                 .map(|q| [q[0] + f[0], q[1] + f[1], q[2]]),
         );
         legs.push(a);
     }
     let normal = legs[0].surface_normal;
+    // The lander's weight bears on the pads' area, as in the DEM scene.
     let area = 4.0 * std::f64::consts::PI * r * r;
     Ok((legs, lander(slope, surface_point, normal, probes, area)))
 }

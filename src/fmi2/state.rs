@@ -7,8 +7,8 @@ use super::instance::Params;
 /// Opens every serialized state.
 const MAGIC: &[u8; 8] = b"TDFMUST\0";
 /// Layout version; a state of another version is refused rather than misread.
-/// 2: the model's bytes carry its fidelity level.
-const VERSION: u32 = 3;
+/// 2: the model's bytes carry its fidelity level. 4: a coupling books each of its buffers.
+const VERSION: u32 = 4;
 /// Marks a live [`FmuState`], to refuse a pointer that is not one of ours (or was freed).
 pub(crate) const LIVE: u64 = 0x5444_5354_4154_4531;
 

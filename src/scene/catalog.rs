@@ -58,7 +58,8 @@ pub enum SceneKind {
     Cobweb(BedSize),
     /// A honeycomb specimen on a rigid floor, the lander as its platen.
     HexBlock,
-    /// Four rigid footpads, each on its own patch of settled bed.
+    /// Four footpads, each on its own patch of settled bed: rigid, or each with a copy of
+    /// the scene's buffer under it.
     FourLeg,
 }
 
@@ -208,9 +209,12 @@ pub fn build_at(
             cobweb_lander::build(&bed.expect("cobweb has a bed"), beds, b)
         }
         (SceneKind::HexBlock, Some(b), _) => hex_block::build(p.slope_deg, p.gravity, b),
-        (SceneKind::FourLeg, _, Some(l)) => {
-            four_leg::build(&bed.expect("four-leg has beds"), beds, l.half_span)
-        }
+        (SceneKind::FourLeg, b, Some(l)) => four_leg::build(
+            &bed.expect("four-leg has beds"),
+            beds,
+            l.half_span,
+            b.as_ref(),
+        ),
         _ => unreachable!("Scene::from_toml refuses what no builder makes"),
     }
 }

@@ -38,7 +38,8 @@ use super::footpad::{
 };
 use super::honeycomb::{self, FoilMaterial};
 use crate::engine::body::{Body, Shape};
-use crate::engine::particles::FIXED;
+use crate::engine::bond::BondSet;
+use crate::engine::particles::{ParticleSet, FIXED};
 use crate::engine::vec3::*;
 use crate::engine::EngineError;
 use crate::world::World;
@@ -81,10 +82,42 @@ pub fn build(
     buffer: &Buffer,
 ) -> Result<(World, LanderSpec), EngineError> {
     let (mut world, mut spec) = footpad::cached(p, beds)?;
+    let foot = Foot {
+        plate: 0,
+        at: [0.0, 0.0],
+    };
+    mount(&mut world, &mut spec, p.size.pad_radius(), buffer, &[foot])?;
+    Ok((world, spec))
+}
+
+/// Where a buffer hangs: under the lander's rigid pad `spec.bodies[plate]` (a pad of the
+/// bed's radius, which becomes the buffer's plate), whose axis is at `at` (lander-frame
+/// x, y, m).
+#[derive(Clone, Copy, Debug)]
+pub struct Foot {
+    /// Index of the pad in the spec's bodies.
+    pub plate: usize,
+    /// The foot's axis, lander frame, m.
+    pub at: [f64; 2],
+}
+
+/// Hangs a copy of `buffer` under each of `feet` of the lander `spec` in `world` (built
+/// at the start pose, [`footpad::START_POS`]): its top layer glued to the pad, which moves
+/// up by the buffer's height to become its plate, a housing round it (and a footplate
+/// under it) moving with the lander. The lander's probes become each buffer's centre and
+/// rim. `pad_radius` (m) is the pads' radius: a footplate is as wide by default.
+pub fn mount(
+    world: &mut World,
+    spec: &mut LanderSpec,
+    pad_radius: f64,
+    buffer: &Buffer,
+    feet: &[Foot],
+) -> Result<(), EngineError> {
     let hc = honeycomb::build(&buffer.spec())?;
     let info = &hc.info;
     let r = info.radius;
     let nc = info.columns;
+    let n = hc.particles.len();
     let top = info.layers - 1;
     // A footplate is the lowest point: the buffer rests PLATE_GAP r above it.
     let lift = buffer
@@ -100,19 +133,16 @@ pub fn build(
         let xw = add(start_pos, rotate(&start_rot, x_l));
         rotate(&spec.frame_rot.inverse(), sub(xw, spec.frame_pos))
     };
-    let mut ps = hc.particles.clone();
-    let mut offsets = Vec::with_capacity(ps.len());
-    for k in 0..ps.len() {
-        let x_l = [ps.pos[k][0], ps.pos[k][1], ps.pos[k][2] + z_shift];
-        offsets.push(x_l);
-        ps.pos[k] = to_engine(x_l);
-        if k / nc == top {
-            ps.flags[k] |= FIXED;
-        }
-    }
+    // Lander-frame centres of one buffer's particles on the axis.
+    let centred: Vec<V3> = hc
+        .particles
+        .pos
+        .iter()
+        .map(|x| [x[0], x[1], x[2] + z_shift])
+        .collect();
     // The housing and the rim probes follow the buffer's plan, whatever its shape.
     let die_r = buffer.plan_radius();
-    let pad_mat = spec_material(&world, "pad")?;
+    let pad_mat = spec_material(world, "pad")?;
     // Where the housing's reference point sits in the lander frame, and its shape.
     let (housing_z, shape) = match &buffer.housing {
         Housing::Wall { radius, height } => {
@@ -132,25 +162,19 @@ pub fn build(
             (plate_face - housing_h, shape)
         }
         Housing::Mesh { file, mesh } => {
-            check_mesh_housing(mesh, &offsets, r, plate_face, &ps.radius).map_err(|e| {
-                EngineError::InvalidParameter(format!(
-                    "buffer.housing.mesh {}: {e}",
-                    file.display()
-                ))
-            })?;
+            check_mesh_housing(mesh, &centred, r, plate_face, &hc.particles.radius).map_err(
+                |e| {
+                    EngineError::InvalidParameter(format!(
+                        "buffer.housing.mesh {}: {e}",
+                        file.display()
+                    ))
+                },
+            )?;
             (plate_face, Shape::Mesh(mesh.clone()))
         }
     };
-    let body_rot = spec.frame_rot.inverse() * start_rot;
-    let housing = Body::kinematic("housing", shape, pad_mat, to_engine([0.0, 0.0, housing_z]))
-        .with_rotation(body_rot);
-    let mut bodies = vec![housing];
-    let mut footplate_radius = 0.0;
+    let footplate_radius = buffer.footplate.map(|f| f.radius.unwrap_or(pad_radius));
     if let Some(f) = buffer.footplate {
-        // As wide as the lander's plate unless the file says: the bed is placed by its
-        // grains under the plate, so nothing lower may reach past it.
-        let radius = f.radius.unwrap_or(p.size.pad_radius());
-        footplate_radius = radius;
         if f.thickness < r {
             return Err(EngineError::InvalidParameter(format!(
                 "buffer.footplate.thickness_m {} m is thinner than the buffer's particles' \
@@ -158,73 +182,131 @@ pub fn build(
                 f.thickness
             )));
         }
-        let (m, t) = (f.mass, f.thickness);
-        let across = m * (3.0 * radius * radius + t * t) / 12.0;
-        let plate = Body::dynamic(
-            "footplate",
-            Shape::Cylinder {
-                radius,
-                half_height: 0.5 * t,
-                wall: false,
-            },
-            pad_mat,
-            to_engine([0.0, 0.0, -PAD_HALF_HEIGHT + 0.5 * t]),
-            m,
-            [across, across, 0.5 * m * radius * radius],
-        )?
-        .with_rotation(body_rot);
-        bodies.push(plate);
     }
-    let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &hc.bonds, bodies)?;
-    if let Some(f) = buffer.footplate {
-        check_footplate_mass(&world, f.mass, footplate_radius, off, pad_mat)?;
-    }
-    let id_of = |k: usize| world.particles().id[off + k];
-    let clamped = (0..nc)
-        .map(|c| {
-            let k = top * nc + c;
-            Clamped {
-                id: id_of(k),
-                offset: offsets[k],
+    let body_rot = spec.frame_rot.inverse() * start_rot;
+    // Every foot's copy, its particles after the previous foot's, its bonds renumbered.
+    let mut ps = ParticleSet::new();
+    let mut bonds = BondSet::new();
+    let mut offsets = Vec::with_capacity(n * feet.len());
+    let mut bodies = Vec::new();
+    for (k, foot) in feet.iter().enumerate() {
+        let [fx, fy] = foot.at;
+        let src = &hc.particles;
+        for (i, c) in centred.iter().enumerate() {
+            let x_l = [c[0] + fx, c[1] + fy, c[2]];
+            offsets.push(x_l);
+            let j = ps.add(
+                to_engine(x_l),
+                src.vel[i],
+                src.radius[i],
+                1.0,
+                src.material[i],
+            )?;
+            ps.mass[j] = src.mass[i];
+            ps.inertia[j] = src.inertia[i];
+            ps.flags[j] = src.flags[i];
+            if i / nc == top {
+                ps.flags[j] |= FIXED;
             }
-        })
-        .collect();
-    let bottom: Vec<u32> = (0..nc).map(id_of).collect();
-    // The plate: the footpad, its lower face PLATE_GAP r above the glued layer.
-    let plate = &mut spec.bodies[0];
-    plate.offset_pos = [0.0, 0.0, plate_face + PAD_HALF_HEIGHT];
-    let plate_id = plate.id;
-    world.bodies_mut().bodies[plate_id].set_pose(
-        to_engine(plate.offset_pos),
-        spec.frame_rot.inverse() * start_rot,
-    );
-    spec.bodies.push(footpad::LanderBody {
-        id: ids[0],
-        offset_pos: [0.0, 0.0, housing_z],
-        offset_rot: UnitQuaternion::identity(),
-    });
+        }
+        for b in &hc.bonds.bonds {
+            let mut b = *b;
+            b.i += (k * n) as u32;
+            b.j += (k * n) as u32;
+            bonds.bonds.push(b);
+        }
+        let name = |base: &str| {
+            if feet.len() == 1 {
+                base.to_string()
+            } else {
+                format!("{base}-{k}")
+            }
+        };
+        bodies.push(
+            Body::kinematic(
+                &name("housing"),
+                shape.clone(),
+                pad_mat,
+                to_engine([fx, fy, housing_z]),
+            )
+            .with_rotation(body_rot),
+        );
+        if let (Some(f), Some(radius)) = (buffer.footplate, footplate_radius) {
+            let (m, t) = (f.mass, f.thickness);
+            let across = m * (3.0 * radius * radius + t * t) / 12.0;
+            let plate = Body::dynamic(
+                &name("footplate"),
+                Shape::Cylinder {
+                    radius,
+                    half_height: 0.5 * t,
+                    wall: false,
+                },
+                pad_mat,
+                to_engine([fx, fy, -PAD_HALF_HEIGHT + 0.5 * t]),
+                m,
+                [across, across, 0.5 * m * radius * radius],
+            )?
+            .with_rotation(body_rot);
+            bodies.push(plate);
+        }
+    }
+    let per_foot = if buffer.footplate.is_some() { 2 } else { 1 };
+    let (off, ids) = world.extend(std::slice::from_ref(&hc.material), &ps, &bonds, bodies)?;
+    if let (Some(f), Some(radius)) = (buffer.footplate, footplate_radius) {
+        check_footplate_mass(world, f.mass, radius, off, pad_mat)?;
+    }
+    let material = world
+        .materials()
+        .id(&hc.material.name)
+        .expect("the buffer's material was just added");
+    let mut probes = Vec::new();
+    spec.buffers.clear();
+    for (k, foot) in feet.iter().enumerate() {
+        let [fx, fy] = foot.at;
+        let base = k * n;
+        let id_of = |i: usize| world.particles().id[off + base + i];
+        let clamped = (0..nc)
+            .map(|c| {
+                let i = top * nc + c;
+                Clamped {
+                    id: id_of(i),
+                    offset: offsets[base + i],
+                }
+            })
+            .collect();
+        let bottom: Vec<u32> = (0..nc).map(id_of).collect();
+        // The pad becomes the plate: its lower face PLATE_GAP r above the glued layer.
+        let plate = &mut spec.bodies[foot.plate];
+        plate.offset_pos = [fx, fy, plate_face + PAD_HALF_HEIGHT];
+        let plate_pos = to_engine(plate.offset_pos);
+        world.bodies_mut().bodies[plate.id].set_pose(plate_pos, body_rot);
+        spec.bodies.push(footpad::LanderBody {
+            id: ids[k * per_foot],
+            offset_pos: [fx, fy, housing_z],
+            offset_rot: UnitQuaternion::identity(),
+        });
+        let first = probes.len();
+        probes.push([fx, fy, -reach]);
+        for j in 0..32 {
+            let phi = j as f64 * std::f64::consts::TAU / 32.0;
+            probes.push([fx + die_r * phi.cos(), fy + die_r * phi.sin(), -reach]);
+        }
+        spec.buffers.push(BufferSpec {
+            clamped,
+            bottom,
+            bottom_z0: r + z_shift,
+            frame: StrokeFrame::Lander,
+            material,
+            height: info.height,
+            footplate: buffer.footplate.map(|_| ids[k * per_foot + 1]),
+            probes: first..probes.len(),
+        });
+    }
     spec.start_pos = start_pos;
     spec.start_rot = start_rot;
-    let mut probes = vec![[0.0, 0.0, -reach]];
-    for k in 0..32 {
-        let phi = k as f64 * std::f64::consts::TAU / 32.0;
-        probes.push([die_r * phi.cos(), die_r * phi.sin(), -reach]);
-    }
     spec.probes = probes;
-    spec.buffer = Some(BufferSpec {
-        clamped,
-        bottom,
-        bottom_z0: r + z_shift,
-        frame: StrokeFrame::Lander,
-        material: world
-            .materials()
-            .id(&hc.material.name)
-            .expect("the buffer's material was just added"),
-        height: info.height,
-        footplate: buffer.footplate.map(|_| ids[1]),
-    });
     world.prime();
-    Ok((world, spec))
+    Ok(())
 }
 
 /// A mesh housing must start clear of the buffer (`offsets`: its particles' lander-frame
@@ -343,7 +425,7 @@ mod tests {
                 .unwrap(),
         )
         .unwrap();
-        let buf = spec.buffer.as_ref().unwrap();
+        let buf = &spec.buffers[0];
         assert!(!buf.clamped.is_empty() && !buf.bottom.is_empty());
         // Lowest buffer point at the start pose, world frame: START_CLEARANCE above the
         // highest grain under the web (which the bed placement puts at z = 0).

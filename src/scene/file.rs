@@ -4,7 +4,8 @@
 //! A scene holds a ground (`[bed]`, a settled regolith bed, or `[floor]`, a rigid floor),
 //! and on it a lander: a rigid footpad of the bed's pad radius, a crushable `[buffer]`
 //! glued under the lander's plate (or, on a floor, lying on it with the lander as its
-//! platen), or four rigid feet (`[legs]`). The built-in scenes are such files
+//! platen), or four feet (`[legs]`): rigid pads, or with a `[buffer]` a copy of it under
+//! each (a four-legged lander with a crushable pad on each leg). The built-in scenes are such files
 //! (`scenes/*.toml`, compiled in); `touchdown land --scene FILE.toml` and the FMU's `scene`
 //! parameter take a path to another.
 //!
@@ -42,6 +43,8 @@
 //! # thickness_m = 0.004
 //! # mass_kg = 0.3
 //! # radius_m = 0.03         # default: the lander's plate's
+//! # [legs]                  # optional: four feet at (+-a, +-a), each on its own bed,
+//! # half_span_m = 0.12      # each with a copy of the [buffer] if there is one
 //! ```
 //!
 //! Every key is checked: an unknown one, a missing one, a value out of range or a
@@ -491,11 +494,6 @@ impl Scene {
     /// Refuses what no builder makes, and what would not fit the ground.
     fn check(&self) -> Result<(), String> {
         match (&self.ground, &self.buffer, &self.legs) {
-            (_, Some(_), Some(_)) => bad(
-                "[legs] with a [buffer]: a buffer on each leg is not built; the four feet are \
-                 rigid pads"
-                    .into(),
-            ),
             (Ground::Floor, Some(b), _) if b.footplate.is_some() => bad(
                 "buffer.footplate: a buffer on a [floor] is a block between platens, with no \
                  footplate"
@@ -511,8 +509,12 @@ impl Scene {
                  rigid lander on a rigid floor has no physics here)"
                     .into(),
             ),
-            (Ground::Bed(size), Some(b), None) => {
-                // The buffer hangs from the lander's plate, the bed's pad: the bed is placed
+            (Ground::Bed(size), Some(b), legs) => {
+                if let Some(l) = legs {
+                    super::four_leg::check_span(*size, l.half_span)?;
+                }
+                // The buffer hangs from the lander's plate (each leg's, on legs), the bed's
+                // pad: the bed is placed
                 // by its highest grain under that pad, so a buffer reaching past it could
                 // start inside the grains.
                 let reach = b.plan_radius();

@@ -73,8 +73,10 @@ pub struct LanderSpec {
     /// Points of the lander's underside in the lander frame, m: the sinkage is the deepest
     /// of them below the undisturbed surface.
     pub probes: Vec<V3>,
-    /// The buffer, in a scene that has one.
-    pub buffer: Option<BufferSpec>,
+    /// The buffers, one per crushable pad (none in a scene without one; a four-legged
+    /// lander has one on each leg). Settled beds saved when this was an `Option` still load:
+    /// postcard writes an empty list as it wrote `None`.
+    pub buffers: Vec<BufferSpec>,
     /// Area the lander's weight bears on, m2 (the footprint: the default mass of a landing
     /// bears on it at a set pressure).
     pub bearing_area: f64,
@@ -122,6 +124,9 @@ pub struct BufferSpec {
     /// until it lands, as the buffer's particles do.
     #[serde(default)]
     pub footplate: Option<usize>,
+    /// Which of the lander's probes ([`LanderSpec::probes`]) lie under this buffer: their
+    /// depth less this buffer's crush is its bottom's sinkage.
+    pub probes: std::ops::Range<usize>,
 }
 
 /// Bed size.
@@ -582,7 +587,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         surface_point: [0.0; 3],
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
-        buffer: None,
+        buffers: Vec::new(),
         bearing_area: std::f64::consts::PI * pad_r * pad_r,
     };
     Ok((w, spec))

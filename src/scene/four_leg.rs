@@ -1,5 +1,7 @@
-//! The four-leg-lander scene: a lander on four rigid footpads, each over its own patch of
-//! settled regolith.
+//! The four-leg-lander scenes: a lander on four footpads, each over its own patch of
+//! settled regolith, the pads rigid or each with a crushable buffer under it (a scene file
+//! with `[legs]` and a `[buffer]`: every leg gets a copy of the buffer, hung under its pad
+//! as the cobweb lander's is under its plate, [`super::cobweb_lander::mount`]).
 //!
 //! The feet sit at the corners of a square, `[legs] half_span_m` from the axis along x and
 //! y in the lander frame (0.12 m in the built-in scene), each a pad of the bed's size (the
@@ -10,12 +12,14 @@
 //! The copies are let settle together for a moment (their contact histories start afresh).
 //!
 //! As in every scene the lander frame's origin lies [`PAD_HALF_HEIGHT`] above the lowest
-//! point (the pads' faces), on the axis, and [`START_POS`] leaves
+//! point (the pads' faces, or the buffers' bottoms), on the axis, and [`START_POS`] leaves
 //! [`super::footpad::START_CLEARANCE`] between the first foot to land and the highest grain
 //! under it.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::cobweb_lander::{self, Foot};
+use super::file::Buffer;
 use super::footpad::{
     self, BedSize, FootpadParams, LanderBody, LanderSpec, PAD_HALF_HEIGHT, START_POS,
 };
@@ -51,11 +55,13 @@ pub fn check_span(size: BedSize, half_span: f64) -> Result<(), String> {
 }
 
 /// Builds the scene for `p`: every foot, `half_span` (m) from the axis along x and y, stands
-/// on a copy of the bed `p` names (each foot the bed's pad).
+/// on a copy of the bed `p` names (each foot the bed's pad), with a copy of `buffer` under
+/// it if one is given ([`cobweb_lander::mount`]).
 pub fn build(
     p: &FootpadParams,
     beds: Option<&std::path::Path>,
     half_span: f64,
+    buffer: Option<&Buffer>,
 ) -> Result<(World, LanderSpec), EngineError> {
     check_span(p.size, half_span).map_err(EngineError::InvalidParameter)?;
     let pad_radius = p.size.pad_radius();
@@ -163,7 +169,7 @@ pub fn build(
         }
     }
     w.prime();
-    let spec = LanderSpec {
+    let mut spec = LanderSpec {
         bodies: lander,
         start_pos: START_POS,
         start_rot,
@@ -172,9 +178,17 @@ pub fn build(
         surface_point: [0.0; 3],
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
-        buffer: None,
+        buffers: Vec::new(),
         bearing_area: 4.0 * std::f64::consts::PI * pad_radius * pad_radius,
     };
+    if let Some(b) = buffer {
+        let feet: Vec<Foot> = feet(half_span)
+            .into_iter()
+            .enumerate()
+            .map(|(plate, at)| Foot { plate, at })
+            .collect();
+        cobweb_lander::mount(&mut w, &mut spec, pad_radius, b, &feet)?;
+    }
     Ok((w, spec))
 }
 
@@ -186,7 +200,7 @@ mod tests {
 
     #[test]
     fn feet_whose_beds_overlap_are_refused() {
-        let e = build(&FootpadParams::tiny(1), None, 0.04)
+        let e = build(&FootpadParams::tiny(1), None, 0.04, None)
             .err()
             .expect("refused");
         assert!(e.to_string().contains("legs.half_span_m 0.04"), "{e}");
@@ -199,7 +213,7 @@ mod tests {
                 slope_deg: slope,
                 ..FootpadParams::tiny(1)
             };
-            let (w, spec) = build(&p, None, HALF_SPAN).unwrap();
+            let (w, spec) = build(&p, None, HALF_SPAN, None).unwrap();
             let pad_radius = p.size.pad_radius();
             assert_eq!(spec.bodies.len(), 4);
             let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);

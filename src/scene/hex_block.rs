@@ -104,6 +104,7 @@ pub fn build(
     };
     let mut world = World::new(mats, ps, hc.bonds.clone(), bodies, settings)?;
     world.prime();
+    let n_probes = probes.len();
     let spec = LanderSpec {
         bodies: vec![LanderBody {
             id: platen,
@@ -117,7 +118,7 @@ pub fn build(
         surface_point: [0.0; 3],
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
-        buffer: Some(BufferSpec {
+        buffers: vec![BufferSpec {
             clamped: Vec::new(),
             bottom: Vec::new(),
             bottom_z0: 0.0,
@@ -125,7 +126,8 @@ pub fn build(
             material: 0,
             height: info.height,
             footplate: None,
-        }),
+            probes: 0..n_probes,
+        }],
         bearing_area: spec.footprint[0] * spec.footprint[1],
     };
     Ok((world, spec))
