@@ -366,9 +366,15 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "a [floor] scene needs a [buffer]",
         ),
         (
-            "legs with a buffer",
-            web(ok_die) + "[legs]\nhalf_span_m = 0.12\n",
-            "[legs] with a [buffer]",
+            "buffered feet too close",
+            web(ok_die) + "[legs]\nhalf_span_m = 0.04\n",
+            "legs.half_span_m 0.04 m puts the feet's beds",
+        ),
+        (
+            "a leg's buffer wider than its pad",
+            web(&ok_die.replace("outer_radius_m = 0.03", "outer_radius_m = 0.05"))
+                + "[legs]\nhalf_span_m = 0.12\n",
+            "buffer: its plan reaches 0.0500 m from the axis, past the lander's plate",
         ),
         (
             "feet too close",

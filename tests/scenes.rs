@@ -44,12 +44,13 @@ fn first_contact(name: &str, slope: f64) -> f64 {
 /// The start clearance is 0.5 mm: contact must come after the first step and within 1 mm.
 /// A buffer hanging from the lander rings on its bonds and drags on the lander when it
 /// starts to move, so for the cobweb scenes the clearance is checked in geometry instead:
-/// the buffer's lowest point against the highest grain under its disk.
+/// the buffer's lowest point against the highest grain under its disk (the four-leg
+/// lander's: under its reach, the first foot to land).
 #[test]
 fn every_scene_starts_just_clear_of_the_ground() {
     for name in catalog::SCENES {
         for slope in [0.0, 10.0] {
-            if name.starts_with("cobweb") {
+            if name.contains("cobweb") {
                 let gap = buffer_clearance(name, slope);
                 assert!(
                     gap > 0.0 && gap <= 1e-3,
@@ -107,10 +108,11 @@ fn scenes_hold_only_what_they_need() {
         let has_foil = w.materials().id("al5052-lander").is_some();
         match *name {
             "hex-block" => assert!(!has_grains && has_foil && !w.bonds().is_empty()),
-            n if n.starts_with("footpad") || n.starts_with("four-leg") => {
-                assert!(has_grains && !has_foil && w.bonds().is_empty() && spec.buffer.is_none())
+            n if n.starts_with("footpad") || n == "four-leg-lander" => {
+                assert!(has_grains && !has_foil && w.bonds().is_empty() && spec.buffers.is_empty())
             }
-            _ => assert!(has_grains && has_foil && spec.buffer.is_some()),
+            "four-leg-cobweb-lander" => assert!(has_grains && has_foil && spec.buffers.len() == 4),
+            _ => assert!(has_grains && has_foil && spec.buffers.len() == 1),
         }
     }
 }

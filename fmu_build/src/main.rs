@@ -219,7 +219,7 @@ fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
          `touchdown compress --material` reads.\n\n\
          The scenes are built in (the `scene` parameter): cobweb-lander (default),\n\
          cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny, hex-block,\n\
-         four-leg-lander; documentation/index.html describes them.\n\n\
+         four-leg-lander, four-leg-cobweb-lander; documentation/index.html describes them.\n\n\
          scenes/  the built-in scenes as TOML files. Copy one, change it (a web of other\n\
          spokes, another core or foil, a bed laid out by graded zones) and give its path\n\
          as the `scene` parameter; a file's bed is settled at initialization.\n\n",
@@ -298,7 +298,11 @@ to 50 MPa to keep the DEM step affordable) in a cylindrical container. The buffe
 time-scaled (modulus / 25, density x 25, strengths kept) for the same reason.
 <code>footpad-regolith</code> is a rigid circular footpad (radius 0.1 m), no buffer, on the
 same bed; the <code>-tiny</code> variants have a 0.03 m footprint over a few hundred grains,
-for tests. The beds for the default parameters ship under <code>resources/beds</code>; other
+for tests. <code>four-leg-lander</code> stands on four rigid 0.03 m feet at (&plusmn;0.12,
+&plusmn;0.12) m, each over its own tiny bed; <code>four-leg-cobweb-lander</code> has
+<code>cobweb-lander-tiny</code>'s buffer under each of those feet (four crushable pads:
+<code>buffer.stroke</code> is then the deepest-crushed one's, <code>buffer.energy</code> their
+sum). The beds for the default parameters ship under <code>resources/beds</code>; other
 seeds, slopes or gravities settle a new bed at initialization. In every scene the lander
 frame's origin lies on its axis 10 mm above its lowest point, and the input start values
 place the lander at rest with that point 0.5 mm above the highest grain under the footprint,

@@ -29,7 +29,8 @@ pub struct LandArgs {
     #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
     gravity: f64,
     /// Scene: a built-in scene (cobweb-lander, the default; cobweb-lander-tiny,
-    /// footpad-regolith, footpad-regolith-tiny, hex-block, four-leg-lander) or a scene file
+    /// footpad-regolith, footpad-regolith-tiny, hex-block, four-leg-lander,
+    /// four-leg-cobweb-lander) or a scene file
     /// (a path ending in .toml; the built-in scenes' files are in scenes/).
     #[arg(long, default_value = crate::scene::catalog::DEFAULT_SCENE)]
     scene: String,

@@ -210,7 +210,7 @@ fn four_leg(
     let mut legs = Vec::new();
     let mut probes = Vec::new();
     for f in four_leg::feet(half_span) {
-        let mut a = foot.clone();
+        let mut a = foot;
         a.pad_offset = [f[0], f[1], -PAD_HALF_HEIGHT];
         a.surface_point = surface_point;
         a.validate()?;

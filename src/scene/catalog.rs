@@ -20,6 +20,7 @@ pub const SCENES: &[&str] = &[
     "footpad-regolith-tiny",
     "hex-block",
     "four-leg-lander",
+    "four-leg-cobweb-lander",
 ];
 
 /// The built-in scenes' files (`scenes/`), compiled in: the same layout a user's scene file
@@ -45,6 +46,10 @@ const BUILT_IN: &[(&str, &str)] = &[
     (
         "four-leg-lander",
         include_str!("../../scenes/four-leg-lander.toml"),
+    ),
+    (
+        "four-leg-cobweb-lander",
+        include_str!("../../scenes/four-leg-cobweb-lander.toml"),
     ),
 ];
 

@@ -295,7 +295,8 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
     assert names == sorted(
         f"resources/scenes/{s}.toml"
         for s in ("cobweb-lander", "cobweb-lander-tiny", "footpad-regolith",
-                  "footpad-regolith-tiny", "hex-block", "four-leg-lander")
+                  "footpad-regolith-tiny", "hex-block", "four-leg-lander",
+                  "four-leg-cobweb-lander")
     ), names
     stop, h = 0.01, 1e-3
     z0 = start_z(md)
