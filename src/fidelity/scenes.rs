@@ -27,7 +27,7 @@ use crate::engine::vec3::V3;
 use crate::engine::EngineError;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
 use crate::scene::file::{Buffer, Ground, Plan};
-use crate::scene::footpad::{LanderSpec, PAD_HALF_HEIGHT, START_POS};
+use crate::scene::footpad::{surface_point, LanderSpec, PAD_HALF_HEIGHT, START_POS};
 use crate::scene::{cobweb_lander, four_leg, honeycomb};
 
 /// Probes of a round footprint of radius `r` at the lander's lowest face: its centre and
@@ -101,11 +101,7 @@ pub fn analytic_scene(
         }
         _ => unreachable!("Scene::from_toml refuses what no builder makes"),
     };
-    params.surface_point = [
-        0.0,
-        0.0,
-        -params.pad_radius * slope.to_radians().tan().abs(),
-    ];
+    params.surface_point = surface_point(params.pad_radius, slope);
     params.validate()?;
     let spec = lander(
         slope,
@@ -205,8 +201,7 @@ fn four_leg(
             a
         }
     };
-    let reach = half_span + foot.pad_radius;
-    let surface_point = [0.0, 0.0, -reach * slope.to_radians().tan().abs()];
+    let surface_point = surface_point(half_span + foot.pad_radius, slope);
     let mut legs = Vec::new();
     let mut probes = Vec::new();
     for f in four_leg::feet(half_span) {

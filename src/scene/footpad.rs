@@ -34,7 +34,8 @@ pub const GRAIN_RADIUS: f64 = 0.005;
 pub const IMPACT_SPEED: f64 = 5.0;
 /// Version of the settled-bed file layout and of the recipe: bump it when either changes,
 /// so a stale cached bed is rebuilt rather than used.
-const BED_VERSION: u32 = 3;
+/// 4: the lander's surface plane passes under the up-slope rim ([`surface_point`]).
+const BED_VERSION: u32 = 4;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 /// One rigid body that moves with the lander frame.
@@ -66,7 +67,7 @@ pub struct LanderSpec {
     pub frame_rot: UnitQuaternion<f64>,
     /// Position of the engine frame's origin in the world frame, m.
     pub frame_pos: V3,
-    /// A point of the undisturbed ground surface, world frame, m.
+    /// A point of the undisturbed ground surface, world frame, m (see [`surface_point`]).
     pub surface_point: V3,
     /// Upward unit normal of the undisturbed ground surface, world frame.
     pub surface_normal: V3,
@@ -584,13 +585,25 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         start_rot,
         frame_rot,
         frame_pos,
-        surface_point: [0.0; 3],
+        surface_point: surface_point(pad_r, p.slope_deg),
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
         buffers: Vec::new(),
         bearing_area: std::f64::consts::PI * pad_r * pad_r,
     };
     Ok((w, spec))
+}
+
+/// The point on the lander's axis of the undisturbed surface, world frame, m, for a lander of
+/// horizontal reach `reach` (m: the rim of its footprint, or of its farthest foot) over
+/// ground sloped by `slope_deg`. Every scene puts the highest grain a level, descending
+/// lander meets first at the world origin; on a slope that grain lies under the up-slope
+/// rim, so the surface plane through it passes `reach tan|slope|` below the origin on the
+/// axis. (A plane through the origin would stand `reach sin|slope|` above the surface and
+/// read that much sinkage at the first touch: 17 mm for the 0.1 m pad on 10 deg.) The
+/// analytic scenes use the same plane.
+pub fn surface_point(reach: f64, slope_deg: f64) -> V3 {
+    [0.0, 0.0, -reach * slope_deg.to_radians().tan().abs()]
 }
 
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.

@@ -175,7 +175,7 @@ pub fn build(
         start_rot,
         frame_rot,
         frame_pos,
-        surface_point: [0.0; 3],
+        surface_point: footpad::surface_point(half_span + pad_radius, p.slope_deg),
         surface_normal: rotate(&frame_rot, [0.0, 0.0, 1.0]),
         probes,
         buffers: Vec::new(),
