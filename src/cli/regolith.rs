@@ -46,6 +46,10 @@ pub struct ReposeArgs {
     /// Lever arm of the rolling torque: radius (EDEM's standard model, as the study) or effective (R*, LIGGGHTS).
     #[arg(long, default_value = "radius")]
     rolling_arm: String,
+    /// Grains as rigid two-sphere clumps of this length over width, in (1, 2] (default:
+    /// spheres): the shape the study's spheres lack, to see what it adds to the angle.
+    #[arg(long)]
+    aspect: Option<f64>,
     /// Folder for the profile CSV.
     #[arg(long, default_value = "results/repose")]
     out: PathBuf,
@@ -147,6 +151,7 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
         lift_speed: a.lift_speed,
         gravity: a.gravity,
         seed: a.seed,
+        aspect: a.aspect,
     };
     let pb = spinner(a.json);
     let t0 = std::time::Instant::now();
@@ -162,6 +167,7 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
         ));
     }
     let wall = t0.elapsed().as_secs_f64();
+    let per_grain = if a.aspect.is_some() { 2 } else { 1 };
     let csv = a.out.join("profile.csv");
     write_csv(
         &csv,
@@ -173,7 +179,9 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "angle_deg": res.angle_deg,
             "height_m": res.height_m,
             "base_radius_m": res.base_radius_m,
-            "grains": res.grains,
+            "grains": res.grains / per_grain,
+            "spheres": res.grains,
+            "aspect": a.aspect.unwrap_or(1.0),
             "grain_radius_m": spec.radius,
             "rolling_model": a.rolling_model,
             "rolling_friction": a.rolling_friction,
@@ -184,9 +192,14 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "profile_csv": csv,
         }));
     } else {
+        let shape = match a.aspect {
+            Some(x) => format!(" (two-sphere clumps, aspect {x})"),
+            None => String::new(),
+        };
         println!(
-            "repose (lifting cylinder): {} grains of {} mm",
-            res.grains, a.resolution
+            "repose (lifting cylinder): {} grains of {} mm{shape}",
+            res.grains / per_grain,
+            a.resolution
         );
         println!(
             "  angle of repose {:.1} deg (the study's regolith: 37 deg)",
