@@ -17,7 +17,7 @@ use crate::engine::EngineError;
 
 /// Magic and version that open every saved world.
 const SNAPSHOT_MAGIC: &[u8; 8] = b"TDWORLD\0";
-const SNAPSHOT_VERSION: u32 = 3;
+const SNAPSHOT_VERSION: u32 = 4;
 
 /// Settings a world is built with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

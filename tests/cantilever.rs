@@ -49,6 +49,7 @@ fn chain(sigma_c: f64, damping: f64) -> (World, BondParams) {
         tensile_strength: sigma_c,
         shear_strength: 1e12,
         plastic_moment: f64::INFINITY,
+        damping_time: 0.0,
     };
     let mut bonds = BondSet::new();
     let made = bonds.bond_within(&ps, 1e-6, &bp, &|_, _| true).unwrap();

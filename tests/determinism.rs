@@ -36,6 +36,7 @@ fn pour_with(ledger: bool) -> World {
         tensile_strength: 2e3,
         shear_strength: 2e3,
         plastic_moment: f64::INFINITY,
+        damping_time: 0.0,
     };
     let zs: Vec<f64> = ps.pos.iter().map(|p| p[2]).collect();
     let made = bonds

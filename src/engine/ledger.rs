@@ -17,7 +17,7 @@ pub struct EnergyLedger {
     pub elastic_rolling: f64,
     /// Elastic energy held in bonds.
     pub elastic_bond: f64,
-    /// Dissipated by the normal and tangential dashpots.
+    /// Dissipated by the normal and tangential dashpots (of contacts, and of damped bonds).
     pub damping: f64,
     /// Dissipated by sliding friction (and the other non-conservative parts of the
     /// Mindlin spring, such as its stiffness changing with overlap).

@@ -1167,6 +1167,25 @@ impl Pipeline {
                 acc[5] += dot(b.ext_force, b.vel) * dt;
             }
         }
+        // Damped bonds' dashpots, as the contacts' (the bond's points move as its ends do).
+        for (b, o) in s.bonds.bonds.iter().zip(&self.bond_out) {
+            if !b.intact || b.damping == 0.0 {
+                continue;
+            }
+            let (i, j) = (b.i as usize, b.j as usize);
+            let d = sub(ps.pos[j], ps.pos[i]);
+            let dist = norm(d);
+            if dist == 0.0 {
+                continue;
+            }
+            let nrm = scale(d, 1.0 / dist);
+            let li = dist * ps.radius[i] / (ps.radius[i] + ps.radius[j]);
+            let lj = dist - li;
+            let vci = add(ps.vel[i], cross(ps.omega[i], scale(nrm, li)));
+            let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+            let w = sub(ps.omega[j], ps.omega[i]);
+            acc[0] += (dot(o.damp_f, sub(vcj, vci)) + dot(o.damp_m, w)) * dt;
+        }
         let l = &mut *s.ledger;
         l.damping -= acc[0];
         l.work_tangential += acc[1];

@@ -175,6 +175,7 @@ pub fn bonded_lattice(
         tensile_strength: 3e8,
         shear_strength: 2e8,
         plastic_moment: f64::INFINITY,
+        damping_time: 0.0,
     };
     bonds.bond_within(&ps, 0.2 * r, &bp, &|_, _| true)?;
     let top = r * 2.0 * layers as f64;

@@ -534,6 +534,7 @@ pub fn build(spec: &HoneycombSpec) -> Result<Honeycomb, EngineError> {
         tensile_strength: 1.0,
         shear_strength: 1.0,
         plastic_moment: f64::INFINITY,
+        damping_time: 0.0,
     };
     let mut bonds = BondSet::new();
     bonds.bond_within(&ps, 0.1 * r, &base, &filter)?;

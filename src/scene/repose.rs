@@ -44,11 +44,16 @@ pub struct ReposeSpec {
     pub aspect: Option<f64>,
 }
 
-/// Bonds a clump's two spheres: stiff (the grain's modulus over the distance between
-/// their centres, the stiffest a bond of the grain's own material is) and strong (the
-/// grain's modulus: the heap loads it a million times less).
+/// Bonds a clump's two spheres: stiff (the grain's modulus over a diameter), strong (the
+/// grain's modulus: the heap loads it a million times less) and damped at half critical on
+/// its stretching mode (undamped, the stiff pair rings on through the test and the heap
+/// stands as if shaken: 25.6 deg at aspect 1.5, below the spheres' 30.5).
 fn clump_bond(m: &Material, r: f64) -> BondParams {
     let s_n = m.young / (2.0 * r);
+    let area = std::f64::consts::PI * r * r;
+    let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    // The pair's stretching frequency (reduced mass m / 2); zeta = tau omega / 2.
+    let omega = (2.0 * s_n * area / mass).sqrt();
     BondParams {
         radius_multiplier: 1.0,
         normal_stiffness: s_n,
@@ -56,8 +61,12 @@ fn clump_bond(m: &Material, r: f64) -> BondParams {
         tensile_strength: m.young,
         shear_strength: m.young,
         plastic_moment: f64::INFINITY,
+        damping_time: 2.0 * CLUMP_DAMPING / omega,
     }
 }
+
+/// Damping ratio of a clump's bond on its stretching mode.
+const CLUMP_DAMPING: f64 = 0.5;
 
 /// What the test measured.
 #[derive(Clone, Debug, Serialize)]

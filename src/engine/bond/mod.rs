@@ -31,6 +31,12 @@ pub struct BondParams {
     /// bending adds to the tensile stress past sigma_c.
     #[serde(default = "infinite")]
     pub plastic_moment: f64,
+    /// Damping time tau, s (0, the default: none): a dashpot beside each spring, its force
+    /// tau times the rate of change of the spring's (stiffness-proportional damping;
+    /// critical near tau = 2 / omega, omega the bonded pair's own frequency). Foil bonds
+    /// need none; a rigid clump of spheres does, or the stiff pair rings undamped.
+    #[serde(default)]
+    pub damping_time: f64,
 }
 
 fn infinite() -> f64 {
@@ -52,6 +58,12 @@ impl BondParams {
                     "bond {name} must be positive and finite, got {v}"
                 )));
             }
+        }
+        if !(self.damping_time.is_finite() && self.damping_time >= 0.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "bond damping_time must be >= 0 s and finite, got {}",
+                self.damping_time
+            )));
         }
         if self.plastic_moment.is_nan() || self.plastic_moment <= 0.0 {
             return Err(EngineError::InvalidParameter(format!(
@@ -85,6 +97,8 @@ pub struct Bond {
     /// Plastic stretch and slip so far, m (ductile bonds; they tear at a share of their
     /// length).
     pub u_p: f64,
+    /// Damping time, s ([`BondParams::damping_time`]).
+    pub damping: f64,
     /// Normal force, N, positive in compression (force on j is `f_n n`, n from i to j).
     pub f_n: f64,
     /// Shear force on j, N.
@@ -194,6 +208,7 @@ impl BondSet {
             tau_c: p.shear_strength,
             m_p: p.plastic_moment,
             u_p: 0.0,
+            damping: p.damping_time,
             f_n: 0.0,
             f_t: [0.0; 3],
             m_n: 0.0,
@@ -237,6 +252,7 @@ impl BondSet {
                         tau_c: p.shear_strength,
                         m_p: p.plastic_moment,
                         u_p: 0.0,
+                        damping: p.damping_time,
                         f_n: 0.0,
                         f_t: [0.0; 3],
                         m_n: 0.0,

@@ -18,6 +18,12 @@ pub struct BondOutput {
     /// Energy dissipated this step, J: the elastic energy released by breaking, or the
     /// plastic work of a ductile bond's hinge.
     pub released: f64,
+    /// The dashpots' force on j, N, and moment on j, N m (a damped bond's; in `f_j` and the
+    /// torques too): the ledger books their work with the end-of-step velocities, as it
+    /// books the contacts' dashpots.
+    pub damp_f: V3,
+    /// See `damp_f`.
+    pub damp_m: V3,
     /// True when the bond broke this step.
     pub broke: bool,
 }
@@ -145,8 +151,22 @@ pub fn bond_forces(
             ..Default::default()
         };
     }
-    let f_j = add(scale(n, b.f_n), b.f_t);
-    let m_j = add(scale(n, b.m_n), b.m_t);
+    let mut f_j = add(scale(n, b.f_n), b.f_t);
+    let mut m_j = add(scale(n, b.m_n), b.m_t);
+    let (mut damp_f, mut damp_m) = ([0.0; 3], [0.0; 3]);
+    if b.damping > 0.0 {
+        // Beside each spring a dashpot of tau times its stiffness, on the same rates; it
+        // is not part of the springs' state, so it neither breaks the bond nor is stored.
+        let tau = b.damping;
+        let f_d = scale(add(scale(n, vn * b.s_n * a), scale(vt, b.s_t * a)), -tau);
+        let m_d = scale(
+            add(scale(n, wn * b.s_t * jp), scale(wt, 0.5 * b.s_n * jp)),
+            -tau,
+        );
+        f_j = add(f_j, f_d);
+        m_j = add(m_j, m_d);
+        (damp_f, damp_m) = (f_d, m_d);
+    }
     let t_i = sub(cross(scale(n, li), scale(f_j, -1.0)), m_j);
     let t_j = add(cross(scale(n, -lj), f_j), m_j);
     BondOutput {
@@ -155,6 +175,8 @@ pub fn bond_forces(
         t_j,
         energy: bond_energy(b),
         released: plastic,
+        damp_f,
+        damp_m,
         broke: false,
     }
 }
@@ -174,6 +196,7 @@ mod tests {
             tau_c: 1e9,
             m_p,
             u_p: 0.0,
+            damping: 0.0,
             f_n: 0.0,
             f_t: [0.0; 3],
             m_n: 0.0,
