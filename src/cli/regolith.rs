@@ -12,6 +12,10 @@ use crate::scene::penetrate::{self, PenetrateSpec};
 use crate::scene::regolith::{regolith_material, BedSpec};
 use crate::scene::repose::{self, ReposeSpec};
 
+/// Lift speed, as a share of a grain's speed sqrt(g d), past which `touchdown repose` warns
+/// that its heap is not quasi-static.
+const QUASI_STATIC: f64 = 0.2;
+
 /// Arguments of `touchdown repose`.
 #[derive(Args, Debug)]
 pub struct ReposeArgs {
@@ -24,8 +28,11 @@ pub struct ReposeArgs {
     /// Tube radius, in grain radii.
     #[arg(long, default_value_t = 12.0)]
     tube_radii: f64,
-    /// Lifting speed, m/s.
-    #[arg(long, default_value_t = 0.05)]
+    /// Lifting speed, m/s: slow against a grain's own speed sqrt(g d) (0.09 m/s for 2.5 mm
+    /// grains under lunar gravity), so the heap forms grain by grain instead of the column
+    /// slumping out of the tube (at 0.05 m/s the study's regolith read 30.5 deg, at 0.01
+    /// m/s 36.5 on average over three pours).
+    #[arg(long, default_value_t = 0.01)]
     lift_speed: f64,
     /// Gravity, m/s2.
     #[arg(long, default_value_t = 1.62)]
@@ -153,6 +160,17 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
         seed: a.seed,
         aspect: a.aspect,
     };
+    // How fast the tube rises against a grain's own speed: the heap is quasi-static only
+    // well below 1 (measured: 0.11 gives the study's angle, 0.23 reads 3-4 deg low and
+    // 0.56 six).
+    let lift_ratio = a.lift_speed / (a.gravity * 2.0 * spec.radius).sqrt();
+    if lift_ratio > QUASI_STATIC {
+        log::warn!(
+            "--lift-speed {} m/s is {lift_ratio:.2} of a grain's speed sqrt(g d): above \
+             {QUASI_STATIC} the column slumps out of the tube and the angle reads low",
+            a.lift_speed
+        );
+    }
     let pb = spinner(a.json);
     let t0 = std::time::Instant::now();
     let (res, _) = repose::run(&spec, &mut |stage, t| {
@@ -187,6 +205,8 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
             "rolling_friction": a.rolling_friction,
             "friction": a.friction,
             "rolling_arm": a.rolling_arm,
+            "lift_speed_mps": a.lift_speed,
+            "lift_ratio": lift_ratio,
             "sim_time_s": res.sim_time_s,
             "wall_s": wall,
             "profile_csv": csv,

@@ -47,7 +47,7 @@ pub struct ReposeSpec {
 /// Bonds a clump's two spheres: stiff (the grain's modulus over a diameter), strong (the
 /// grain's modulus: the heap loads it a million times less) and damped at half critical on
 /// its stretching mode (undamped, the stiff pair rings on through the test and the heap
-/// stands as if shaken: 25.6 deg at aspect 1.5, below the spheres' 30.5).
+/// stands as if shaken: 25.6 deg against 27.2 damped, aspect 1.5, lifted at 0.05 m/s).
 fn clump_bond(m: &Material, r: f64) -> BondParams {
     let s_n = m.young / (2.0 * r);
     let area = std::f64::consts::PI * r * r;
