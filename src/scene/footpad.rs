@@ -34,8 +34,9 @@ pub const GRAIN_RADIUS: f64 = 0.005;
 pub const IMPACT_SPEED: f64 = 5.0;
 /// Version of the settled-bed file layout and of the recipe: bump it when either changes,
 /// so a stale cached bed is rebuilt rather than used.
-/// 4: the lander's surface plane passes under the up-slope rim ([`surface_point`]).
-const BED_VERSION: u32 = 4;
+/// 4: the lander's surface plane passes under the up-slope rim ([`surface_point`]). 5: the
+/// world inside is a version 4 snapshot (bonds carry a damping time).
+const BED_VERSION: u32 = 5;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 /// One rigid body that moves with the lander frame.
