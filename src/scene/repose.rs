@@ -46,8 +46,8 @@ pub struct ReposeSpec {
 
 /// Bonds a clump's two spheres: stiff (the grain's modulus over a diameter), strong (the
 /// grain's modulus: the heap loads it a million times less) and damped at half critical on
-/// its stretching mode (undamped, the stiff pair rings on through the test and the heap
-/// stands as if shaken: 25.6 deg against 27.2 damped, aspect 1.5, lifted at 0.05 m/s).
+/// its stretching mode (undamped, only its neighbours' contacts would calm the stiff pair's
+/// ringing; one pour so read 25.6 deg against 27.2 damped, aspect 1.5, lifted at 0.05 m/s).
 fn clump_bond(m: &Material, r: f64) -> BondParams {
     let s_n = m.young / (2.0 * r);
     let area = std::f64::consts::PI * r * r;
