@@ -874,9 +874,6 @@ impl Pipeline {
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
         self.counters.bodies += body_time + t2.elapsed();
-        if std::env::var_os("TD_BT").is_some() {
-            eprintln!("bt {} {}", body_time.as_nanos(), t2.elapsed().as_nanos());
-        }
         contact_sums.add(bond_sums).add(body_sums)
     }
 
