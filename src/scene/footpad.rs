@@ -76,8 +76,7 @@ pub struct LanderSpec {
     /// of them below the undisturbed surface.
     pub probes: Vec<V3>,
     /// The buffers, one per crushable pad (none in a scene without one; a four-legged
-    /// lander has one on each leg). Settled beds saved when this was an `Option` still load:
-    /// postcard writes an empty list as it wrote `None`.
+    /// lander has one on each leg).
     pub buffers: Vec<BufferSpec>,
     /// Area the lander's weight bears on, m2 (the footprint: the default mass of a landing
     /// bears on it at a set pressure).
