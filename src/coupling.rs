@@ -284,6 +284,19 @@ impl Coupling {
         twist: &Twist,
         rate: Option<&TwistRate>,
     ) -> Result<Outputs, EngineError> {
+        // One entry into the pool for the whole communication step, not one per DEM step.
+        let pool = self.world.pool();
+        World::in_pool(&pool, || self.step_in_pool(t, h, pose, twist, rate))
+    }
+
+    fn step_in_pool(
+        &mut self,
+        t: f64,
+        h: f64,
+        pose: &Pose,
+        twist: &Twist,
+        rate: Option<&TwistRate>,
+    ) -> Result<Outputs, EngineError> {
         let rate = check_step_inputs(t, h, pose, twist, rate)?;
         let ratio = h / self.books.dt_nominal;
         // A hair under 1 so that h = k dt (give or take rounding) takes k steps, not k + 1.

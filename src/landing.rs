@@ -19,6 +19,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::coupling::{Coupling, Outputs, Pose, Twist};
+use crate::engine::pipeline::Shares;
 use crate::engine::vec3::*;
 use crate::fidelity::{Level, Model};
 use crate::scene::catalog::{self, SceneParams};
@@ -323,6 +324,11 @@ pub struct Landing {
     /// Each buffer's deepest crush at the end, m, in the scene's order (one per leg of a
     /// four-legged lander; empty without a buffer).
     pub strokes: Vec<f64>,
+    /// Where the DEM engine's time went (DEM levels): each stage's part of `engine_s`.
+    pub shares: Option<Shares>,
+    /// Time spent in the DEM engine's stages, s (the rest of the wall time is the coupling,
+    /// the master and the outputs).
+    pub engine_s: f64,
 }
 
 /// How big a scene's regolith bed is against its footprint.
@@ -561,6 +567,12 @@ pub fn land_on(
         Model::Dem(d, _) => BedGeometry::of(d.world(), d.spec()),
         _ => None,
     };
+    let counters = |c: &Model| match c {
+        Model::Dem(d, _) => Some(d.world().counters()),
+        _ => None,
+    };
+    // A model that stepped before (its scene's settling) has counted already.
+    let before = counters(c);
     let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
     let inertia = default_inertia(mass, pad_radius(&spec));
     let g = [0.0, 0.0, -cfg.gravity];
@@ -621,6 +633,7 @@ pub fn land_on(
             still = 0.0;
         }
     }
+    let counters = counters(c).zip(before).map(|(now, b)| now.since(&b));
     Ok(Landing {
         config: LandingConfig {
             mass: Some(mass),
@@ -635,6 +648,8 @@ pub fn land_on(
         start,
         bed,
         strokes: c.strokes(),
+        shares: counters.map(|k| k.shares()),
+        engine_s: counters.map_or(0.0, |k| k.total().as_secs_f64()),
     })
 }
 

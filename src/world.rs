@@ -198,6 +198,21 @@ impl World {
         }
     }
 
+    /// The world's thread pool, to run a caller's loop of steps in it with [`World::in_pool`].
+    pub fn pool(&self) -> Option<Arc<rayon::ThreadPool>> {
+        self.pool.clone()
+    }
+
+    /// Runs `f` on `pool` (or here, without one). A loop of single steps made inside it
+    /// enters the pool once instead of at every step: each entry from outside hands the
+    /// work to a worker thread and waits for it to come back.
+    pub fn in_pool<R: Send>(
+        pool: &Option<Arc<rayon::ThreadPool>>,
+        f: impl FnOnce() -> R + Send,
+    ) -> R {
+        Self::with_pool(pool, f)
+    }
+
     fn with_pool<R: Send>(
         pool: &Option<Arc<rayon::ThreadPool>>,
         f: impl FnOnce() -> R + Send,

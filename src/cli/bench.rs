@@ -110,17 +110,7 @@ fn progress(len: u64, what: &str, quiet: bool) -> ProgressBar {
 }
 
 fn shares(c: &Counters) -> serde_json::Value {
-    let t = c.total().as_secs_f64().max(1e-12);
-    json!({
-        "contacts": c.contacts.as_secs_f64() / t,
-        "neighbours": c.neighbours.as_secs_f64() / t,
-        "integration": (c.integrate + c.gather).as_secs_f64() / t,
-        "kick_drift": c.integrate.as_secs_f64() / t,
-        "gather": c.gather.as_secs_f64() / t,
-        "bodies": c.bodies.as_secs_f64() / t,
-        "bonds": c.bonds.as_secs_f64() / t,
-        "ledger": c.ledger.as_secs_f64() / t,
-    })
+    serde_json::to_value(c.shares()).expect("plain numbers")
 }
 
 fn settled_bed(particles: usize, fresh: bool, quiet: bool) -> Result<World, String> {

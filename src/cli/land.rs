@@ -136,6 +136,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
         v["wall_s"] = json!(wall);
         v["setup_s"] = json!(setup);
+        v["engine_s"] = json!(l.engine_s);
+        v["shares"] = json!(l.shares);
         v["scene"] = json!(cfg.scene);
         v["fidelity"] = json!(cfg.fidelity.name());
         v["slope_deg"] = json!(cfg.slope_deg);
@@ -208,6 +210,19 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
             setup,
             out.display()
         );
+        if let Some(sh) = l.shares {
+            println!(
+                "  engine {:.2} s of it: contacts {:.0}%, bonds {:.0}%, bodies {:.0}%, \
+                 integration {:.0}%, ledger {:.0}%, neighbours {:.0}%",
+                l.engine_s,
+                100.0 * sh.contacts,
+                100.0 * sh.bonds,
+                100.0 * sh.bodies,
+                100.0 * sh.integration,
+                100.0 * sh.ledger,
+                100.0 * sh.neighbours
+            );
+        }
     }
     if let Some(c) = l.bed.and_then(|b| b.caution()) {
         eprintln!("warning: {c}");

@@ -87,7 +87,25 @@ impl WebDie {
         }
     }
 
+    /// The strands' centre lines as segments, spokes first, then each ring's chords, in
+    /// the order [`WebDie::contains`] tests them.
+    fn strands(&self) -> Vec<([f64; 2], [f64; 2])> {
+        let o = [0.0, 0.0];
+        let spokes = (0..self.spokes).map(|k| (o, self.spoke_end(k, self.outer_radius)));
+        let rings = (1..=self.rings).flat_map(|ring| {
+            let rr = self.ring_radius(ring);
+            (0..self.spokes).map(move |k| (self.spoke_end(k, rr), self.spoke_end(k + 1, rr)))
+        });
+        spokes.chain(rings).collect()
+    }
+
     fn contains(&self, p: [f64; 2]) -> bool {
+        self.contains_with(&self.strands(), p)
+    }
+
+    /// [`WebDie::contains`] against strands made once by [`WebDie::strands`]: a test over
+    /// many points (the plan's area) would otherwise spend its time in their sines.
+    fn contains_with(&self, strands: &[([f64; 2], [f64; 2])], p: [f64; 2]) -> bool {
         let half = 0.5 * self.strand_width;
         let rho = p[0].hypot(p[1]);
         if rho > self.outer_radius {
@@ -96,24 +114,9 @@ impl WebDie {
         if rho <= self.strand_width {
             return true;
         }
-        let o = [0.0, 0.0];
-        for k in 0..self.spokes {
-            let end = self.spoke_end(k, self.outer_radius);
-            if dist_to_segment(p, o, end) <= half {
-                return true;
-            }
-        }
-        for ring in 1..=self.rings {
-            let rr = self.ring_radius(ring);
-            for k in 0..self.spokes {
-                let a = self.spoke_end(k, rr);
-                let b = self.spoke_end(k + 1, rr);
-                if dist_to_segment(p, a, b) <= half {
-                    return true;
-                }
-            }
-        }
-        false
+        strands
+            .iter()
+            .any(|&(a, b)| dist_to_segment(p, a, b) <= half)
     }
 
     fn validate(&self, core: &Core) -> Result<(), EngineError> {
@@ -253,12 +256,14 @@ impl Die {
 
     /// Plan area of the shape, m2, by a fine deterministic grid (for reports and tests).
     pub fn area(&self) -> f64 {
-        if let Die::Outline(poly) = self {
-            return polygon_area(poly).abs();
-        }
+        let w = match self {
+            Die::Outline(poly) => return polygon_area(poly).abs(),
+            Die::Web(w) => w,
+        };
         let side = self.panel();
         let n = 800;
         let h = side / n as f64;
+        let strands = w.strands();
         let mut count = 0usize;
         for i in 0..n {
             for j in 0..n {
@@ -266,9 +271,7 @@ impl Die {
                     -0.5 * side + (i as f64 + 0.5) * h,
                     -0.5 * side + (j as f64 + 0.5) * h,
                 ];
-                if self.contains(p) {
-                    count += 1;
-                }
+                count += w.contains_with(&strands, p) as usize;
             }
         }
         count as f64 * h * h
