@@ -24,6 +24,12 @@ fn run(threads: usize) -> Landing {
 #[test]
 fn momentum_direction_and_end_of_sinking() {
     let l = run(1);
+    // The engine's stages account for its time, and it ran: shares of one.
+    let sh = l.shares.expect("a DEM landing reports its stages");
+    let sum = sh.contacts + sh.neighbours + sh.integration + sh.bodies + sh.bonds + sh.ledger;
+    assert!((sum - 1.0).abs() < 1e-9, "shares sum to {sum}: {sh:?}");
+    assert!((sh.kick_drift + sh.gather - sh.integration).abs() < 1e-9);
+    assert!(l.engine_s > 0.0 && sh.contacts > 0.0, "{sh:?}");
     let h = l.config.h;
     let m = l.mass;
     let g = [0.0, 0.0, -l.config.gravity];
