@@ -78,7 +78,12 @@ pub fn rotate_about(a: V3, n: V3, angle: f64) -> V3 {
     if angle == 0.0 {
         return a;
     }
-    let (s, c) = angle.sin_cos();
+    rotate_about_sin_cos(a, n, angle.sin_cos())
+}
+/// [`rotate_about`] by the angle whose sine and cosine are given (nonzero angle), for
+/// several vectors turned by one angle: the sine and cosine are the costly part.
+#[inline(always)]
+pub fn rotate_about_sin_cos(a: V3, n: V3, (s, c): (f64, f64)) -> V3 {
     let k = cross(n, a);
     let d = dot(n, a) * (1.0 - c);
     [

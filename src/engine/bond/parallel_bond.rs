@@ -75,8 +75,18 @@ pub fn bond_forces(
     let li = dist * ri / (ri + rj);
     let lj = dist - li;
     let spin = 0.5 * dot(add(wi, wj), n) * dt;
-    b.f_t = rotate_about(project_keep_length(b.f_t, n), n, spin);
-    b.m_t = rotate_about(project_keep_length(b.m_t, n), n, spin);
+    // Both turn by the same angle: one sine and cosine (rotate_about's, bit for bit).
+    let sc = spin.sin_cos();
+    let turn = |v: V3| {
+        let v = project_keep_length(v, n);
+        if spin == 0.0 {
+            v
+        } else {
+            rotate_about_sin_cos(v, n, sc)
+        }
+    };
+    b.f_t = turn(b.f_t);
+    b.m_t = turn(b.m_t);
 
     let vci = add(vi, cross(wi, scale(n, li)));
     let vcj = add(vj, cross(wj, scale(n, -lj)));
