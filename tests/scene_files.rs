@@ -511,6 +511,21 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "bed.raised.height_m 0.5 m is more than the bed's depth",
         ),
         (
+            "rolling friction on a named bed",
+            "[bed]\nsize = \"tiny\"\nrolling_friction = 0.3\n".into(),
+            "bed: give size (a settled bed) or its layout",
+        ),
+        (
+            "rolling friction past 1",
+            laid_out("{ grain_radius_m = 0.005 }") + "rolling_friction = 1.5\n",
+            "bed.rolling_friction must lie in [0, 1], got 1.5",
+        ),
+        (
+            "negative rolling friction",
+            laid_out("{ grain_radius_m = 0.005 }") + "rolling_friction = -0.1\n",
+            "bed.rolling_friction must lie in [0, 1], got -0.1",
+        ),
+        (
             "unknown raised key",
             laid_out("{ grain_radius_m = 0.005 }") + "raised = { radius = 0.05, height_m = 0.01 }\n",
             "unknown field `radius`",
@@ -640,6 +655,40 @@ fn a_bed_laid_out_by_the_studys_rule_is_the_fine_tiny_bed() {
         .err()
         .expect("no fine level");
     assert!(e.to_string().contains("lays out its own bed"), "{e}");
+}
+
+/// The coarse-grained rung is the study's rule with every grain doubled and the rolling
+/// friction recalibrated: laid out so in a file, it is the named `coarse-grained-tiny` bed
+/// bit for bit, its grains carrying that rolling friction; the same layout of the study's
+/// grains (0.2) settles to another bed, so the file's key reaches the grains.
+#[test]
+fn a_bed_laid_out_coarse_grained_is_the_coarse_grained_tiny_bed() {
+    let d = dir("coarse-grained");
+    let zones = "{ grain_radius_m = 0.005, rho_m = 0.045, depth_m = 0.03 },\n\
+                 { grain_radius_m = 0.01 }";
+    let mu = touchdown::scene::footpad::COARSE_GRAINED_ROLLING_FRICTION;
+    let recalibrated = write(
+        &d,
+        "cg.toml",
+        &(laid_out(zones) + &format!("rolling_friction = {mu:?}\n")),
+    );
+    let study = write(&d, "cg-study.toml", &laid_out(zones));
+    let named = write(&d, "named.toml", "[bed]\nsize = \"coarse-grained-tiny\"\n");
+    let p = SceneParams::default();
+    let (a, sa) = catalog::build_at(&recalibrated, &p, None, false).unwrap();
+    let (b, sb) = catalog::build_at(&named, &p, None, false).unwrap();
+    assert_eq!(fingerprint(&a), fingerprint(&b));
+    assert_eq!(sa, sb);
+    let grain = a.particles().material[0];
+    assert_eq!(a.materials().get(grain).rolling_friction, mu);
+    let (c, _) = catalog::build_at(&study, &p, None, false).unwrap();
+    assert_eq!(
+        c.materials()
+            .get(c.particles().material[0])
+            .rolling_friction,
+        0.2
+    );
+    assert_ne!(fingerprint(&a), fingerprint(&c));
 }
 
 /// The example scene on the calibrated ductile foil reads: its material is the calibrated

@@ -36,7 +36,15 @@ pub struct CustomBed {
     /// A raised middle part: its radius and settled height above the rest of the surface;
     /// zero height: none.
     pub raised: [f64; 2],
+    /// The grains' rolling friction: the study's 0.2 ([`DEFAULT_ROLLING_FRICTION`]), or
+    /// another where a coarse-grained bed is recalibrated to a finer one's bearing (the
+    /// coarse-graining rule keeps density, friction and restitution; rolling friction is
+    /// what it tunes).
+    pub rolling_friction: f64,
 }
+
+/// The grains' rolling friction unless a bed says otherwise: the study's regolith's.
+pub const DEFAULT_ROLLING_FRICTION: f64 = 0.2;
 
 impl CustomBed {
     /// The used zones, finest first.
@@ -65,6 +73,10 @@ impl CustomBed {
         // A flat bed keeps the name it had before beds could be raised.
         if self.raised().is_some() {
             b.extend(self.raised.iter().map(|x| x.to_bits()));
+        }
+        // And so does a bed of the study's grains.
+        if self.rolling_friction.to_bits() != DEFAULT_ROLLING_FRICTION.to_bits() {
+            b.push(self.rolling_friction.to_bits());
         }
         b
     }
@@ -120,6 +132,13 @@ impl CustomBed {
         pos("bed.pad_radius_m", self.pad_radius)?;
         pos("bed.container_radius_m", self.container_radius)?;
         pos("bed.depth_m", self.depth)?;
+        // Past 1 a grain resists rolling more than a lever of its own radius could carry.
+        if !(0.0..=1.0).contains(&self.rolling_friction) {
+            return Err(format!(
+                "bed.rolling_friction must lie in [0, 1], got {}",
+                self.rolling_friction
+            ));
+        }
         let zs = self.zones();
         if zs.is_empty() || zs.len() > MAX_ZONES {
             return Err(format!(
@@ -240,6 +259,7 @@ mod tests {
             ],
             zone_count: 2,
             raised: [0.0; 2],
+            rolling_friction: DEFAULT_ROLLING_FRICTION,
         }
     }
 
@@ -264,6 +284,7 @@ mod tests {
             ],
             zone_count: 3,
             raised: [0.0; 2],
+            rolling_friction: DEFAULT_ROLLING_FRICTION,
         };
         let n = fine.estimated_grains();
         assert!((n / 90_176.0 - 1.0).abs() < 0.25, "{n}");
@@ -282,5 +303,12 @@ mod tests {
         let mut c = bed();
         c.zones[3] = [1.0; 3];
         assert_eq!(c, bed());
+        // Recalibrated grains are another bed; the study's keep the name they had.
+        let mut d = bed();
+        d.rolling_friction = 0.3;
+        assert_ne!(d, bed());
+        assert_ne!(d.name(), bed().name());
+        d.rolling_friction = 1.5;
+        assert!(d.validate().unwrap_err().contains("bed.rolling_friction"));
     }
 }

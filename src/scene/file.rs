@@ -21,6 +21,8 @@
 //! #          { grain_radius_m = 0.005 }]   # finest first; the last fills the rest
 //! # raised = { radius_m = 0.05, height_m = 0.015 }  # optional: a raised middle part,
 //! #                         # the study's "middle protrusion" (its rim slumps as it settles)
+//! # rolling_friction = 0.2  # the grains' (default the study's 0.2): a coarse-grained bed
+//! #                         # recalibrated to a finer one's bearing changes it
 //! [buffer]
 //! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
 //! foil_mm = 0.0508
@@ -227,6 +229,7 @@ struct RawBed {
     depth_m: Option<f64>,
     zones: Option<Vec<RawZone>>,
     raised: Option<RawRaised>,
+    rolling_friction: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -256,12 +259,13 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         || b.container_radius_m.is_some()
         || b.depth_m.is_some()
         || b.zones.is_some()
-        || b.raised.is_some();
+        || b.raised.is_some()
+        || b.rolling_friction.is_some();
     match (&b.size, laid_out) {
         (Some(_), true) => {
             return bad(
                 "bed: give size (a settled bed) or its layout (pad_radius_m, \
-                 container_radius_m, depth_m, zones, raised), not both"
+                 container_radius_m, depth_m, zones, raised, rolling_friction), not both"
                     .into(),
             )
         }
@@ -296,6 +300,9 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         zones: [[0.0; 3]; MAX_ZONES],
         zone_count: zones.len() as u8,
         raised: [0.0; 2],
+        rolling_friction: b
+            .rolling_friction
+            .unwrap_or(super::custom_bed::DEFAULT_ROLLING_FRICTION),
     };
     if let Some(r) = &b.raised {
         // Zero would read as "none": a raised part must be there to be named.

@@ -160,6 +160,13 @@ pub enum BedSize {
     Fine,
     /// The same rule under the tiny scenes' 0.03 m pad ([`FINE_TINY_ZONES`]), for tests.
     FineTiny,
+    /// [`BedSize::Fine`] coarse-grained: the same container, depth and zones, every grain
+    /// [`COARSE_GRAIN_FACTOR`] times the fine bed's radius, of the same density, friction
+    /// and restitution, with the rolling friction recalibrated to the fine bed's bearing
+    /// ([`COARSE_GRAINED_ROLLING_FRICTION`]).
+    CoarseGrained,
+    /// [`BedSize::FineTiny`] coarse-grained by the same rule, for tests.
+    CoarseGrainedTiny,
     /// A graded bed a scene file lays out itself ([`CustomBed`]).
     Custom(CustomBed),
 }
@@ -181,6 +188,18 @@ pub const FINE_ZONES: [(f64, f64, f64); 3] =
 /// The [`BedSize::FineTiny`] bed's zones under the 0.03 m pad, the same way: 2.5 mm grains
 /// (the fine bed's finest) within 1.5 and 1 pad radii, 5 mm to the wall and the floor.
 pub const FINE_TINY_ZONES: [(f64, f64, f64); 2] = [(0.0025, 1.5, 1.0), (0.005, 2.5, 4.0)];
+
+/// Grain radius of the coarse-grained beds over the fine beds', zone by zone. Two keeps the
+/// finest grains 20 across the 0.1 m pad and cuts the grains eightfold (90,176 to 11,027).
+pub const COARSE_GRAIN_FACTOR: f64 = 2.0;
+
+/// Rolling friction of the coarse-grained beds' grains (the study's grains: 0.2). The
+/// coarse-graining rule keeps the grains' density, friction 0.44 and restitution 0.7 and
+/// changes their size; larger grains under the same pad give way more easily (the cobweb
+/// lander's peak overload 27-30% under the fine bed's at the study's 0.2), so the rolling
+/// friction, which the rule leaves free, is fitted to the fine bed's landings: README,
+/// "Fidelity levels", for the runs and the fit.
+pub const COARSE_GRAINED_ROLLING_FRICTION: f64 = 0.3;
 
 impl BedSize {
     /// Radius of the scene's footpad (and of the lander's bearing area), m.
@@ -207,6 +226,8 @@ impl BedSize {
             BedSize::Stiff(k) => (0.1, 0.19, 6400 * k.clamp(1, 4) as usize),
             BedSize::Fine => (0.1, 0.1 * FINE_ZONES[2].1, 0),
             BedSize::FineTiny => (0.03, 0.03 * FINE_TINY_ZONES[1].1, 0),
+            BedSize::CoarseGrained => (0.1, 0.1 * FINE_ZONES[2].1, 0),
+            BedSize::CoarseGrainedTiny => (0.03, 0.03 * FINE_TINY_ZONES[1].1, 0),
             BedSize::Custom(c) => (c.pad_radius, c.container_radius, 0),
         }
     }
@@ -214,17 +235,18 @@ impl BedSize {
     /// The graded zones (finest first) and settled depth (m) of a bed built that way.
     fn graded(self) -> Option<(Vec<graded::Zone>, f64)> {
         let pad_r = self.pad_radius();
-        let zones = |table: &[(f64, f64, f64)]| -> (Vec<graded::Zone>, f64) {
+        let zones_scaled = |table: &[(f64, f64, f64)], grain: f64| -> (Vec<graded::Zone>, f64) {
             let z = table
                 .iter()
                 .map(|&(radius, rho, depth)| graded::Zone {
-                    radius,
+                    radius: radius * grain,
                     rho: rho * pad_r,
                     depth: depth * pad_r,
                 })
                 .collect();
             (z, table[table.len() - 1].2 * pad_r)
         };
+        let zones = |table: &[(f64, f64, f64)]| zones_scaled(table, 1.0);
         match self {
             BedSize::Zoned(k) => {
                 let depth = 0.1 * k.clamp(2, 6) as f64;
@@ -244,6 +266,8 @@ impl BedSize {
             }
             BedSize::Fine => Some(zones(&FINE_ZONES)),
             BedSize::FineTiny => Some(zones(&FINE_TINY_ZONES)),
+            BedSize::CoarseGrained => Some(zones_scaled(&FINE_ZONES, COARSE_GRAIN_FACTOR)),
+            BedSize::CoarseGrainedTiny => Some(zones_scaled(&FINE_TINY_ZONES, COARSE_GRAIN_FACTOR)),
             BedSize::Custom(c) => {
                 let zs = c.zones();
                 let z = zs
@@ -261,6 +285,15 @@ impl BedSize {
                 Some((z, c.depth))
             }
             _ => None,
+        }
+    }
+
+    /// Rolling friction of the bed's grains.
+    pub fn grain_rolling_friction(self) -> f64 {
+        match self {
+            BedSize::CoarseGrained | BedSize::CoarseGrainedTiny => COARSE_GRAINED_ROLLING_FRICTION,
+            BedSize::Custom(c) => c.rolling_friction,
+            _ => regolith().rolling_friction,
         }
     }
 
@@ -284,6 +317,8 @@ impl BedSize {
             BedSize::Stiff(k) => format!("stiff{k}"),
             BedSize::Fine => "fine".into(),
             BedSize::FineTiny => "fine-tiny".into(),
+            BedSize::CoarseGrained => "coarse-grained".into(),
+            BedSize::CoarseGrainedTiny => "coarse-grained-tiny".into(),
             BedSize::Custom(c) => c.name(),
         }
     }
@@ -297,7 +332,9 @@ impl BedSize {
     /// same pad. A scene file's own bed has none: the file already says how fine it is.
     pub fn fine(self) -> Option<BedSize> {
         match self {
-            BedSize::Tiny | BedSize::FineTiny => Some(BedSize::FineTiny),
+            BedSize::Tiny | BedSize::FineTiny | BedSize::CoarseGrainedTiny => {
+                Some(BedSize::FineTiny)
+            }
             BedSize::Custom(_) => None,
             _ => Some(BedSize::Fine),
         }
@@ -306,7 +343,7 @@ impl BedSize {
 
 /// The bed names [`BedSize::name`] gives.
 const BED_NAMES: &str = "tiny, full, wide, large, deep2..deep4, zoned2..zoned6, stiff1..stiff4, \
-                         fine, fine-tiny";
+                         fine, fine-tiny, coarse-grained, coarse-grained-tiny";
 
 impl std::str::FromStr for BedSize {
     type Err = String;
@@ -328,6 +365,8 @@ impl std::str::FromStr for BedSize {
             "large" => BedSize::Large,
             "fine" => BedSize::Fine,
             "fine-tiny" => BedSize::FineTiny,
+            "coarse-grained" => BedSize::CoarseGrained,
+            "coarse-grained-tiny" => BedSize::CoarseGrainedTiny,
             _ => {
                 if let Some(k) = numbered("deep", 2, 4) {
                     BedSize::Deep(k?)
@@ -466,6 +505,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
             } else {
                 1.0
             },
+        rolling_friction: p.size.grain_rolling_friction(),
         ..regolith()
     };
     let grain = mats.add(grain_mat.clone())?;
@@ -885,6 +925,47 @@ mod tests {
         assert_eq!(size.fine(), Some(BedSize::Fine));
         assert_eq!(BedSize::Tiny.fine(), Some(BedSize::FineTiny));
         assert!(size.is_fine() && !BedSize::Full.is_fine());
+    }
+
+    /// The coarse-grained bed is the fine bed's layout (container, depth, zone bounds) with
+    /// every grain twice the radius: about an eighth of the grains (the settled beds: 90,176
+    /// and 11,027; the lattice thins at the wall and the zones' edges in proportion to the
+    /// grain, so 8 within a quarter; in the tiny container, 7.5 coarse grains in radius, it
+    /// thins to a tenth), and its grains carry the recalibrated rolling friction.
+    #[test]
+    fn coarse_grained_bed_is_the_fine_layout_with_twice_the_grain() {
+        for (cg, fine) in [
+            (BedSize::CoarseGrained, BedSize::Fine),
+            (BedSize::CoarseGrainedTiny, BedSize::FineTiny),
+        ] {
+            assert_eq!(cg.pad_radius(), fine.pad_radius());
+            assert_eq!(cg.container_radius(), fine.container_radius());
+            let ((zc, dc), (zf, df)) = (cg.graded().unwrap(), fine.graded().unwrap());
+            assert_eq!(dc, df);
+            assert_eq!(zc.len(), zf.len());
+            for (c, f) in zc.iter().zip(&zf) {
+                assert_eq!((c.rho, c.depth), (f.rho, f.depth));
+                assert_eq!(c.radius, COARSE_GRAIN_FACTOR * f.radius);
+            }
+            assert_eq!(cg.fine(), Some(fine));
+            assert!(!cg.is_fine());
+            assert_eq!(cg.name().parse::<BedSize>().unwrap(), cg);
+            assert_eq!(cg.grain_rolling_friction(), COARSE_GRAINED_ROLLING_FRICTION);
+        }
+        assert_eq!(
+            BedSize::Fine.grain_rolling_friction(),
+            regolith().rolling_friction
+        );
+        let count = |size: BedSize| {
+            let (zones, depth) = size.graded().unwrap();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+            graded::grains(&zones, size.container_radius(), depth, None, &mut rng).len() as f64
+        };
+        let ratio = count(BedSize::Fine) / count(BedSize::CoarseGrained);
+        assert!(
+            (6.0..10.0).contains(&ratio),
+            "fine / coarse-grained {ratio}"
+        );
     }
 
     #[test]
