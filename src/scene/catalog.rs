@@ -233,7 +233,10 @@ pub fn build_keeping(
 ) -> Result<(World, LanderSpec), EngineError> {
     if let (Some(d), Some(bp)) = (beds, bed_at(name, p, fine)?) {
         let path = d.join(bp.file_name());
-        if !path.exists() && std::fs::create_dir_all(d).is_ok() {
+        // A file that no longer loads as this bed (one an older build wrote in another
+        // layout) is replaced, or every run would settle the bed again.
+        let kept = std::fs::read(&path).is_ok_and(|b| footpad::load_bed(&b, &bp).is_ok());
+        if !kept && std::fs::create_dir_all(d).is_ok() {
             let (w, s) = footpad::cached(&bp, beds)?;
             // A bed that cannot be kept is settled again next time: not an error.
             let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));

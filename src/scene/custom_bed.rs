@@ -308,6 +308,8 @@ mod tests {
         d.rolling_friction = 0.3;
         assert_ne!(d, bed());
         assert_ne!(d.name(), bed().name());
+        // The name the bed had before beds took a rolling friction (its cache file's).
+        assert_eq!(bed().name(), "custom-8b32ad0b");
         d.rolling_friction = 1.5;
         assert!(d.validate().unwrap_err().contains("bed.rolling_friction"));
     }
