@@ -108,13 +108,14 @@ fn main() -> Result<(), String> {
 }
 
 /// (peak overload g, sinkage m, rebound speed m/s) of an analytic footpad landing with the
-/// bearing law's k2 and k_unload set, as `touchdown land --fidelity analytic` runs it.
-fn analytic_landing(speed: f64, mass: f64, k2: f64, ku: f64) -> Result<(f64, f64, f64), String> {
+/// bearing law's k, k2 and k_unload set, as `touchdown land --fidelity analytic` runs it.
+fn analytic_landing(speed: f64, mass: f64, law: [f64; 3]) -> Result<(f64, f64, f64), String> {
     let scene = "footpad-regolith";
     let (legs, spec) = analytic_scene(scene, &SceneParams::default()).map_err(|e| e.to_string())?;
     let mut params = legs[0]; // the footpad has one footprint
-    params.bearing.k2 = k2;
-    params.bearing.k_unload = ku;
+    params.bearing.k = law[0];
+    params.bearing.k2 = law[1];
+    params.bearing.k_unload = law[2];
     let model = AnalyticModel::new(params).map_err(|e| e.to_string())?;
     let cfg = LandingConfig {
         scene: scene.into(),
@@ -128,8 +129,10 @@ fn analytic_landing(speed: f64, mass: f64, k2: f64, ku: f64) -> Result<(f64, f64
     Ok((s.peak_overload_g, s.sinkage_m, s.rebound_speed_mps))
 }
 
-/// Fits the footpad bearing law's k2 and k_unload to DEM landings: least squares in the
-/// logarithms of peak overload, sinkage and rebound speed, by a log grid and two zooms.
+/// Fits the footpad bearing law's k, k2 and k_unload (p0 = 0) to DEM landings: least
+/// squares in the logarithms of peak overload and sinkage and in the rebound speed over
+/// the touchdown speed (a deep bed hardly gives any back, so its log would be noise), by a
+/// log grid and four zooms.
 fn landfit(files: &[String]) -> Result<(), String> {
     let mut dem = Vec::new();
     for p in files {
@@ -148,49 +151,50 @@ fn landfit(files: &[String]) -> Result<(), String> {
     if dem.is_empty() {
         return Err("landfit: give the JSON of DEM footpad landings".into());
     }
-    let cost = |k2: f64, ku: f64| -> Result<f64, String> {
+    let cost = |law: [f64; 3]| -> Result<f64, String> {
         let mut c = 0.0;
         for &(v, m, g, z, r) in &dem {
-            let (ga, za, ra) = analytic_landing(v, m, k2, ku)?;
-            c += (ga / g).ln().powi(2) + (za / z).ln().powi(2) + (ra.max(1e-6) / r).ln().powi(2);
+            let (ga, za, ra) = analytic_landing(v, m, law)?;
+            c += (ga / g).ln().powi(2) + (za / z).ln().powi(2) + ((ra - r) / v).powi(2);
         }
         Ok(c)
     };
-    let (mut lk2, mut lku) = ((1e10f64).ln(), (3e8f64).ln());
-    let mut span = 2.5;
-    let mut best = (f64::INFINITY, lk2, lku);
-    for _ in 0..4 {
-        for i in 0..=16 {
-            for j in 0..=16 {
-                let a = lk2 + span * (i as f64 / 8.0 - 1.0);
-                let b = lku + span * (j as f64 / 8.0 - 1.0);
-                if b.exp() < touchdown::fidelity::FOOTPAD_BEARING.1 {
-                    continue;
-                }
-                let c = cost(a.exp(), b.exp())?;
-                if c < best.0 {
-                    best = (c, a, b);
+    let mut centre = [1e6f64.ln(), 1e7f64.ln(), 1e8f64.ln()];
+    let mut span = 4.0;
+    let mut best = (f64::INFINITY, centre);
+    for _ in 0..5 {
+        for i in 0..=8 {
+            for j in 0..=8 {
+                for l in 0..=8 {
+                    let at = |c: f64, n: i32| c + span * (n as f64 / 4.0 - 1.0);
+                    let x = [at(centre[0], i), at(centre[1], j), at(centre[2], l)];
+                    // The law needs an unloading at least as stiff as the loading.
+                    if x[2] < x[0] {
+                        continue;
+                    }
+                    let c = cost(x.map(f64::exp))?;
+                    if c < best.0 {
+                        best = (c, x);
+                    }
                 }
             }
         }
-        lk2 = best.1;
-        lku = best.2;
-        span /= 6.0;
+        centre = best.1;
+        span /= 3.0;
     }
-    let (k2, ku) = (lk2.exp(), lku.exp());
+    let law = centre.map(f64::exp);
     println!(
-        "landing fit: k2 = {k2:e} Pa/m2, k_unload = {ku:e} Pa/m, cost {:.4e}",
-        best.0
+        "landing fit: k = {:e} Pa/m, k2 = {:e} Pa/m2, k_unload = {:e} Pa/m, cost {:.4e}",
+        law[0], law[1], law[2], best.0
     );
     for &(v, m, g, z, r) in &dem {
-        let (ga, za, ra) = analytic_landing(v, m, k2, ku)?;
+        let (ga, za, ra) = analytic_landing(v, m, law)?;
         println!(
-            "  {v} m/s: peak {ga:.1} g vs DEM {g:.1} ({:+.1}%), sinkage {:.2} mm vs {:.2} ({:+.1}%), rebound {ra:.2} m/s vs {r:.2} ({:+.1}%)",
+            "  {v} m/s: peak {ga:.2} g vs DEM {g:.2} ({:+.1}%), sinkage {:.1} mm vs {:.1} ({:+.1}%), rebound {ra:.3} m/s vs {r:.3}",
             100.0 * (ga / g - 1.0),
             za * 1e3,
             z * 1e3,
             100.0 * (za / z - 1.0),
-            100.0 * (ra / r - 1.0)
         );
     }
     Ok(())

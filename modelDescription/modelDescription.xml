@@ -31,7 +31,7 @@
     <SimpleType name="Fidelity">
       <Enumeration>
         <Item name="analytic" value="1" description="Calibrated crush and bearing laws, fitted to the coarse DEM"/>
-        <Item name="coarse" value="2" description="DEM: bonded particles and a coarse regolith bed"/>
+        <Item name="coarse" value="2" description="DEM: bonded particles on a coarse-grained regolith bed"/>
         <Item name="fine" value="3" description="DEM on the study&apos;s graded bed of 90,176 grains (tens of minutes per landing)"/>
       </Enumeration>
     </SimpleType>

@@ -517,11 +517,10 @@ pub fn overload_peaks(t: &[f64], g: &[f64]) -> Vec<[f64; 2]> {
 pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     cfg.validate()?;
     let params = cfg.scene_params();
-    let fine = cfg.fidelity == Level::Fine;
     let pool = World::make_pool(cfg.threads).map_err(|e| e.to_string())?;
     let dir = cfg.beds.as_deref();
     let (world, spec) = pool
-        .install(|| catalog::build_keeping(&cfg.scene, &params, dir, fine))
+        .install(|| catalog::build_keeping(&cfg.scene, &params, dir, cfg.fidelity.bed()))
         .map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     let mut c = Coupling::new(world, spec).map_err(|e| format!("scene '{}': {e}", cfg.scene))?;
     c.set_pool(Some(pool));

@@ -6,7 +6,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use touchdown::coupling::{Outputs, Pose, Twist, TwistRate};
 use touchdown::engine::vec3::*;
 use touchdown::fidelity::{
-    master, AnalyticModel, AnalyticParams, BearingLaw, Buffer, CrushLaw, FOOTPAD_BEARING,
+    master, AnalyticModel, AnalyticParams, BearingLaw, Buffer, CrushLaw, 
 };
 use touchdown::landing::{default_inertia, G0};
 use touchdown::scene::compress::{analyse, CompressSpec, CompressTest};
@@ -18,17 +18,33 @@ use touchdown::scene::regolith::BedSpec;
 const G_MOON: f64 = 1.62;
 const MASS: f64 = 77.57;
 
-/// The footpad scene with a bearing law that has an intercept (the stored fit has none),
+/// The footpad on a stiff soil: the bearing law fitted to the scenes' 5 cm bed on rigid
+/// ground, the coarse level's until it was coarse-grained (2026-12-13: k from the slow
+/// penetration test, k2 and k_unload from its landings). The tests of the model's mechanics
+/// (the sub-steps, the books, the slope's geometry) drive paths of millimetres to a few
+/// centimetres, which this soil resists with kilonewtons; the stored law of the deep
+/// coarse-grained bed is 120 times softer at the surface and is checked by the ODE below.
+fn stiff_footpad(slope_deg: f64) -> AnalyticParams {
+    let mut p = AnalyticParams::footpad(slope_deg).unwrap();
+    p.bearing.k = 1.1034772575894915e7;
+    p.bearing.k2 = 7.20064597784189e9;
+    p.bearing.k_unload = 2.44640410242027e8;
+    p.bearing.validate().unwrap();
+    p
+}
+
+/// The stiff footpad with a bearing law that has an intercept (the stored fit has none),
 /// so the landing also meets the jump p0 A at first touch.
 fn footpad_p0() -> AnalyticParams {
-    let mut p = AnalyticParams::footpad(0.0).unwrap();
-    p.bearing = BearingLaw::new(5e3, FOOTPAD_BEARING.1).unwrap();
+    let mut p = stiff_footpad(0.0);
+    let k = p.bearing.k;
+    p.bearing = BearingLaw::new(5e3, k).unwrap();
     p
 }
 
 /// A buffer with about the measured 3/16-.001 core's law (physics.md section 1).
 fn buffered(peak: f64) -> AnalyticParams {
-    let mut p = AnalyticParams::footpad(0.0).unwrap();
+    let mut p = stiff_footpad(0.0);
     p.pad_offset = [0.0, 0.0, -0.05];
     p.buffer = Some(Buffer {
         height: 0.05,
@@ -86,7 +102,7 @@ fn land(params: AnalyticParams, speed: f64, h: f64) -> Vec<master::Step> {
 /// 72 rad/s, the mean-over-a-step peak less still: 1% is a fair bound.
 #[test]
 fn flat_landing_matches_the_ode_of_the_same_law() {
-    for params in [AnalyticParams::footpad(0.0).unwrap(), footpad_p0()] {
+    for params in [AnalyticParams::footpad(0.0).unwrap(), stiff_footpad(0.0), footpad_p0()] {
         let steps = land(params, 3.6, 1e-5);
         let (peak_g, _, sink) = master::summary(&steps);
         let area = std::f64::consts::PI * 0.01;
@@ -188,7 +204,7 @@ fn energy_books_close() {
 #[test]
 fn a_slope_tilts_the_force_and_gives_friction() {
     let slope = 10.0f64;
-    let params = AnalyticParams::footpad(slope).unwrap();
+    let params = stiff_footpad(slope);
     let n = params.surface_normal;
     let mut m = AnalyticModel::new(params).unwrap();
     let out = drive(&mut m, START_POS, [0.0, 0.0, -1.0], [0.0; 3], 0.03, 1e-3);
@@ -231,8 +247,10 @@ fn a_slope_tilts_the_force_and_gives_friction() {
 
 /// No NaN, no error, at a crawl and at 10 m/s, rigid and buffered, flat and sloped, at a
 /// fine and at a coarse communication step. The coarse one is 5 ms: the explicit master
-/// (not the model) is stable only for h < 2 / omega, and the fitted hardening makes the
-/// pad's spring about K = A 2 k2 z = 9e6 N/m at 20 mm, omega = sqrt(K / m) = 340 rad/s.
+/// (not the model) is stable only for h < 2 / omega, and the stored law's unloading line
+/// makes the resting pad a spring of A k_u = 1.2e9 N/m, omega = sqrt(K / m) = 3,900 rad/s
+/// (h = 1e-4 s: omega h = 0.4); at 5 ms the master rings on it, and finite is what is
+/// asked.
 #[test]
 fn extremes_stay_finite() {
     for params in [

@@ -154,14 +154,43 @@ fn scaling_and_sleep_flags_refuse_what_cannot_run() {
     assert!(stderr.contains("--sleep-speed"), "{stderr}");
 }
 
+/// At the coarse level the tiny scene stands on the coarse-grained tiny bed, 2.5 pad radii
+/// out and three deep: reported, with no caution. A bed a file lays out 1.5 pad radii out
+/// and 1.7 deep (the 5 cm layer the coarse level stood on before) is reported with the
+/// caution, in the JSON and as a warning.
 #[test]
-fn a_dem_landing_reports_its_bed_and_warns_that_it_is_small() {
+fn a_dem_landing_reports_its_bed_and_warns_when_it_is_small() {
     let (v, stderr, out) = land_json(
         "land-bed",
         &[
             "--scene",
             "footpad-regolith-tiny",
             "--sleep",
+            "--threads",
+            "1",
+        ],
+    );
+    assert_eq!(v["bed"]["radius_m"], 0.075);
+    assert!(v["bed_caution"].is_null(), "{v}");
+    assert!(!stderr.contains("warning: the regolith bed"), "{stderr}");
+    let _ = std::fs::remove_dir_all(out);
+
+    let dir = scratch("small-bed");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("small.toml");
+    std::fs::write(
+        &file,
+        "[bed]\npad_radius_m = 0.03\ncontainer_radius_m = 0.045\ndepth_m = 0.05\n\
+         zones = [{ grain_radius_m = 0.005 }]\n",
+    )
+    .unwrap();
+    let (v, stderr, out) = land_json(
+        "land-small-bed",
+        &[
+            "--scene",
+            file.to_str().unwrap(),
+            "--duration",
+            "0.02",
             "--threads",
             "1",
         ],
@@ -174,4 +203,5 @@ fn a_dem_landing_reports_its_bed_and_warns_that_it_is_small() {
         "{stderr}"
     );
     let _ = std::fs::remove_dir_all(out);
+    let _ = std::fs::remove_dir_all(dir);
 }

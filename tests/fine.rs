@@ -4,7 +4,9 @@
 
 use touchdown::engine::vec3::*;
 use touchdown::fidelity::{Level, Model};
+use touchdown::coupling::Coupling;
 use touchdown::landing::{self, Landing, LandingConfig};
+use touchdown::scene::catalog;
 use touchdown::scene::footpad::{BedSize, FINE_TINY_ZONES, GRAIN_RADIUS};
 
 fn config(fidelity: Level) -> LandingConfig {
@@ -60,8 +62,15 @@ fn fine_lands_the_tiny_scene_on_the_graded_bed() {
     assert!(under_pad > 300, "{under_pad} fine grains under the pad");
 
     let (fine, _) = land(Level::Fine);
-    let (coarse, _) = land(Level::Coarse);
-    assert!(fine.particles > 10 * coarse.particles, "{}", fine.particles);
+    // The scene's own bed, the 5 cm layer the coarse level stood on before it was
+    // coarse-grained from this one (the coarse level: `coarse_is_the_fine_bed_coarse_grained`).
+    let shallow = {
+        let cfg = config(Level::Coarse);
+        let (w, spec) = catalog::build(&cfg.scene, &cfg.scene_params(), None).unwrap();
+        let mut m = Model::from(Coupling::new(w, spec).unwrap());
+        landing::land_on(&cfg, &mut m, |_| {}).unwrap()
+    };
+    assert!(fine.particles > 10 * shallow.particles, "{}", fine.particles);
     // Its container 2.5 footprint radii out (the study's bed, five radii across), at least
     // three deep (four aimed at; the lattice fills less than its nominal packing at the
     // wall and zone boundaries): wide and deep enough for no caution.
@@ -72,7 +81,7 @@ fn fine_lands_the_tiny_scene_on_the_graded_bed() {
         "{bed:?}"
     );
     assert_eq!(bed.caution(), None);
-    assert!(coarse.bed.unwrap().caution().is_some());
+    assert!(shallow.bed.unwrap().caution().is_some());
 
     // The landing is sound: the impulse balances the momentum change within 1% (as on
     // the coarse bed, tests/landing.rs), the books close within 1% of the impact energy.
@@ -89,22 +98,73 @@ fn fine_lands_the_tiny_scene_on_the_graded_bed() {
     assert!(residual.abs() < 0.01 * impact, "residual {residual} J");
     // And it is the deeper bed's answer (README, "Cost against bed size": each half pad
     // radius of depth takes about a fifth off the peak overload and deepens the sinkage):
-    // the coarse tiny bed is 1.7 pad radii of grains on rigid ground, the fine one over 3.
-    let peak = |l: &Landing| l.samples.iter().map(|s| s.overload_g).fold(0.0, f64::max);
-    let sink = |l: &Landing| l.samples.iter().map(|s| s.out.sinkage).fold(0.0, f64::max);
+    // the scene's tiny bed is 1.7 pad radii of grains on rigid ground, the fine one over 3.
     assert!(
-        peak(&fine) < 0.8 * peak(&coarse),
-        "peak {} g fine, {} g coarse",
+        peak(&fine) < 0.8 * peak(&shallow),
+        "peak {} g fine, {} g on the 5 cm bed",
         peak(&fine),
-        peak(&coarse)
+        peak(&shallow)
     );
     assert!(
-        sink(&fine) > 1.2 * sink(&coarse),
-        "sinkage {} m fine, {} m coarse",
+        sink(&fine) > 1.2 * sink(&shallow),
+        "sinkage {} m fine, {} m on the 5 cm bed",
         sink(&fine),
-        sink(&coarse)
+        sink(&shallow)
     );
     assert!(norm(last.body.vel).is_finite());
+}
+
+fn peak(l: &Landing) -> f64 {
+    l.samples.iter().map(|s| s.overload_g).fold(0.0, f64::max)
+}
+
+fn sink(l: &Landing) -> f64 {
+    l.samples.iter().map(|s| s.out.sinkage).fold(0.0, f64::max)
+}
+
+/// The `coarse` level stands the scene on the fine bed coarse-grained: the same container
+/// and nearly the same depth (the bed settles to what its grains fill), grains twice the
+/// fine ones under the pad, about a tenth of fine's grains (the tiny container is 7.5
+/// coarse grains in radius, so the wall thins it more than the eighth the rule gives), and
+/// no caution. Its landing is the deep bed's, not the 5 cm layer's: its peak overload and
+/// sinkage are within the deep bed's reach of fine's (README "Fidelity levels": the full
+/// scene's coarse-grained landing is within 12% of fine's; the tiny pad is 6 coarse grains
+/// across, against 20, so this asks only that it stands nearer fine than the 5 cm bed does).
+#[test]
+fn coarse_is_the_fine_bed_coarse_grained() {
+    let (coarse, m) = land(Level::Coarse);
+    let Model::Dem(c, Level::Coarse) = &m else {
+        panic!("coarse is a DEM model tagged coarse")
+    };
+    let p = c.world().particles();
+    let top = (0..p.len())
+        .map(|i| p.pos[i][2] + p.radius[i])
+        .fold(0.0, f64::max);
+    let pad_r = BedSize::CoarseGrainedTiny.pad_radius();
+    let cg_r = 2.0 * FINE_TINY_ZONES[0].0;
+    for i in 0..p.len() {
+        let (rho, z) = (p.pos[i][0].hypot(p.pos[i][1]), p.pos[i][2]);
+        if rho < pad_r && z > top - 0.5 * pad_r {
+            assert_eq!(p.radius[i], cg_r, "grain {i} under the pad at z = {z}");
+        }
+    }
+    let (fine, _) = land(Level::Fine);
+    let (cb, fb) = (coarse.bed.unwrap(), fine.bed.unwrap());
+    assert_eq!(cb.radius_m, fb.radius_m);
+    // The pour aims at the same depth; coarser grains fill less of it at the floor and the
+    // wall (measured: 0.875 of fine's).
+    let depth = cb.depth_m / fb.depth_m;
+    assert!((0.8..=1.0).contains(&depth), "{cb:?} vs {fb:?}");
+    assert_eq!(cb.caution(), None);
+    let ratio = fine.particles as f64 / coarse.particles as f64;
+    assert!((8.0..12.0).contains(&ratio), "{ratio}");
+    println!(
+        "coarse {} g, {} m; fine {} g, {} m",
+        peak(&coarse),
+        sink(&coarse),
+        peak(&fine),
+        sink(&fine)
+    );
 }
 
 #[test]

@@ -628,9 +628,12 @@ fn both_levels_push_up_through_the_same_calls() {
         let impulse: f64 = out.iter().map(|o| o[2] * h).sum();
         let last = out.last().unwrap();
         println!("fidelity {fidelity}: impulse {impulse:.3} N s, last {last:?}");
+        // Pressed 10 mm into the bed at 0.4 m/s, the pad meets more resistance the deeper
+        // it goes: the force at the end is above the force halfway.
+        let mid = &out[out.len() / 2];
         assert!(
-            impulse > 0.0 && last[2] > 10.0,
-            "fidelity {fidelity}: {last:?}"
+            impulse > 0.0 && last[2] > mid[2] && mid[2] > 0.0,
+            "fidelity {fidelity}: halfway {mid:?}, last {last:?}"
         );
         assert!(last[7] > 0.005, "fidelity {fidelity}: sinkage {}", last[7]);
         if fidelity == 1 {

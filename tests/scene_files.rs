@@ -9,7 +9,7 @@ use std::process::Command;
 use touchdown::engine::body::Shape;
 use touchdown::engine::vec3::*;
 use touchdown::landing::{self, LandingConfig};
-use touchdown::scene::catalog::{self, SceneParams};
+use touchdown::scene::catalog::{self, BedLevel, SceneParams};
 use touchdown::scene::file::{Plan, Scene};
 use touchdown::scene::footpad::START_CLEARANCE;
 use touchdown::scene::honeycomb::FoilMaterial;
@@ -647,11 +647,11 @@ fn a_bed_laid_out_by_the_studys_rule_is_the_fine_tiny_bed() {
         ),
     );
     let p = SceneParams::default();
-    let (a, sa) = catalog::build_at(&path, &p, None, false).unwrap();
-    let (b, sb) = catalog::build_at("footpad-regolith-tiny", &p, None, true).unwrap();
+    let (a, sa) = catalog::build_at(&path, &p, None, BedLevel::Named).unwrap();
+    let (b, sb) = catalog::build_at("footpad-regolith-tiny", &p, None, BedLevel::Fine).unwrap();
     assert_eq!(fingerprint(&a), fingerprint(&b));
     assert_eq!(sa, sb);
-    let e = catalog::build_at(&path, &p, None, true)
+    let e = catalog::build_at(&path, &p, None, BedLevel::Fine)
         .err()
         .expect("no fine level");
     assert!(e.to_string().contains("lays out its own bed"), "{e}");
@@ -675,13 +675,13 @@ fn a_bed_laid_out_coarse_grained_is_the_coarse_grained_tiny_bed() {
     let study = write(&d, "cg-study.toml", &laid_out(zones));
     let named = write(&d, "named.toml", "[bed]\nsize = \"coarse-grained-tiny\"\n");
     let p = SceneParams::default();
-    let (a, sa) = catalog::build_at(&recalibrated, &p, None, false).unwrap();
-    let (b, sb) = catalog::build_at(&named, &p, None, false).unwrap();
+    let (a, sa) = catalog::build_at(&recalibrated, &p, None, BedLevel::Named).unwrap();
+    let (b, sb) = catalog::build_at(&named, &p, None, BedLevel::Named).unwrap();
     assert_eq!(fingerprint(&a), fingerprint(&b));
     assert_eq!(sa, sb);
     let grain = a.particles().material[0];
     assert_eq!(a.materials().get(grain).rolling_friction, mu);
-    let (c, _) = catalog::build_at(&study, &p, None, false).unwrap();
+    let (c, _) = catalog::build_at(&study, &p, None, BedLevel::Named).unwrap();
     assert_eq!(
         c.materials()
             .get(c.particles().material[0])
@@ -765,9 +765,9 @@ fn a_raised_middle_part_stands_above_the_bed_after_settling() {
         &text.replace("raised = { radius_m = 0.06, height_m = 0.015 }", ""),
     );
     let p = SceneParams::default();
-    let (w, _) = catalog::build_at(&raised, &p, None, false).unwrap();
+    let (w, _) = catalog::build_at(&raised, &p, None, BedLevel::Named).unwrap();
     let (mid, rim) = (surface(&w, 0.0, 0.03), surface(&w, 0.09, 0.11));
-    let (f, _) = catalog::build_at(&flat, &p, None, false).unwrap();
+    let (f, _) = catalog::build_at(&flat, &p, None, BedLevel::Named).unwrap();
     let (fmid, frim) = (surface(&f, 0.0, 0.03), surface(&f, 0.09, 0.11));
     eprintln!("raised: middle {mid:.4} m, near the wall {rim:.4} m; flat: {fmid:.4}, {frim:.4}");
     let rise = mid - rim;

@@ -181,12 +181,13 @@ fn stripped(so: &Path, dir: &Path) -> Res<Vec<u8>> {
     fs::read(from).map_err(|e| format!("reading {}: {e}", from.display()))
 }
 
-/// The beds the FMU ships: each built-in scene at its default parameters, so the default
-/// instantiation loads instead of settling. Kept in `cache` between runs.
+/// The beds the FMU ships: the coarse level's (the default fidelity) under each built-in
+/// scene at its default parameters, so the default instantiation loads instead of
+/// settling. Kept in `cache` between runs.
 fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
     fs::create_dir_all(cache).map_err(|e| format!("{}: {e}", cache.display()))?;
     let mut out = Vec::new();
-    for size in [BedSize::Full, BedSize::Tiny] {
+    for size in [BedSize::Full.coarse(), BedSize::Tiny.coarse()] {
         let p = FootpadParams {
             size,
             ..Default::default()
@@ -211,9 +212,11 @@ fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
 fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
     let mut s = String::from(
         "Touchdown FMU resources\n\n\
-         beds/  settled regolith beds (Touchdown world snapshots with a CRC-32), one per\n\
-         built-in scene at its default parameters (seed 1, slope 0, gravity 1.62 m/s2).\n\
-         Other parameters settle a new bed at initialization (seconds to a minute).\n\n\
+         beds/  settled regolith beds (Touchdown world snapshots with a CRC-32): the\n\
+         coarse level's (fidelity 2, the default) coarse-grained beds under the built-in\n\
+         scenes' pads at their default parameters (seed 1, slope 0, gravity 1.62 m/s2).\n\
+         Other parameters settle a new bed at initialization (seconds to minutes); the\n\
+         fine level's bed is settled at its first initialization (tens of minutes).\n\n\
          materials/  the honeycomb foils of the built-in scenes as TOML (al5052: 5052-H39;\n\
          al5052-lander: the cobweb buffer's calibrated, time-scaled foil), the files\n\
          `touchdown compress --material` reads.\n\n\
@@ -292,13 +295,15 @@ A malformed or impossible file is refused at <code>fmi2SetString</code>, the log
 the study's lander: a cobweb ("spider web") honeycomb buffer, stamped by a web-shaped die
 (8 spokes, 3 rings, 15 mm strands, 0.1 m radius) out of a 3/8-.002 aluminium honeycomb panel
 and stacked 30 mm high as bonded spheres, glued under the lander's rigid bottom plate inside
-a housing, over a settled bed of lunar regolith grains (radius 5 mm, density 3100 kg/m3,
-static friction 0.44, rolling friction 0.2, restitution 0.7; the Young's modulus is lowered
-to 50 MPa to keep the DEM step affordable) in a cylindrical container. The buffer's foil is
+a housing, over a settled bed of lunar regolith grains (density 3100 kg/m3, static
+friction 0.44, rolling friction 0.2, restitution 0.7; the Young's modulus is lowered to 50
+MPa to keep the DEM step affordable) in a cylindrical container 2.5 footprint radii out and
+0.35 m deep, the grains growing stepwise away from the impact point (at the default
+fidelity 5, 10 and 20 mm in radius, their rolling friction 0.3: see <code>fidelity</code>). The buffer's foil is
 time-scaled (modulus / 25, density x 25, strengths kept) for the same reason.
 <code>footpad-regolith</code> is a rigid circular footpad (radius 0.1 m), no buffer, on the
-same bed; the <code>-tiny</code> variants have a 0.03 m footprint over a few hundred grains,
-for tests. <code>four-leg-lander</code> stands on four rigid 0.03 m feet at (&plusmn;0.12,
+same bed; the <code>-tiny</code> variants have a 0.03 m footprint over the same rule's bed of
+a few hundred grains, for tests. <code>four-leg-lander</code> stands on four rigid 0.03 m feet at (&plusmn;0.12,
 &plusmn;0.12) m, each over its own tiny bed; <code>four-leg-cobweb-lander</code> has
 <code>cobweb-lander-tiny</code>'s buffer under each of those feet (four crushable pads:
 <code>buffer.stroke</code> is then the deepest-crushed one's, <code>buffer.energy</code> their
@@ -313,11 +318,13 @@ the lander axis times the crush, as a compression test measures it); <code>soil.
 the rest of what the engine dissipated; <code>soil.sinkage</code> the depth of the
 footprint below the undisturbed surface, less the crush.
 The <code>fidelity</code> parameter picks the model for any scene through the same variables:
-<code>coarse</code> (2, the default) is the DEM scene; <code>analytic</code> (1) is a calibrated
-crush law in series with a pressure-sinkage bearing law under the same footprint, with the
-same start pose, fitted to the coarse level's own DEM runs (about 10^4 times faster, with
-peak-overload errors of 20-80% on the cobweb lander; see the project README's "Fidelity
-levels: the measured trade");
+<code>coarse</code> (2, the default) is the DEM scene on the coarse-grained bed (the study's
+graded bed with grains twice the size, its rolling friction refitted to the fine level's
+landings: 11,027 grains under the 0.1 m pad, shipped in <code>resources/beds</code>);
+<code>analytic</code> (1) is a calibrated crush law in series with a pressure-sinkage bearing
+law under the same footprint, with the same start pose, fitted to the coarse level's own
+DEM runs (see the project README's "Fidelity levels: the measured trade" for its speed and
+its errors);
 <code>fine</code> (3) is the DEM scene on the study's graded bed (90,176 grains, 2.5 mm
 under the footprint, five footprint radii across and 3.5 deep; the buffer's lattice is the
 coarse level's), tens of minutes per landing; the FMU ships no fine bed, so the first

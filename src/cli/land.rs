@@ -43,9 +43,10 @@ pub struct LandArgs {
     /// Longest simulated time, s (the landing stops earlier on a rebound or at rest).
     #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     duration: f64,
-    /// Fidelity level: analytic (calibrated laws), coarse (the DEM scene) or fine (the DEM
-    /// scene on the study's graded bed: tens of minutes per landing, and about as long to
-    /// settle its bed once; kept in --beds).
+    /// Fidelity level: analytic (calibrated laws), coarse (the DEM scene on the
+    /// coarse-grained bed: minutes per landing) or fine (the DEM scene on the study's graded
+    /// bed: tens of minutes per landing, and about as long to settle its bed once; kept in
+    /// --beds).
     #[arg(long, default_value = "coarse")]
     fidelity: String,
     /// Go on through rebounds until the lander rests (or the duration ends).

@@ -9,8 +9,10 @@ use clap::Args;
 use serde_json::json;
 
 use crate::coupling::Coupling;
+use crate::fidelity::Level;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
 use crate::scene::file::{Ground, Housing, Plan};
+use crate::scene::footpad::FootpadParams;
 
 /// Arguments of `touchdown scene`.
 #[derive(Args, Debug)]
@@ -20,6 +22,10 @@ pub struct SceneArgs {
     /// Terrain slope the bed is settled at, deg.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     slope: f64,
+    /// The level whose bed the scene is built on: coarse (the coarse-grained beds) or fine
+    /// (the study's graded bed); the analytic level builds no particles.
+    #[arg(long, default_value = "coarse")]
+    fidelity: String,
     /// Folder of settled beds; a bed settled here is kept.
     #[arg(long, default_value = "target/fmu/beds")]
     beds: PathBuf,
@@ -52,12 +58,20 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         return Ok(());
     };
     let sc = catalog::scene(&name).map_err(|e| e.to_string())?;
+    let level = match Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))? {
+        Level::Analytic => {
+            return Err("--fidelity analytic: the analytic level builds no particles; \
+                        `touchdown scene` shows the DEM scene at coarse or fine"
+                .into())
+        }
+        l => l,
+    };
     let p = SceneParams {
         slope_deg: a.slope,
         ..Default::default()
     };
     let t0 = Instant::now();
-    let (world, spec) = catalog::build_keeping(&name, &p, Some(&a.beds), false)
+    let (world, spec) = catalog::build_keeping(&name, &p, Some(&a.beds), level.bed())
         .map_err(|e| format!("scene '{name}': {e}"))?;
     let setup = t0.elapsed().as_secs_f64();
     let ps = world.particles();
@@ -78,14 +92,15 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         SceneKind::FourLeg if sc.buffer.is_some() => "four feet on beds, a buffer under each",
         SceneKind::FourLeg => "four rigid feet on beds",
     };
-    let ground = match sc.ground {
-        Ground::Bed(s) => format!(
+    let bed = catalog::bed_at(&name, &p, level.bed()).map_err(|e| e.to_string())?;
+    let ground = match (sc.ground, bed) {
+        (Ground::Bed(_), Some(FootpadParams { size: s, .. })) => format!(
             "bed '{}': pad {} m, container {} m",
             s.name(),
             s.pad_radius(),
             s.container_radius()
         ),
-        Ground::Floor => "rigid floor".into(),
+        _ => "rigid floor".into(),
     };
     let buffer = sc.buffer.as_ref().map(|b| {
         let plan = match &b.plan {
@@ -125,6 +140,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             "{}",
             json!({
                 "scene": name,
+                "fidelity": level.name(),
                 "description": sc.description,
                 "kind": kind,
                 "ground": ground,
@@ -142,7 +158,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         );
     } else {
         println!("scene {name}: {}", sc.description);
-        println!("  {kind}; {ground}");
+        println!("  {kind}; {ground} (fidelity {})", level.name());
         if let Some(b) = buffer {
             println!("  buffer: {b}");
         }

@@ -3,13 +3,16 @@
 use serde::{Deserialize, Serialize};
 
 use crate::engine::EngineError;
+use crate::scene::catalog::BedLevel;
 
 /// A fidelity level.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Level {
     /// Calibrated crush and bearing laws ([`crate::fidelity::AnalyticModel`]).
     Analytic,
-    /// The DEM scenes as they are ([`crate::coupling::Coupling`]).
+    /// The DEM scenes ([`crate::coupling::Coupling`]) on the coarse-grained beds: the fine
+    /// level's layout with grains twice the size and the rolling friction refitted to fine's
+    /// landings ([`crate::scene::footpad::BedSize::CoarseGrained`]); minutes per landing.
     Coarse,
     /// The DEM scenes on the study's graded bed: 90,176 grains, 2.5 mm under the
     /// footprint, five footprint radii across and 3.5 deep
@@ -37,6 +40,15 @@ impl Level {
             Level::Analytic => 1,
             Level::Coarse => 2,
             Level::Fine => 3,
+        }
+    }
+
+    /// The bed a DEM scene stands on at this level; the analytic level's is the coarse one,
+    /// the bed its bearing law is fitted to.
+    pub fn bed(self) -> BedLevel {
+        match self {
+            Level::Analytic | Level::Coarse => BedLevel::Coarse,
+            Level::Fine => BedLevel::Fine,
         }
     }
 

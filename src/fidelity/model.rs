@@ -81,7 +81,7 @@ impl Model {
                 Ok(Model::analytic_legs(legs, spec))
             }
             Level::Coarse | Level::Fine => {
-                let build = || catalog::build_at(name, p, beds, level == Level::Fine);
+                let build = || catalog::build_at(name, p, beds, level.bed());
                 let (world, spec) = match &pool {
                     Some(pl) => pl.install(build)?,
                     None => build()?,

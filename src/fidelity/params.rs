@@ -13,27 +13,15 @@ use crate::scene::footpad::PAD_HALF_HEIGHT;
 /// Footpad radius of the footpad-regolith scene, m.
 pub const FOOTPAD_RADIUS: f64 = 0.1;
 
-/// Bearing law of the footpad-regolith scene's regolith, (p0 Pa, k Pa/m): the least-squares
-/// line through the DEM penetration test of a pad of the scene's radius into a bed of its
-/// grains (5 mm, uniform) and depth (0.05 m, as the scene's 3000 grains settle), fitted by
-/// [`BearingLaw::fit_line`] over the whole curve (0 to 25 mm). Regenerate (2026-12-13,
-/// about a minute):
-///
-/// ```text
-/// touchdown penetrate --resolution 5 --pad-radius 0.1 --bed-radius 0.17 --bed-depth 0.05 \
-///     --max-sinkage 0.025 --out results/penetrate-footpad --json > pen.json
-/// cargo run --release --example analytic_fit -- penetrate pen.json
-/// ```
+/// Bearing law of the footpad-regolith scene's regolith at the coarse level, (p0 Pa,
+/// k Pa/m): the virgin line's terms of the landing fit [`FOOTPAD_LANDING`] describes.
 pub const FOOTPAD_BEARING: (f64, f64) = (FIT_P0, FIT_K);
-// The free line's intercept came out negative (the curve is convex: it turns up as the
-// pad nears the bed's floor), so the fit went through the origin; rms 49 kPa against
-// pressures up to 430 kPa.
 const FIT_P0: f64 = 0.0;
-const FIT_K: f64 = 1.1034772575894915e7;
+const FIT_K: f64 = 9.004845114906652e4;
 
-/// The footpad-regolith scene's bearing law: [`FOOTPAD_BEARING`] from the slow
-/// penetration test, with the hardening and unloading of [`FOOTPAD_LANDING`] fitted to the
-/// scene's own DEM landings; default friction.
+/// The footpad-regolith scene's bearing law: [`FOOTPAD_BEARING`] and the hardening and
+/// unloading of [`FOOTPAD_LANDING`], fitted to the scene's DEM landings on the coarse
+/// level's bed; default friction.
 pub fn footpad_bearing_law() -> BearingLaw {
     let mut l = BearingLaw::new(FOOTPAD_BEARING.0, FOOTPAD_BEARING.1).expect("stored fit is valid");
     l.k2 = FOOTPAD_LANDING.0;
@@ -42,10 +30,11 @@ pub fn footpad_bearing_law() -> BearingLaw {
     l
 }
 
-/// The bearing law's landing terms (k2 Pa/m2, k_unload Pa/m), fitted by least squares in
-/// the logarithms of the peak overload, the sinkage and the rebound speed of the analytic
-/// footpad landing against the DEM's (footpad-regolith, 77.6 kg, flat, 2 and 3.6 m/s),
-/// with p0 and k kept from the penetration test. Regenerate (2026-12-13, a minute):
+/// The bearing law's hardening and unloading (k2 Pa/m2, k_unload Pa/m), fitted with k (p0
+/// = 0) by least squares in the logarithms of the peak overload and the sinkage, and in the
+/// rebound speed over the touchdown speed, of the analytic footpad landing against the
+/// DEM's (footpad-regolith at the coarse level, on the coarse-grained bed: 77.6 kg, flat,
+/// 2 and 3.6 m/s). Regenerate (2026-12-18; the landings 20 s each, the fit a minute):
 ///
 /// ```text
 /// touchdown land --scene footpad-regolith --speed 2 --json --out results/fit-fp2 > fp2.json
@@ -53,24 +42,21 @@ pub fn footpad_bearing_law() -> BearingLaw {
 /// cargo run --release --example analytic_fit -- landfit fp2.json fp36.json
 /// ```
 ///
-/// Why these terms and not a rate term: the DEM landings at 0.5, 1, 2 and 3.6 m/s meet the
-/// same force at the same depth beyond the first few millimetres (12.3, 12.8 and 9.2 kN at
-/// 8 mm at 1, 2 and 3.6 m/s; 34 and 38 kN at 12 mm at 2 and 3.6 m/s), and rebound at 0.8 to
-/// 0.85 of their speed. What the slow penetration test misses is not speed but the scene's
-/// bed: 50 mm of grains in a container 30 mm wider than the pad (the penetration command
-/// refuses such a bed, "the wall carries the load"), a confined layer that hardens as it
-/// thins and gives back most of its work.
+/// The fit leaves: 2 m/s peak 5.75 g against 5.65 (+1.8%), sinkage 112.2 mm against 121.9
+/// (-7.9%); 3.6 m/s peak 12.20 g against 12.00 (+1.7%), sinkage 165.4 mm against 146.6
+/// (+12.8%); the DEM pad rebounds at 0 and 0.03 m/s, the law at 0.02 and 0.04.
 ///
-/// The fit leaves: 2 m/s peak 49.2 g against 52.9 (-7%), sinkage 12.1 mm against 12.9
-/// (-6%), rebound 1.55 m/s against 1.69 (-9%); 3.6 m/s peak 107.3 g against 106.2 (+1%),
-/// sinkage 18.3 mm against 18.3 (-0.5%), rebound 3.37 m/s against 3.03 (+11%). The fitted
-/// k_unload is below the virgin tangent at these depths (2.6e8 Pa/m at 18 mm), so the
-/// unloading follows the virgin curve down until the line crosses it (the law caps it
-/// there): most of the work comes back, as in the DEM.
-///
+/// Why the landing and not the slow penetration test: the coarse level's bed is the
+/// study's deep graded bed coarse-grained, a loose pour 0.35 m deep that the pad sinks
+/// 12-15 cm into, 120 times softer at the surface (k) than the 5 cm layer on rigid ground
+/// the earlier scenes stood on (1.10e7 Pa/m from `touchdown penetrate --resolution 5
+/// --pad-radius 0.1 --bed-radius 0.17 --bed-depth 0.05`, the 2026-12-13 fit) and hardening
+/// with depth (k2) as the grains below are packed. The unloading line comes out very stiff: the
+/// deep bed gives back almost nothing (capped at 1e9 Pa/m, the fit rebounds at 0.09 and
+/// 0.19 m/s, peaks and sinkages the same to 0.1%).
 pub const FOOTPAD_LANDING: (f64, f64) = (FIT_K2, FIT_KU);
-const FIT_K2: f64 = 7.20064597784189e9;
-const FIT_KU: f64 = 2.44640410242027e8;
+const FIT_K2: f64 = 1.0249987140709871e7;
+const FIT_KU: f64 = 3.935895606058256e10;
 
 /// Crush law of the cobweb-lander scene's own buffer material (the time-scaled foil of
 /// [`crate::scene::cobweb_lander::lander_foil`], 3/8-.002 core, one particle per cell side),

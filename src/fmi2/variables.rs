@@ -60,7 +60,7 @@ pub const FIDELITY_ITEMS: &[(&str, i32, &str)] = &[
     (
         "coarse",
         2,
-        "DEM: bonded particles and a coarse regolith bed",
+        "DEM: bonded particles on a coarse-grained regolith bed",
     ),
     (
         "fine",

@@ -141,24 +141,35 @@ impl Default for SceneParams {
     }
 }
 
-/// The settled bed a scene stands on, if it has one (the FMU ships these; see
-/// [`footpad::cached`]).
-pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineError> {
-    bed_at(name, p, false)
+/// Which of a scene's beds to build: the one its file names, or a fidelity level's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BedLevel {
+    /// The bed the scene names (`full`, `tiny`, ...): what `touchdown scene` shows and the
+    /// engine's tests stand on.
+    Named,
+    /// The `coarse` level's: the scenes' beds coarse-grained from the fine level's
+    /// ([`BedSize::coarse`]).
+    Coarse,
+    /// The `fine` level's: the study's graded bed under the same pad ([`BedSize::fine`]).
+    Fine,
 }
 
-/// The settled bed of scene `name`: its own, or with `fine` the `fine` level's (the study's
-/// graded bed under the same footprint, [`BedSize::fine`]). A scene without a bed has no
-/// fine level: that is refused, as it would be the coarse scene under another name.
+/// The settled bed a scene names, if it has one ([`BedLevel::Named`]).
+pub fn bed(name: &str, p: &SceneParams) -> Result<Option<FootpadParams>, EngineError> {
+    bed_at(name, p, BedLevel::Named)
+}
+
+/// The settled bed of scene `name` at `level`. A scene without a bed has no fine level:
+/// that is refused, as it would be the coarse scene under another name.
 pub fn bed_at(
     name: &str,
     p: &SceneParams,
-    fine: bool,
+    level: BedLevel,
 ) -> Result<Option<FootpadParams>, EngineError> {
     let sc = scene(name)?;
     let size = match sc.kind() {
         SceneKind::Footpad(s) | SceneKind::Cobweb(s) => s,
-        SceneKind::HexBlock if fine => {
+        SceneKind::HexBlock if level == BedLevel::Fine => {
             return Err(EngineError::InvalidParameter(format!(
                 "scene '{name}' has no regolith bed, and fidelity 'fine' refines the bed only \
                  (the buffer's lattice is the coarse level's): run it at fidelity 'coarse'"
@@ -170,16 +181,16 @@ pub fn bed_at(
             Ground::Floor => unreachable!("legs stand on a bed"),
         },
     };
-    let size = if fine {
-        size.fine().ok_or_else(|| {
+    let size = match level {
+        BedLevel::Named => size,
+        BedLevel::Coarse => size.coarse(),
+        BedLevel::Fine => size.fine().ok_or_else(|| {
             EngineError::InvalidParameter(format!(
                 "scene '{name}' lays out its own bed ([bed] with zones), and fidelity 'fine' \
                  is the study's graded bed under the built-in pads: run it at fidelity \
                  'coarse' (the file's zones say how fine its bed is)"
             ))
-        })?
-    } else {
-        size
+        })?,
     };
     Ok(Some(FootpadParams {
         seed: p.seed,
@@ -196,17 +207,17 @@ pub fn build(
     p: &SceneParams,
     beds: Option<&Path>,
 ) -> Result<(World, LanderSpec), EngineError> {
-    build_at(name, p, beds, false)
+    build_at(name, p, beds, BedLevel::Named)
 }
 
-/// Builds scene `name` on its own bed or, with `fine`, on the `fine` level's ([`bed_at`]).
+/// Builds scene `name` on its bed at `level` ([`bed_at`]).
 pub fn build_at(
     name: &str,
     p: &SceneParams,
     beds: Option<&Path>,
-    fine: bool,
+    level: BedLevel,
 ) -> Result<(World, LanderSpec), EngineError> {
-    let bed = bed_at(name, p, fine)?;
+    let bed = bed_at(name, p, level)?;
     let sc = scene(name)?;
     match (sc.kind(), &sc.buffer, &sc.legs) {
         (SceneKind::Footpad(_), _, _) => footpad::cached(&bed.expect("footpad has a bed"), beds),
@@ -229,9 +240,9 @@ pub fn build_keeping(
     name: &str,
     p: &SceneParams,
     beds: Option<&Path>,
-    fine: bool,
+    level: BedLevel,
 ) -> Result<(World, LanderSpec), EngineError> {
-    if let (Some(d), Some(bp)) = (beds, bed_at(name, p, fine)?) {
+    if let (Some(d), Some(bp)) = (beds, bed_at(name, p, level)?) {
         let path = d.join(bp.file_name());
         // A file that no longer loads as this bed (one an older build wrote in another
         // layout) is replaced, or every run would settle the bed again.
@@ -242,5 +253,5 @@ pub fn build_keeping(
             let _ = std::fs::write(&path, footpad::save_bed(&bp, &w, &s));
         }
     }
-    build_at(name, p, beds, fine)
+    build_at(name, p, beds, level)
 }

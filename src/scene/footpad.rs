@@ -328,6 +328,18 @@ impl BedSize {
         matches!(self, BedSize::Fine | BedSize::FineTiny)
     }
 
+    /// The `coarse` level's bed for a scene on this one: the scenes' beds ([`BedSize::Full`]
+    /// and [`BedSize::Tiny`]) coarse-grained from the fine level's under the same pad, the
+    /// rung recalibrated to fine's landings; any other bed (a study's, or one a scene file
+    /// lays out) is taken as named.
+    pub fn coarse(self) -> BedSize {
+        match self {
+            BedSize::Full => BedSize::CoarseGrained,
+            BedSize::Tiny => BedSize::CoarseGrainedTiny,
+            other => other,
+        }
+    }
+
     /// The `fine` level's bed for a scene on this one: the study's graded bed under the
     /// same pad. A scene file's own bed has none: the file already says how fine it is.
     pub fn fine(self) -> Option<BedSize> {
@@ -954,6 +966,17 @@ mod tests {
         }
         assert_eq!(
             BedSize::Fine.grain_rolling_friction(),
+            regolith().rolling_friction
+        );
+        // The coarse level coarse-grains the scenes' own beds and takes any other as named.
+        assert_eq!(BedSize::Full.coarse(), BedSize::CoarseGrained);
+        assert_eq!(BedSize::Tiny.coarse(), BedSize::CoarseGrainedTiny);
+        for named in [BedSize::Fine, BedSize::CoarseGrained, BedSize::Wide, BedSize::Deep(2)] {
+            assert_eq!(named.coarse(), named);
+        }
+        // A laid-out bed's default rolling friction is the study's grains'.
+        assert_eq!(
+            crate::scene::custom_bed::DEFAULT_ROLLING_FRICTION,
             regolith().rolling_friction
         );
         let count = |size: BedSize| {
