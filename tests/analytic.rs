@@ -5,9 +5,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use touchdown::coupling::{Outputs, Pose, Twist, TwistRate};
 use touchdown::engine::vec3::*;
-use touchdown::fidelity::{
-    master, AnalyticModel, AnalyticParams, BearingLaw, Buffer, CrushLaw, 
-};
+use touchdown::fidelity::{master, AnalyticModel, AnalyticParams, BearingLaw, Buffer, CrushLaw};
 use touchdown::landing::{default_inertia, G0};
 use touchdown::scene::compress::{analyse, CompressSpec, CompressTest};
 use touchdown::scene::footpad::{PAD_HALF_HEIGHT, START_CLEARANCE, START_POS};
@@ -102,7 +100,11 @@ fn land(params: AnalyticParams, speed: f64, h: f64) -> Vec<master::Step> {
 /// 72 rad/s, the mean-over-a-step peak less still: 1% is a fair bound.
 #[test]
 fn flat_landing_matches_the_ode_of_the_same_law() {
-    for params in [AnalyticParams::footpad(0.0).unwrap(), stiff_footpad(0.0), footpad_p0()] {
+    for params in [
+        AnalyticParams::footpad(0.0).unwrap(),
+        stiff_footpad(0.0),
+        footpad_p0(),
+    ] {
         let steps = land(params, 3.6, 1e-5);
         let (peak_g, _, sink) = master::summary(&steps);
         let area = std::f64::consts::PI * 0.01;

@@ -105,21 +105,32 @@ fn config(scene: &str, speed: f64, h: f64, duration: f64) -> LandingConfig {
     }
 }
 
-/// Lands and hands back the world's state too.
-fn land(cfg: &LandingConfig) -> (Landing, Summary, Model) {
+/// Lands and hands back the world's state too, and the energy the bed holds at the end
+/// beyond what it held at the start (grains still moving, lifted or pressed), J. Counted on
+/// a bare pad only, where every particle is the bed's: a buffer's crush work (its
+/// `buffer.energy`) already holds what the buffer stores, and the ledger does not tell the
+/// buffer's particles from the bed's.
+fn land(cfg: &LandingConfig) -> (Landing, Summary, Model, f64) {
     let mut m = landing::model(cfg).unwrap();
+    let stored = |m: &Model| match m {
+        Model::Dem(c, _) if c.spec().buffers.is_empty() => c.world().ledger().mechanical(),
+        Model::Dem(..) => 0.0,
+        _ => panic!("DEM expected"),
+    };
+    let before = stored(&m);
     let l = landing::land_on(cfg, &mut m, |s| {
         assert!(finite(&s.out), "t = {}: {:?}", s.t, s.out);
     })
     .unwrap();
     let s = l.summary();
-    (l, s, m)
+    let bed = stored(&m) - before;
+    (l, s, m, bed)
 }
 
 /// The energy books close: the engine's residual within 2% of what came in (module doc);
 /// the lander's energy at the end, the buffer's and the soil's take what came in, less the
 /// engine's residual, plus the explicit exchange's own gain, within that bound too.
-fn books_close(name: &str, l: &Landing, s: &Summary) {
+fn books_close(name: &str, l: &Landing, s: &Summary, bed: f64) {
     let last = l.samples.last().unwrap();
     let fall = l.mass * l.config.gravity * (l.start.pos[2] - last.body.pos[2]).max(0.0);
     let came_in = s.impact_energy_j + fall;
@@ -131,19 +142,21 @@ fn books_close(name: &str, l: &Landing, s: &Summary) {
     let left = last.body.kinetic_energy()
         + l.mass * l.config.gravity * (last.body.pos[2] - l.start.pos[2]);
     let taken = s.buffer_energy_j + s.soil_energy_j;
-    // The gap is the residual, the exchange's gain (both booked below) and what the
-    // contacts hold elastically at the end: nothing once the lander is off, at most the
-    // resting load times a millimetre of grain overlap when it rests. Measured: 1.9% of
-    // what came in at 10 m/s on the footpad, under 1% elsewhere.
-    let gap = 0.5 * l.mass * norm2(l.start.vel) - left - taken - s.energy_residual_j
+    // What the bed still holds at the end (grains moving, lifted, contacts pressed: much
+    // where the landing ends mid-plough, as a tip-over does), the engine's residual and
+    // the exchange's gain are booked; the gap left is the pad's share of the contact
+    // springs (the ledger counts them all with the bed) and the exchange's error beyond its
+    // estimate. Measured: 1.9% of what came in at 10 m/s on the footpad, under 1%
+    // elsewhere.
+    let gap = 0.5 * l.mass * norm2(l.start.vel) - left - taken - bed - s.energy_residual_j
         + s.coupling_energy_j;
     eprintln!(
-        "{name}: in {came_in:.4} J, residual {:.4}, gap {gap:.4}, exchange {:.4}",
+        "{name}: in {came_in:.4} J, residual {:.4}, bed keeps {bed:.4}, gap {gap:.4}, exchange {:.4}",
         s.energy_residual_j, s.coupling_energy_j
     );
     assert!(
         gap.abs() < 0.025 * came_in + norm(last.out.force) * 1e-3,
-        "{name}: in {came_in} J, lander keeps {left}, buffer {} + soil {}, residual {}, exchange {}: gap {gap} J",
+        "{name}: in {came_in} J, lander keeps {left}, buffer {} + soil {}, bed {bed}, residual {}, exchange {}: gap {gap} J",
         s.buffer_energy_j,
         s.soil_energy_j,
         s.energy_residual_j,
@@ -195,8 +208,8 @@ fn contained(name: &str, m: &Model) {
     }
 }
 
-/// 0.1 m/s: the light tiny pad hops (it leaves at 0.06 m/s) and rocks on the coarse grains,
-/// then settles: over its last 0.2 s it moves less than half a millimetre and the ground
+/// 0.1 m/s on the coarse-grained tiny bed (5 mm grains under the pad, 10 mm round them): the
+/// light pad hops (it leaves at 0.07 m/s) and rocks on the grains, then settles: over its last 0.2 s it moves less than half a millimetre and the ground
 /// carries its weight. It never bounces faster than it came.
 #[test]
 fn a_gentle_touchdown_settles_and_carries_the_weight() {
@@ -205,7 +218,7 @@ fn a_gentle_touchdown_settles_and_carries_the_weight() {
         until_rest: true,
         ..config(name, 0.1, 1e-4, 1.0)
     };
-    let (l, s, m) = land(&cfg);
+    let (l, s, m, bed) = land(&cfg);
     assert!(
         s.rebound_speed_mps < cfg.speed,
         "rebound {} m/s",
@@ -231,15 +244,19 @@ fn a_gentle_touchdown_settles_and_carries_the_weight() {
         (mean_fz / weight - 1.0).abs() < 0.05,
         "mean force {mean_fz} N at rest vs weight {weight} N"
     );
-    // The pad rests tilted on the grains (some 20 deg): its deepest edge is under the
-    // surface by about its radius times that lean, no more.
+    // The surface is read at the highest grain under the pad, which may stand a grain's
+    // diameter above the layer round it; at its 4 kPa the pad then presses that layer into
+    // the pores below, a diameter more at most (its bearing capacity on 37 deg grains under
+    // lunar gravity is about that pressure: it must bed in, but not far). So two diameters
+    // of the grains under it, 20 mm, and not the 30 mm depth of those fine grains.
+    let under_pad = 2.0 * 0.005;
     assert!(
-        s.sinkage_m > 0.0 && s.sinkage_m < 0.015,
+        s.sinkage_m > 0.0 && s.sinkage_m < 2.0 * under_pad,
         "sinkage {}",
         s.sinkage_m
     );
     assert!(s.peak_overload_g < 2.0, "{} g", s.peak_overload_g);
-    books_close(name, &l, &s);
+    books_close(name, &l, &s, bed);
     contained(name, &m);
 }
 
@@ -249,7 +266,7 @@ fn a_gentle_touchdown_settles_and_carries_the_weight() {
 fn a_hard_touchdown_is_stopped_and_keeps_its_grains() {
     for name in ["footpad-regolith-tiny", "cobweb-lander-tiny", "hex-block"] {
         let cfg = config(name, 10.0, 1e-5, 0.03);
-        let (l, s, m) = land(&cfg);
+        let (l, s, m, bed) = land(&cfg);
         let last = l.samples.last().unwrap();
         assert!(
             last.body.vel[2] > -0.5,
@@ -265,7 +282,7 @@ fn a_hard_touchdown_is_stopped_and_keeps_its_grains() {
             s.coupling_energy_j,
             s.impact_energy_j
         );
-        books_close(name, &l, &s);
+        books_close(name, &l, &s, bed);
         contained(name, &m);
         if name == "hex-block" {
             // On a rigid floor the buffer takes it all: a deep crush.
@@ -287,7 +304,7 @@ fn a_steep_slope_with_drift_reports_slide_and_lean() {
             vel_h: vh,
             ..config(name, 2.0, 1e-4, 0.2)
         };
-        let (l, s, m) = land(&cfg);
+        let (l, s, m, bed) = land(&cfg);
         let up = [30f64.to_radians().sin(), 0.0, 30f64.to_radians().cos()];
         assert!(
             matches!(
@@ -313,13 +330,24 @@ fn a_steep_slope_with_drift_reports_slide_and_lean() {
             normal += dot(x.out.force, up) * cfg.h;
             along += dot(x.out.force, vt0) / norm(vt0) * cfg.h;
         }
+        // Drifting down the slope on the coarse grains, the pad's leading edge digs in and it
+        // tips over (the landing ends there) while still sinking at 0.7 m/s: the ground has
+        // then pushed out of it, but not yet stopped it.
+        let approach = l.mass * -dot(v0, up);
         assert!(
-            normal > l.mass * -dot(v0, up),
-            "{vh:?}: normal impulse {normal} N s, approach momentum {}",
-            l.mass * -dot(v0, up)
+            normal > 0.0 && (normal > approach || l.ending == Ending::TippedOver),
+            "{vh:?}: normal impulse {normal} N s, approach momentum {approach} ({:?})",
+            l.ending
         );
+        if l.ending == Ending::TippedOver {
+            assert!(
+                s.max_tilt_deg > landing::TIP_OVER_DEG,
+                "{vh:?}: tipped at {}",
+                s.max_tilt_deg
+            );
+        }
         assert!(along < 0.0, "{vh:?}: impulse {along} N s along the drift");
-        books_close(name, &l, &s);
+        books_close(name, &l, &s, bed);
         contained(name, &m);
     }
 }
@@ -350,10 +378,10 @@ fn zero_gravity_refuses_a_bed_and_runs_a_specimen() {
         gravity: 0.0,
         ..config("hex-block", 2.0, 1e-4, 0.03)
     };
-    let (l, s, m) = land(&cfg);
+    let (l, s, m, bed) = land(&cfg);
     assert!(matches!(l.ending, Ending::Rebound), "{:?}", l.ending);
     assert!(s.stroke_m > 0.0 && s.buffer_energy_j > 0.0);
-    books_close("hex-block", &l, &s);
+    books_close("hex-block", &l, &s, bed);
     contained("hex-block", &m);
 }
 

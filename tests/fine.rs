@@ -2,9 +2,9 @@
 //! tiny scene's fine bed (about 3,500 grains, half a minute to settle once per process)
 //! stands in for the 0.1 m footprint's 90,176-grain one, built by the same rule.
 
+use touchdown::coupling::Coupling;
 use touchdown::engine::vec3::*;
 use touchdown::fidelity::{Level, Model};
-use touchdown::coupling::Coupling;
 use touchdown::landing::{self, Landing, LandingConfig};
 use touchdown::scene::catalog;
 use touchdown::scene::footpad::{BedSize, FINE_TINY_ZONES, GRAIN_RADIUS};
@@ -70,7 +70,11 @@ fn fine_lands_the_tiny_scene_on_the_graded_bed() {
         let mut m = Model::from(Coupling::new(w, spec).unwrap());
         landing::land_on(&cfg, &mut m, |_| {}).unwrap()
     };
-    assert!(fine.particles > 10 * shallow.particles, "{}", fine.particles);
+    assert!(
+        fine.particles > 10 * shallow.particles,
+        "{}",
+        fine.particles
+    );
     // Its container 2.5 footprint radii out (the study's bed, five radii across), at least
     // three deep (four aimed at; the lattice fills less than its nominal packing at the
     // wall and zone boundaries): wide and deep enough for no caution.

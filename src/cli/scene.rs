@@ -60,9 +60,11 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
     let sc = catalog::scene(&name).map_err(|e| e.to_string())?;
     let level = match Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))? {
         Level::Analytic => {
-            return Err("--fidelity analytic: the analytic level builds no particles; \
+            return Err(
+                "--fidelity analytic: the analytic level builds no particles; \
                         `touchdown scene` shows the DEM scene at coarse or fine"
-                .into())
+                    .into(),
+            )
         }
         l => l,
     };

@@ -971,7 +971,12 @@ mod tests {
         // The coarse level coarse-grains the scenes' own beds and takes any other as named.
         assert_eq!(BedSize::Full.coarse(), BedSize::CoarseGrained);
         assert_eq!(BedSize::Tiny.coarse(), BedSize::CoarseGrainedTiny);
-        for named in [BedSize::Fine, BedSize::CoarseGrained, BedSize::Wide, BedSize::Deep(2)] {
+        for named in [
+            BedSize::Fine,
+            BedSize::CoarseGrained,
+            BedSize::Wide,
+            BedSize::Deep(2),
+        ] {
             assert_eq!(named.coarse(), named);
         }
         // A laid-out bed's default rolling friction is the study's grains'.
