@@ -39,11 +39,12 @@ fn mean(x: &[f64]) -> f64 {
 /// (27.9 kg) puts on each leg what the one-buffer lander (7.0 kg) puts on its one. The
 /// four feet stand on copies of seed 1's bed, settled again together, so they are four
 /// more draws of the bed's grains: they are compared with the one-buffer lander on the
-/// beds of seeds 1 to 3. Measured spread of those three (3.6 m/s, 20 ms): peak overload
-/// 67.5-71.5 g (+-3%), stroke 1.5-2.0 mm (+-15%), energy into the soil 26.7-27.7 J (+-2%),
-/// sinkage 25.3-26.6 mm (+-3%); the crush work itself swings by 1.75x between beds (the
-/// buffer is barely past its peak) and is not compared. Tolerances: three times those
-/// spreads, as the difference of a mean of four beds and a mean of three.
+/// beds of seeds 1 to 3. Measured spread of those three on the coarse-grained tiny bed
+/// (3.6 m/s, 20 ms; 2026-12-20): peak overload 31.7-34.4 g (+-4%), stroke 0.57-0.85 mm
+/// (+-20%), energy into the soil 32.5-34.0 J (+-2%), sinkage 44.7-51.9 mm (+-7.5%); the
+/// crush work itself swings by 3x between beds (the buffer is barely past its peak) and is
+/// not compared. Tolerances: three times those spreads, as the difference of a mean of four
+/// beds and a mean of three.
 #[test]
 fn each_buffered_leg_lands_as_the_one_buffer_lander_of_a_quarter_of_the_mass() {
     let (v, t) = (3.6, 0.02);
@@ -63,20 +64,20 @@ fn each_buffered_leg_lands_as_the_one_buffer_lander_of_a_quarter_of_the_mass() {
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     let g1 = one(|s| s.peak_overload_g);
     assert!(
-        rel(four.peak_overload_g, g1) < 0.09,
+        rel(four.peak_overload_g, g1) < 0.13,
         "peak overload {} g vs {g1} g",
         four.peak_overload_g
     );
     let soil1 = 4.0 * one(|s| s.soil_energy_j);
     assert!(
-        rel(four.soil_energy_j, soil1) < 0.06,
+        rel(four.soil_energy_j, soil1) < 0.07,
         "energy into the soil {} J vs four times {} J",
         four.soil_energy_j,
         soil1 / 4.0
     );
     let sink1 = one(|s| s.sinkage_m);
     assert!(
-        rel(four.sinkage_m, sink1) < 0.09,
+        rel(four.sinkage_m, sink1) < 0.22,
         "sinkage {} m vs {sink1} m",
         four.sinkage_m
     );
@@ -85,7 +86,7 @@ fn each_buffered_leg_lands_as_the_one_buffer_lander_of_a_quarter_of_the_mass() {
         assert!(x > 0.0, "leg {k} did not crush: {:?}", four.strokes_m);
     }
     assert!(
-        rel(mean(&four.strokes_m), stroke1) < 0.45,
+        rel(mean(&four.strokes_m), stroke1) < 0.6,
         "mean leg stroke {:?} vs {stroke1} m",
         four.strokes_m
     );
@@ -130,12 +131,19 @@ fn on_a_slope_the_feet_that_land_first_crush_most() {
 /// The analytic level puts the one-buffer model under each foot, so landing level its
 /// legs are four copies of the one-buffer lander of a quarter of the mass: the same
 /// overload, sinkage and crush to the last bits, four times the energies (rounding only).
-/// At 10 m/s, so that the buffers crush (at 3.6 the bed gives way first).
+/// At 10 m/s, so that the buffers carry the most the law gives them: on the coarse-grained
+/// bed's soft bearing law the pad sinks 0.27 m and the buffer stays elastic (its crush
+/// peak, 6 MPa on the web, wants some 15 kN, which the law reaches only past half a metre),
+/// so what is compared of it is its elastic work, not a crush.
 #[test]
 fn the_analytic_four_buffered_legs_are_four_one_buffer_models() {
     let one = land(ONE, Level::Analytic, 10.0, 0.0, 0.03, 1);
     let four = land(FOUR, Level::Analytic, 10.0, 0.0, 0.03, 1);
-    assert!(one.stroke_m > 0.005, "the buffer crushed: {}", one.stroke_m);
+    assert!(
+        one.buffer_energy_j > 0.1,
+        "the buffer took load: {} J",
+        one.buffer_energy_j
+    );
     assert_eq!(four.peak_overload_g, one.peak_overload_g);
     assert_eq!(four.sinkage_m, one.sinkage_m);
     assert_eq!(four.strokes_m, vec![one.stroke_m; 4]);

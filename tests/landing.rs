@@ -3,6 +3,7 @@
 
 use touchdown::engine::vec3::*;
 use touchdown::landing::{self, Ending, Landing, LandingConfig};
+use touchdown::scene::catalog::{self, BedLevel, SceneParams};
 
 fn config(threads: usize) -> LandingConfig {
     LandingConfig {
@@ -140,19 +141,41 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
     use touchdown::scene::footpad::BedSize;
     let l = run(1);
     let bed = l.bed.expect("a DEM scene with a bed");
-    // The tiny scene: a 0.03 m pad in a 0.045 m container.
-    assert!((bed.pad_radius_m - BedSize::Tiny.pad_radius()).abs() < 1e-12);
-    assert_eq!(bed.radius_m, BedSize::Tiny.container_radius());
-    // Its 300 grains of 5 mm fill the container to their solid height over a packing
-    // fraction between 0.66 (dense) and 0.5 (loose), plus up to a diameter of rough top.
-    let (r, n) = (touchdown::scene::footpad::GRAIN_RADIUS, 300.0);
-    let solid = n * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
-        / (std::f64::consts::PI * bed.radius_m.powi(2));
+    // The tiny scene at the coarse level: a 0.03 m pad in the coarse-grained tiny bed's
+    // 0.075 m container.
+    assert!((bed.pad_radius_m - BedSize::CoarseGrainedTiny.pad_radius()).abs() < 1e-12);
+    assert_eq!(bed.radius_m, BedSize::CoarseGrainedTiny.container_radius());
+    // Its grains (5 and 10 mm) fill the container to their solid height over a packing
+    // fraction between 0.66 (dense) and 0.5 (loose), plus up to a largest diameter of rough
+    // top.
+    let (w, _) = catalog::build_at(
+        "footpad-regolith-tiny",
+        &SceneParams::default(),
+        None,
+        BedLevel::Coarse,
+    )
+    .unwrap();
+    let ps = w.particles();
+    let volume: f64 = ps
+        .radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
+    let largest = ps.radius.iter().cloned().fold(0.0, f64::max);
+    let solid = volume / (std::f64::consts::PI * bed.radius_m.powi(2));
     assert!(
-        bed.depth_m > solid / 0.66 && bed.depth_m < solid / 0.5 + 2.0 * r,
+        bed.depth_m > solid / 0.66 && bed.depth_m < solid / 0.5 + 2.0 * largest,
         "{bed:?}, solid height {solid}"
     );
-    let c = bed.caution().expect("the tiny bed is too small");
+    // 2.5 radii wide and 3.1 deep: past the measured bounds, no caution.
+    assert_eq!(bed.caution(), None);
+    // The scenes' named tiny bed (300 grains 5 cm deep in a 0.045 m container) is too small.
+    let small = BedGeometry {
+        pad_radius_m: 0.03,
+        radius_m: BedSize::Tiny.container_radius(),
+        depth_m: 0.05,
+    };
+    let c = small.caution().expect("the named tiny bed is too small");
     assert!(c.contains("1.50 footprint radii out"), "{c}");
     assert!(c.contains("footprint radii deep"), "{c}");
     // A bed as wide and as deep as the measured bounds: no caution.

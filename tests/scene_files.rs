@@ -596,7 +596,8 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
     assert_eq!(v["scene"], good.as_str(), "{v}");
     assert!(d.join("out/landing.csv").exists());
 
-    // `touchdown scene FILE` says what the file holds; the counts are the world's.
+    // `touchdown scene FILE` says what the file holds; the counts are the world's at the
+    // level it shows by default, coarse (the coarse-grained bed).
     let out = Command::new(exe)
         .args([
             "scene",
@@ -613,7 +614,7 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let (w, _) = catalog::build(&good, &SceneParams::default(), None).unwrap();
+    let (w, _) = catalog::build_at(&good, &SceneParams::default(), None, BedLevel::Coarse).unwrap();
     assert_eq!(v["particles"], w.particles().len(), "{v}");
     assert_eq!(v["bonds"], w.bonds().len(), "{v}");
     assert_eq!(
@@ -889,7 +890,10 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
 /// than a rigid pad's peak, so the buffer stays elastic on the plate and the peak overload
 /// is the rigid footpad scene's within 15% (the chaotic spread of these short landings is
 /// 4-6%, see the housing test, and the plate adds 4% to the mass the soil stops) where the
-/// bare buffer's, digging in grain by grain, is 40% lower (measured 42.2, 44.5, 26.2 g).
+/// bare buffer's, digging in grain by grain, is lower by more than that spread. On the
+/// coarse-grained tiny bed the soft soil bounds the peak, so the gap is small (measured
+/// 2026-12-20: plate 18.4 g, rigid pad 18.9 g, bare buffer 16.9 g, -10.5%; on the scenes'
+/// 5 cm bed it was 42.2, 44.5 and 26.2 g).
 #[test]
 fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
     let d = dir("footplate");
@@ -958,7 +962,12 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         s.peak_overload_g,
         pad.peak_overload_g
     );
-    assert!(bare.peak_overload_g < 0.8 * pad.peak_overload_g);
+    assert!(
+        bare.peak_overload_g < 0.95 * pad.peak_overload_g,
+        "bare buffer {} g against the rigid pad's {} g",
+        bare.peak_overload_g,
+        pad.peak_overload_g
+    );
 
     let cfg = LandingConfig {
         scene: path.clone(),
