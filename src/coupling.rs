@@ -272,6 +272,27 @@ impl Coupling {
         self.books.dt_nominal
     }
 
+    /// [`Coupling::do_step`] with the lander held at rest at its start pose, a step that
+    /// does not start the landing: a hanging buffer is set in motion by the first step that
+    /// moves the lander, not by this one. For a master whose inputs have not arrived yet (an
+    /// SSP master's first step): a buffer launched at rest here would be jerked to the
+    /// lander's speed by its glued face at the next step, a stress wave of some 14 kN under
+    /// the cobweb lander at 3.6 m/s that the master would read as a first peak.
+    pub fn hold_at_start(&mut self, t: f64, h: f64) -> Result<Outputs, EngineError> {
+        let pose = Pose {
+            pos: self.spec.start_pos,
+            rot: self.spec.start_rot,
+        };
+        let still = Twist {
+            vel: [0.0; 3],
+            omega: [0.0; 3],
+        };
+        let started = self.books.started;
+        let out = self.do_step(t, h, &pose, &still, None)?;
+        self.books.started = started;
+        Ok(out)
+    }
+
     /// One communication step over [t, t + h] (s): the lander is placed at `pose` (world
     /// frame), moves rigidly with `twist` (changing at `rate`, if given) and the engine takes
     /// n = ceil(h / dt) sub-steps of h / n. Returns the mean wrench and the diagnostics at

@@ -56,6 +56,49 @@ fn the_glued_face_carries_the_hanging_buffer() {
     assert!(mean[0].hypot(mean[1]) < 0.02 * weight.abs(), "{mean:?}");
 }
 
+/// A step held at rest at the start pose (what the FMU does while an SSP master's inputs
+/// have not arrived) does not start the landing: the first moving step after it sets the
+/// hanging buffer in motion with the lander, as a first step does, so its force is the one
+/// a fresh coupling's first step gives, to within the buffer's weight times the step
+/// (the held step let it sag that much longer). Launched at rest instead, the buffer would
+/// be jerked to 3.6 m/s by its glued face: 1.25 kN on this 7 kg lander (measured).
+#[test]
+fn a_held_first_step_does_not_launch_the_buffer_at_rest() {
+    let cfg = config();
+    let h = cfg.h;
+    let moving = Twist {
+        vel: [0.0, 0.0, -cfg.speed],
+        omega: [0.0; 3],
+    };
+    let mut fresh = landing::coupling(&cfg).unwrap();
+    let spec = fresh.spec().clone();
+    let first = |at: f64| Pose {
+        pos: add(spec.start_pos, [0.0, 0.0, -cfg.speed * at]),
+        rot: spec.start_rot,
+    };
+    let f_fresh = fresh.do_step(0.0, h, &first(0.0), &moving, None).unwrap();
+    let mut held = landing::coupling(&cfg).unwrap();
+    let still = held.hold_at_start(0.0, h).unwrap();
+    let f_held = held.do_step(h, h, &first(0.0), &moving, None).unwrap();
+    let foil = fresh.world().materials().id("al5052-lander").unwrap();
+    let ps = fresh.world().particles();
+    let weight: f64 = (0..ps.len())
+        .filter(|&i| ps.material[i] == foil && ps.flags[i] & FIXED == 0)
+        .map(|i| ps.mass[i] * cfg.gravity)
+        .sum();
+    eprintln!(
+        "held {:?} N, then {:?} N; fresh first step {:?} N; buffer weight {weight} N",
+        still.force, f_held.force, f_fresh.force
+    );
+    assert!(
+        norm(sub(f_held.force, f_fresh.force)) < weight.max(1e-3),
+        "after a held step {:?} N, a fresh first step {:?} N",
+        f_held.force,
+        f_fresh.force
+    );
+    assert!(norm(still.force) < 2.0 * weight, "held: {:?}", still.force);
+}
+
 /// A landing at 3.6 m/s: the contact impulse equals the lander's change of momentum less
 /// gravity's (1%, as on the footpad), the buffer is crushed and absorbs work, and the
 /// energy books close to 1% of the impact energy (measured: about 0.1%).

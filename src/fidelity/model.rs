@@ -109,6 +109,27 @@ impl Model {
         }
     }
 
+    /// One step held at rest at the start pose that does not start the landing, as
+    /// [`Coupling::hold_at_start`]; the analytic models have no buffer to launch, so theirs
+    /// is a step at rest there.
+    pub fn hold_at_start(&mut self, t: f64, h: f64) -> Result<Outputs, EngineError> {
+        match self {
+            Model::Dem(c, _) => c.hold_at_start(t, h),
+            _ => {
+                let spec = self.spec();
+                let pose = Pose {
+                    pos: spec.start_pos,
+                    rot: spec.start_rot,
+                };
+                let still = Twist {
+                    vel: [0.0; 3],
+                    omega: [0.0; 3],
+                };
+                self.do_step(t, h, &pose, &still, None)
+            }
+        }
+    }
+
     /// One communication step, as [`Coupling::do_step`] and [`AnalyticModel::do_step`].
     pub fn do_step(
         &mut self,

@@ -899,27 +899,13 @@ impl Instance {
                 x[3], x[4], x[5], x[6]
             )));
         }
-        let (pose, twist) = match (&self.model, unset) {
-            (Some(c), true) => (
-                Pose {
-                    pos: c.spec().start_pos,
-                    rot: c.spec().start_rot,
-                },
-                Twist {
-                    vel: [0.0; 3],
-                    omega: [0.0; 3],
-                },
-            ),
-            _ => (
-                Pose {
-                    pos: [x[0], x[1], x[2]],
-                    rot: UnitQuaternion::from_quaternion(q),
-                },
-                Twist {
-                    vel: [x[7], x[8], x[9]],
-                    omega: [x[10], x[11], x[12]],
-                },
-            ),
+        let pose = Pose {
+            pos: [x[0], x[1], x[2]],
+            rot: UnitQuaternion::from_quaternion(q),
+        };
+        let twist = Twist {
+            vel: [x[7], x[8], x[9]],
+            omega: [x[10], x[11], x[12]],
         };
         let r = &self.rates;
         let rate = TwistRate {
@@ -932,7 +918,11 @@ impl Instance {
             .ok_or_else(|| Fail::error("the scene is not built (internal error)"))?;
         self.state = STEP_IN_PROGRESS;
         let t0 = Instant::now();
-        let res = c.do_step(t, h, &pose, &twist, Some(&rate));
+        let res = if unset {
+            c.hold_at_start(t, h)
+        } else {
+            c.do_step(t, h, &pose, &twist, Some(&rate))
+        };
         self.state = STEP_COMPLETE;
         let o = res.map_err(|e| Fail::error(format!("step at t = {t} s: {e}")))?;
         self.rates = [0.0; 13];

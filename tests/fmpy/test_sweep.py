@@ -26,8 +26,10 @@ BIN = pathlib.Path(sys.executable).parent
 SWEEP = ROOT / "examples" / "sweep.py"
 SCENE = "footpad-regolith-tiny"
 # 16 cases, about half a second each on one core: long enough to kill a worker mid-sweep.
+# On the coarse-grained tiny bed the 2.5 m/s cases peak at 18-27 g and the 3.6 m/s ones at
+# 37-41 g: a 30 g limit passes some cases and fails others.
 GRID = ["--scene", SCENE, "--duration", "0.02", "--h", "2.5e-5", "--vz", "2.5", "3.6",
-        "--vh", "0", "0.6", "--slope", "0", "5", "--pitch", "0", "3", "--max-overload-g", "80"]
+        "--vh", "0", "0.6", "--slope", "0", "5", "--pitch", "0", "3", "--max-overload-g", "30"]
 RUN_KEYS = {"wall_s", "worker", "worker_loads", "worker_case"}
 
 
@@ -117,7 +119,7 @@ def test_distributed_rows_equal_serial_bit_for_bit(cluster, serial, tmp_path):
         assert 0.0 < r["sinkage_m"] < 0.04 and r["stroke_m"] == 0.0 and not r["bottomed_out"]
         crit = math.degrees(math.atan2(0.03, 0.01))
         assert r["tip_over_margin_deg"] == pytest.approx(crit - r["max_tilt_deg"], abs=1e-12)
-        assert r["passed"] == (r["peak_overload_g"] <= 80.0)
+        assert r["passed"] == (r["peak_overload_g"] <= 30.0)
     assert any(r["passed"] for r in dist["rows"]) and not all(r["passed"] for r in dist["rows"])
     # Two workers shared the work; each extracted and instantiated the FMU once and reused it.
     workers = {r["worker"] for r in dist["rows"]}
