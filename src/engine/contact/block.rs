@@ -182,6 +182,10 @@ impl Block {
                 // SAFETY: the CPU has AVX-512F; every index was checked above against the
                 // arrays it reads, and their f64 offsets fit the gathers' 32-bit offsets.
                 done = unsafe { gather_avx512(self, used, xr, side, hist) };
+            } else if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2; every index was checked above against the
+                // arrays it reads.
+                done = unsafe { gather_avx2(self, used, xr, side, hist) };
             }
         }
         for l in done..used {
@@ -326,6 +330,86 @@ unsafe fn gather_avx512(
             }
             _mm512_storeu_pd(b.ii.as_mut_ptr().add(g), at(sp, si8, si));
             _mm512_storeu_pd(b.ij.as_mut_ptr().add(g), at(sp, sj8, si));
+        }
+    }
+    len
+}
+
+/// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2 but not
+/// AVX-512: each particle's packed row (centre and radius; velocity and mass; spin and
+/// inertia) is one 256-bit load, and four lanes' rows are transposed into the block's
+/// columns, instead of a scalar load and store per number. Returns how many lanes it
+/// loaded; the values are those of [`Block::load`] (a load and a subtraction are exact).
+///
+/// # Safety
+/// The CPU must have AVX2, and every lane's indices must be within the arrays.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_avx2(
+    b: &mut Block,
+    used: usize,
+    xr: &[[f64; 4]],
+    side: &[Side],
+    hist: &HistMut,
+) -> usize {
+    use std::arch::x86_64::*;
+    // Four rows in, four columns out.
+    #[inline(always)]
+    unsafe fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+    // The first three numbers of a V3 (the fourth lane reads nothing: it cannot fault).
+    let three = _mm256_set_epi64x(0, -1, -1, -1);
+    let len = used / 4 * 4;
+    let (hx, hr) = (hist.xi.as_ptr(), hist.roll.as_ptr());
+    for g in (0..len).step_by(4) {
+        let (gi, gj, gk) = (
+            [0, 1, 2, 3].map(|l| b.gi[g + l] as usize),
+            [0, 1, 2, 3].map(|l| b.gj[g + l] as usize),
+            [0, 1, 2, 3].map(|l| b.gk[g + l] as usize),
+        );
+        let pi = transpose(gi.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
+        let pj = transpose(gj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
+        // Side is 64-byte aligned: velocity and mass, then spin and inertia.
+        let row = |i: usize, half: usize| {
+            _mm256_load_pd(side.as_ptr().add(i).cast::<f64>().add(4 * half))
+        };
+        let vi = transpose(gi.map(|i| row(i, 0)));
+        let vj = transpose(gj.map(|j| row(j, 0)));
+        let wi = transpose(gi.map(|i| row(i, 1)));
+        let wj = transpose(gj.map(|j| row(j, 1)));
+        let xi = transpose(gk.map(|k| _mm256_maskload_pd(hx.add(k).cast(), three)));
+        for c in 0..3 {
+            _mm256_storeu_pd(b.d[c].as_mut_ptr().add(g), _mm256_sub_pd(pj[c], pi[c]));
+            _mm256_storeu_pd(b.vi[c].as_mut_ptr().add(g), vi[c]);
+            _mm256_storeu_pd(b.vj[c].as_mut_ptr().add(g), vj[c]);
+            _mm256_storeu_pd(b.wi[c].as_mut_ptr().add(g), wi[c]);
+            _mm256_storeu_pd(b.wj[c].as_mut_ptr().add(g), wj[c]);
+            _mm256_storeu_pd(b.xi[c].as_mut_ptr().add(g), xi[c]);
+        }
+        _mm256_storeu_pd(b.ri.as_mut_ptr().add(g), pi[3]);
+        _mm256_storeu_pd(b.rj.as_mut_ptr().add(g), pj[3]);
+        _mm256_storeu_pd(b.mi.as_mut_ptr().add(g), vi[3]);
+        _mm256_storeu_pd(b.mj.as_mut_ptr().add(g), vj[3]);
+        for (l, &k) in gk.iter().enumerate() {
+            b.off[g + l] = *hist.offset.get_unchecked(k);
+        }
+        if b.sd {
+            let roll = transpose(gk.map(|k| _mm256_maskload_pd(hr.add(k).cast(), three)));
+            for c in 0..3 {
+                _mm256_storeu_pd(b.roll[c].as_mut_ptr().add(g), roll[c]);
+            }
+            _mm256_storeu_pd(b.ii.as_mut_ptr().add(g), wi[3]);
+            _mm256_storeu_pd(b.ij.as_mut_ptr().add(g), wj[3]);
         }
     }
     len
@@ -600,6 +684,93 @@ mod tests {
         );
         b.compute(1e-7);
         b
+    }
+
+    /// The vectorised loads (AVX-512 or AVX2, whichever the CPU has) fill a block with
+    /// exactly the numbers that the scalar [`Block::load`] does, lane for lane, for both
+    /// rolling models and a partial last group.
+    #[test]
+    fn gathered_lanes_equal_scalar_loads() {
+        use crate::engine::contact::histories::Histories;
+        // A small deterministic generator: the values only need to differ everywhere.
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 97;
+        let xr: Vec<[f64; 4]> = (0..n).map(|_| [next(), next(), next(), next()]).collect();
+        let side: Vec<Side> = (0..n)
+            .map(|_| Side {
+                v: [next(), next(), next()],
+                m: next(),
+                w: [next(), next(), next()],
+                inertia: next(),
+            })
+            .collect();
+        let ne = 211;
+        let mut hs = Histories::new(ne);
+        for e in 0..ne {
+            hs.set(
+                e,
+                ContactHistory {
+                    xi: [next(), next(), next()],
+                    roll: [next(), next(), next()],
+                    offset: next(),
+                },
+            );
+        }
+        let hist = hs.split_at_ends(&[ne]).pop().unwrap();
+        for rolling in [RollingModel::ConstantTorque, RollingModel::SpringDashpot] {
+            let p = PairParams {
+                e_star: 1e8,
+                g_star: 4e7,
+                beta: beta_from_restitution(0.5),
+                mu: 0.5,
+                mu_r: 0.2,
+                rolling,
+                rolling_damping: 0.3,
+                rolling_arm: 1.0,
+            };
+            let used = B - 3;
+            let (mut fast, mut slow) = (Block::new(), Block::new());
+            fast.set_params(&p);
+            slow.set_params(&p);
+            for l in 0..used {
+                let (i, j, k) = ((l * 37) % n, (l * 53 + 5) % n, (l * 71 + 2) % ne);
+                fast.lane(l, i, j, k);
+                slow.load(l, &xr[i], &xr[j], &side[i], &side[j], &hist.get(k));
+            }
+            fast.gather(used, &xr, &side, &hist);
+            let bits = |a: &[f64]| a[..used].iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let mut cols = vec![
+                (&fast.ri, &slow.ri),
+                (&fast.rj, &slow.rj),
+                (&fast.off, &slow.off),
+                (&fast.mi, &slow.mi),
+                (&fast.mj, &slow.mj),
+            ];
+            if fast.sd {
+                cols.push((&fast.ii, &slow.ii));
+                cols.push((&fast.ij, &slow.ij));
+            }
+            for c in 0..3 {
+                cols.push((&fast.d[c], &slow.d[c]));
+                cols.push((&fast.vi[c], &slow.vi[c]));
+                cols.push((&fast.vj[c], &slow.vj[c]));
+                cols.push((&fast.wi[c], &slow.wi[c]));
+                cols.push((&fast.wj[c], &slow.wj[c]));
+                cols.push((&fast.xi[c], &slow.xi[c]));
+                if fast.sd {
+                    cols.push((&fast.roll[c], &slow.roll[c]));
+                }
+            }
+            for (q, (a, b)) in cols.iter().enumerate() {
+                assert_eq!(bits(&a[..]), bits(&b[..]), "{rolling:?}: column {q}");
+            }
+        }
     }
 
     #[test]
