@@ -10,8 +10,8 @@ use touchdown::engine::body::Shape;
 use touchdown::engine::vec3::*;
 use touchdown::landing::{self, LandingConfig};
 use touchdown::scene::catalog::{self, BedLevel, SceneParams};
-use touchdown::scene::file::{Plan, Scene};
-use touchdown::scene::footpad::START_CLEARANCE;
+use touchdown::scene::file::{Ground, Plan, Scene};
+use touchdown::scene::footpad::{BedSize, START_CLEARANCE};
 use touchdown::scene::honeycomb::FoilMaterial;
 use touchdown::world::World;
 
@@ -429,6 +429,29 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "bed.container_radius_m 0.035 m leaves less than a coarse grain's width",
         ),
         (
+            "depth and impact energy",
+            laid_out("{ grain_radius_m = 0.005 }")
+                .replace("pad_radius_m = 0.03", "pad_radius_m = 0.03\ndepth_m = 0.1\nimpact_energy_j = 5"),
+            "give depth_m or impact_energy_j",
+        ),
+        (
+            "negative impact energy",
+            laid_out("{ grain_radius_m = 0.005 }")
+                .replace("pad_radius_m = 0.03", "pad_radius_m = 0.03\nimpact_energy_j = -5"),
+            "bed.impact_energy_j must be a positive energy in J",
+        ),
+        (
+            "NaN impact energy",
+            laid_out("{ grain_radius_m = 0.005 }")
+                .replace("pad_radius_m = 0.03", "pad_radius_m = 0.03\nimpact_energy_j = nan"),
+            "bed.impact_energy_j must be a positive energy in J",
+        ),
+        (
+            "impact energy beside a size",
+            "[bed]\nsize = \"tiny\"\nimpact_energy_j = 5\n".into(),
+            "give size (a settled bed) or its layout",
+        ),
+        (
             "five zones",
             laid_out(&["{ grain_radius_m = 0.002, rho_m = 0.01, depth_m = 0.01 }"; 5].join(",\n")),
             "bed.zones: give 1 to 4 zones, got 5",
@@ -636,6 +659,39 @@ fn the_cli_lands_on_a_scene_file_and_refuses_a_bad_one() {
 /// radii and one pad radius down, 5 mm beyond; the container and depth left to their
 /// defaults, 2.5 and 4 pad radii) is the fine level's tiny bed, poured and settled bit for
 /// bit; such a scene has no fine level of its own.
+/// `impact_energy_j` sizes a laid-out bed's depth by the rule of
+/// `custom_bed::depth_for_impact` (the sinkage the impact takes plus four pad radii), deeper
+/// for a harder impact, and the study's four radii when the impact is slight; the
+/// container stays the study's 2.5 radii. Parsing only: no bed is settled.
+#[test]
+fn a_bed_sized_for_its_impact_is_deeper_for_a_harder_one() {
+    use touchdown::scene::custom_bed::depth_for_impact;
+    let d = dir("impact");
+    let depth_of = |e: f64| {
+        let text = laid_out("{ grain_radius_m = 0.005 }").replace(
+            "pad_radius_m = 0.03",
+            &format!("pad_radius_m = 0.1\nimpact_energy_j = {e:?}"),
+        );
+        match Scene::from_toml(&text, &d).unwrap().ground {
+            Ground::Bed(BedSize::Custom(c)) => (c.depth, c.container_radius),
+            g => panic!("not a laid-out bed: {g:?}"),
+        }
+    };
+    let (soft, wall) = depth_of(1e-6);
+    let (hard, _) = depth_of(518.0);
+    assert_eq!(wall, 0.25);
+    assert_eq!(hard, depth_for_impact(0.1, 518.0).unwrap());
+    assert!((soft - 0.4).abs() < 1e-4, "a slight impact: {soft} m");
+    // The cobweb lander's 3.6 m/s landing put 518 J into the coarse level's bed and sank
+    // 158.8 mm (README, "Fidelity levels"): the rule's sinkage comes from the bearing law
+    // fitted to those landings, whose sinkage it matches within 12.8% at worst; 15% here.
+    let sink = hard - 0.4;
+    assert!(
+        (sink / 0.1588 - 1.0).abs() < 0.15,
+        "rule's sinkage {sink} m"
+    );
+}
+
 #[test]
 fn a_bed_laid_out_by_the_studys_rule_is_the_fine_tiny_bed() {
     let d = dir("laid-out");

@@ -84,6 +84,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         .unwrap_or(0);
     let (particles, bonds) = (ps.len(), world.bonds().len());
     let buffer_particles = particles - grains;
+    let geometry = crate::landing::BedGeometry::of(&world, &spec);
     let dt = Coupling::new(world, spec.clone())
         .map_err(|e| e.to_string())?
         .nominal_dt();
@@ -97,10 +98,14 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
     let bed = catalog::bed_at(&name, &p, level.bed()).map_err(|e| e.to_string())?;
     let ground = match (sc.ground, bed) {
         (Ground::Bed(_), Some(FootpadParams { size: s, .. })) => format!(
-            "bed '{}': pad {} m, container {} m",
+            "bed '{}': pad {} m, container {} m{}",
             s.name(),
             s.pad_radius(),
-            s.container_radius()
+            s.container_radius(),
+            geometry.map_or(String::new(), |g| format!(
+                ", settled {:.3} m deep",
+                g.depth_m
+            ))
         ),
         _ => "rigid floor".into(),
     };
@@ -154,6 +159,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "bonds": bonds,
                 "dem_dt_s": dt,
                 "bearing_area_m2": spec.bearing_area,
+                "bed_depth_m": geometry.map(|g| g.depth_m),
                 "default_mass_kg": mass,
                 "setup_s": setup,
             })

@@ -228,6 +228,61 @@ impl CustomBed {
     }
 }
 
+/// Depth a bed keeps under the deepest footprint, in pad radii. Under a uniformly loaded
+/// circle the vertical stress falls to a tenth of the pad's pressure 3.7 radii down
+/// (Boussinesq: 1 - (1 + (R/z)^2)^(-3/2) = 0.1), so the study's bed, four radii deep under
+/// a pad at the surface, holds that bulb; a pad that sinks carries the bulb down with it.
+pub const BULB_DEPTH_PER_PAD: f64 = 4.0;
+
+/// Sinkage, m, at which virgin soil of bearing law `law` has taken `energy` J through a
+/// circular footprint of `pad_radius` m (the work of `law`'s virgin curve over the
+/// footprint's area; `None` for a non-positive or non-finite energy or pad).
+pub fn sinkage_for_energy(
+    law: &crate::fidelity::BearingLaw,
+    pad_radius: f64,
+    energy: f64,
+) -> Option<f64> {
+    if !(energy.is_finite() && energy > 0.0 && pad_radius.is_finite() && pad_radius > 0.0) {
+        return None;
+    }
+    let area = std::f64::consts::PI * pad_radius * pad_radius;
+    let work = |z: f64| area * law.virgin_work(z);
+    // The virgin work grows without bound and monotonically (p >= 0): bracket, then bisect.
+    let mut hi = pad_radius;
+    while work(hi) < energy {
+        hi *= 2.0;
+        if !hi.is_finite() {
+            return None;
+        }
+    }
+    let mut lo = 0.0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if work(mid) < energy {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// Settled depth, m, that a bed needs under a footprint of `pad_radius` m taking an impact
+/// of `energy` J: the sinkage that the coarse level's bearing law
+/// ([`crate::fidelity::footpad_bearing_law`], fitted to the 0.1 m pad's landings on
+/// the coarse-grained bed) gives for that energy, plus [`BULB_DEPTH_PER_PAD`] pad radii of
+/// stress bulb below it. At zero energy it is the study's four radii. The law was fitted
+/// under a 0.1 m pad: Terzaghi's width term makes a smaller pad's soil softer, so for
+/// smaller pads the rule's sinkage is low and the depth is the least that such a bed needs.
+pub fn depth_for_impact(pad_radius: f64, energy: f64) -> Option<f64> {
+    let law = crate::fidelity::footpad_bearing_law();
+    let s = sinkage_for_energy(&law, pad_radius, energy)?;
+    Some(s + BULB_DEPTH_PER_PAD * pad_radius)
+}
+
 impl PartialEq for CustomBed {
     fn eq(&self, other: &Self) -> bool {
         self.bits() == other.bits()
@@ -245,6 +300,27 @@ impl std::hash::Hash for CustomBed {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sinkage found takes the energy asked through the footprint, to the bisection's
+    /// 1e-12 in depth (1e-9 in the energy), and the rule's depth rises with the impact.
+    #[test]
+    fn the_sinkage_for_an_energy_takes_that_energy() {
+        let law = crate::fidelity::footpad_bearing_law();
+        let area = std::f64::consts::PI * 0.1 * 0.1;
+        for e in [0.5, 50.0, 518.0, 5e4] {
+            let s = sinkage_for_energy(&law, 0.1, e).unwrap();
+            let w = area * law.virgin_work(s);
+            assert!((w / e - 1.0).abs() < 1e-9, "{e} J: {s} m takes {w} J");
+        }
+        let (a, b) = (
+            depth_for_impact(0.1, 100.0).unwrap(),
+            depth_for_impact(0.1, 200.0).unwrap(),
+        );
+        assert!(a > 0.4 && b > a, "{a} {b}");
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(sinkage_for_energy(&law, 0.1, bad), None, "{bad}");
+        }
+    }
 
     fn bed() -> CustomBed {
         CustomBed {

@@ -16,7 +16,9 @@
 //! # or lay one out (the study's stepwise-graded bed at any scale, [`CustomBed`]):
 //! # pad_radius_m = 0.03     # the lander's plate
 //! # container_radius_m = 0.075   # default 2.5 pad radii (5 footprints across)
-//! # depth_m = 0.12          # default 4 pad radii
+//! # depth_m = 0.12          # default 4 pad radii; or, instead, size it for an impact:
+//! # impact_energy_j = 500   # the sinkage that energy takes (the coarse level's bearing
+//! #                         # law) plus 4 pad radii of stress bulb below it
 //! # zones = [{ grain_radius_m = 0.0025, rho_m = 0.045, depth_m = 0.03 },
 //! #          { grain_radius_m = 0.005 }]   # finest first; the last fills the rest
 //! # raised = { radius_m = 0.05, height_m = 0.015 }  # optional: a raised middle part,
@@ -230,6 +232,7 @@ struct RawBed {
     zones: Option<Vec<RawZone>>,
     raised: Option<RawRaised>,
     rolling_friction: Option<f64>,
+    impact_energy_j: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -260,12 +263,14 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         || b.depth_m.is_some()
         || b.zones.is_some()
         || b.raised.is_some()
-        || b.rolling_friction.is_some();
+        || b.rolling_friction.is_some()
+        || b.impact_energy_j.is_some();
     match (&b.size, laid_out) {
         (Some(_), true) => {
             return bad(
                 "bed: give size (a settled bed) or its layout (pad_radius_m, \
-                 container_radius_m, depth_m, zones, raised, rolling_friction), not both"
+                 container_radius_m, depth_m or impact_energy_j, zones, raised, \
+                 rolling_friction), not both"
                     .into(),
             )
         }
@@ -293,10 +298,32 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
             zones.len()
         ));
     }
+    // The depth is given, or sized for the impact the footprint takes, or the study's.
+    let depth = match (b.depth_m, b.impact_energy_j) {
+        (Some(_), Some(_)) => {
+            return bad(
+                "bed: give depth_m or impact_energy_j (the depth sized for that impact), \
+                 not both"
+                    .into(),
+            )
+        }
+        (Some(d), None) => d,
+        (None, Some(e)) => {
+            if !(e.is_finite() && e > 0.0) {
+                return bad(format!(
+                    "bed.impact_energy_j must be a positive energy in J (the impact one \
+                     footprint takes), got {e}"
+                ));
+            }
+            super::custom_bed::depth_for_impact(pad, e)
+                .ok_or_else(|| format!("bed.impact_energy_j {e} J: no finite depth takes it"))?
+        }
+        (None, None) => DEPTH_PER_PAD * pad,
+    };
     let mut c = CustomBed {
         pad_radius: pad,
         container_radius: b.container_radius_m.unwrap_or(CONTAINER_PER_PAD * pad),
-        depth: b.depth_m.unwrap_or(DEPTH_PER_PAD * pad),
+        depth,
         zones: [[0.0; 3]; MAX_ZONES],
         zone_count: zones.len() as u8,
         raised: [0.0; 2],
