@@ -340,6 +340,13 @@ pub struct BedGeometry {
     pub radius_m: f64,
     /// Height of the settled grains' top above the floor, m.
     pub depth_m: f64,
+    /// Speed of the bed's fastest grain before the landing, m/s.
+    pub fastest_grain_mps: f64,
+    /// Grains faster than [`crate::scene::footpad::BED_MOVING_SPEED`] before the landing: a
+    /// bed whose pour ran out of settling time.
+    pub moving_grains: usize,
+    /// Grains in the bed.
+    pub grains: usize,
 }
 
 /// Container radius, in footprint radii, beyond which the footpad landing's peak overload
@@ -349,6 +356,11 @@ pub const BED_RADIUS_CONVERGED: f64 = 1.9;
 /// `touchdown scaling` found the footpad's peak overload falling by a fifth for every half
 /// pad radius of depth added, up to 1.9 pad radii (the deepest bed measured).
 pub const BED_DEPTH_MEASURED: f64 = 1.9;
+/// Share of a bed's grains still moving (faster than
+/// [`crate::scene::footpad::BED_MOVING_SPEED`]) past which the bed counts as not settled.
+/// The named beds move 1-4% (grains at the wall and the surface, of a pour that used its
+/// whole settling time; README, "Settled beds"); a pour cut short moves most.
+pub const BED_MOVING_SHARE: f64 = 0.1;
 
 impl BedGeometry {
     /// The bed of a DEM world: the container cylinder and the grains of the regolith
@@ -371,15 +383,23 @@ impl BedGeometry {
         let radius_m = *containers.first()?;
         let mats = w.materials();
         let ps = w.particles();
-        let depth_m = (0..ps.len())
-            .filter(|&k| mats.get(ps.material[k]).name == "regolith")
+        let grains = || (0..ps.len()).filter(|&k| mats.get(ps.material[k]).name == "regolith");
+        let depth_m = grains()
             .map(|k| ps.pos[k][2] + ps.radius[k])
             .fold(f64::NEG_INFINITY, f64::max);
+        let fastest_grain_mps = grains().map(|k| norm(ps.vel[k])).fold(0.0, f64::max);
+        let moving = crate::scene::footpad::BED_MOVING_SPEED;
+        let moving_grains = grains()
+            .filter(|&k| norm2(ps.vel[k]) > moving * moving)
+            .count();
         depth_m.is_finite().then(|| Self {
             pad_radius_m: (spec.bearing_area / (std::f64::consts::PI * containers.len() as f64))
                 .sqrt(),
             radius_m,
             depth_m,
+            fastest_grain_mps,
+            moving_grains,
+            grains: grains().count(),
         })
     }
 
@@ -391,6 +411,18 @@ impl BedGeometry {
             self.depth_m / self.pad_radius_m,
         );
         let mut why = Vec::new();
+        let moving = self.moving_grains as f64 / self.grains.max(1) as f64;
+        let unsettled = (moving > BED_MOVING_SHARE).then(|| {
+            format!(
+                "the regolith bed had not settled: {:.0}% of its grains moved faster than {} \
+                 m/s when the landing began (the fastest at {:.2} m/s), so the lander meets \
+                 grains still falling; a scene file's bed can settle longer ([bed] settle_s, \
+                 src/scene/file.rs)",
+                100.0 * moving,
+                crate::scene::footpad::BED_MOVING_SPEED,
+                self.fastest_grain_mps
+            )
+        });
         if rr < BED_RADIUS_CONVERGED {
             why.push(format!(
                 "its wall is {rr:.2} footprint radii out (the peak overload needs {BED_RADIUS_CONVERGED})"
@@ -403,7 +435,7 @@ impl BedGeometry {
                  added up to {BED_DEPTH_MEASURED}, its sinkage grows)"
             ));
         }
-        (!why.is_empty()).then(|| {
+        let small = (!why.is_empty()).then(|| {
             format!(
                 "the regolith bed is smaller than the footprint needs: {}; treat the \
                  figures as those of a {:.0} mm layer on rigid ground (README, \"Cost against \
@@ -411,7 +443,11 @@ impl BedGeometry {
                 why.join("; "),
                 1e3 * self.depth_m
             )
-        })
+        });
+        match (unsettled, small) {
+            (Some(a), Some(b)) => Some(format!("{a}. And {b}")),
+            (a, b) => a.or(b),
+        }
     }
 }
 

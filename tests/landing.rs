@@ -174,6 +174,9 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
         pad_radius_m: 0.03,
         radius_m: BedSize::Tiny.container_radius(),
         depth_m: 0.05,
+        fastest_grain_mps: 0.0,
+        moving_grains: 0,
+        grains: 300,
     };
     let c = small.caution().expect("the named tiny bed is too small");
     assert!(c.contains("1.50 footprint radii out"), "{c}");
@@ -183,6 +186,9 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
         pad_radius_m: 0.1,
         radius_m: 0.1 * BED_RADIUS_CONVERGED,
         depth_m: 0.1 * BED_DEPTH_MEASURED,
+        fastest_grain_mps: 0.0,
+        moving_grains: 0,
+        grains: 300,
     };
     assert_eq!(big.caution(), None);
     let shallow = BedGeometry {

@@ -549,6 +549,21 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "bed.rolling_friction must lie in [0, 1], got -0.1",
         ),
         (
+            "settling time on a named bed",
+            "[bed]\nsize = \"tiny\"\nsettle_s = 10\n".into(),
+            "bed: give size (a settled bed) or its layout",
+        ),
+        (
+            "no settling time",
+            laid_out("{ grain_radius_m = 0.005 }") + "settle_s = 0\n",
+            "bed.settle_s must lie in (0, 60] s of simulated time, got 0",
+        ),
+        (
+            "settling for hours",
+            laid_out("{ grain_radius_m = 0.005 }") + "settle_s = 100\n",
+            "bed.settle_s must lie in (0, 60] s of simulated time, got 100",
+        ),
+        (
             "unknown raised key",
             laid_out("{ grain_radius_m = 0.005 }") + "raised = { radius = 0.05, height_m = 0.01 }\n",
             "unknown field `radius`",
@@ -746,6 +761,34 @@ fn a_bed_laid_out_coarse_grained_is_the_coarse_grained_tiny_bed() {
         0.2
     );
     assert_ne!(fingerprint(&a), fingerprint(&c));
+}
+
+/// A pour cut short is a bed still moving, and says so: the tiny laid-out bed given 0.06 s
+/// of settling (its grains fall for about a second) starts the landing with most of its
+/// grains in the air, and the landing's bed caution names the share; given the default,
+/// it settles (fewer than a tenth moving: the measured named beds move 1-4%, at the wall
+/// and the surface) and no caution is raised. Refused keys are in the list above.
+#[test]
+fn a_bed_whose_pour_ran_out_of_time_is_flagged() {
+    let d = dir("settle");
+    let zones = "{ grain_radius_m = 0.005 }";
+    let cut = write(&d, "cut.toml", &(laid_out(zones) + "settle_s = 0.06\n"));
+    let full = write(&d, "full.toml", &laid_out(zones));
+    let p = SceneParams::default();
+    let (w, spec) = catalog::build_at(&cut, &p, None, BedLevel::Named).unwrap();
+    let bed = touchdown::landing::BedGeometry::of(&w, &spec).unwrap();
+    assert!(2 * bed.moving_grains > bed.grains, "{bed:?}");
+    let c = bed.caution().expect("a bed still falling is flagged");
+    assert!(c.contains("had not settled"), "{c}");
+    let (w, spec) = catalog::build_at(&full, &p, None, BedLevel::Named).unwrap();
+    let bed = touchdown::landing::BedGeometry::of(&w, &spec).unwrap();
+    assert!(10 * bed.moving_grains < bed.grains, "{bed:?}");
+    assert!(
+        !bed.caution()
+            .unwrap_or_default()
+            .contains("had not settled"),
+        "{bed:?}"
+    );
 }
 
 /// The example scene on the calibrated ductile foil reads: its material is the calibrated

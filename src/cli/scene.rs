@@ -103,8 +103,11 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             s.pad_radius(),
             s.container_radius(),
             geometry.map_or(String::new(), |g| format!(
-                ", settled {:.3} m deep",
-                g.depth_m
+                ", settled {:.3} m deep ({} grains moving faster than {} m/s, the fastest at {:.3})",
+                g.depth_m,
+                g.moving_grains,
+                crate::scene::footpad::BED_MOVING_SPEED,
+                g.fastest_grain_mps
             ))
         ),
         _ => "rigid floor".into(),
@@ -160,6 +163,8 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "dem_dt_s": dt,
                 "bearing_area_m2": spec.bearing_area,
                 "bed_depth_m": geometry.map(|g| g.depth_m),
+                "bed_fastest_grain_mps": geometry.map(|g| g.fastest_grain_mps),
+                "bed_moving_grains": geometry.map(|g| g.moving_grains),
                 "default_mass_kg": mass,
                 "setup_s": setup,
             })

@@ -41,10 +41,21 @@ pub struct CustomBed {
     /// coarse-graining rule keeps density, friction and restitution; rolling friction is
     /// what it tunes).
     pub rolling_friction: f64,
+    /// Longest the damped pour may settle, s of simulated time ([`DEFAULT_SETTLE_S`]): a
+    /// deep bed's top grains fall through the settling's damping at its terminal speed and
+    /// need longer.
+    pub settle_s: f64,
 }
 
 /// The grains' rolling friction unless a bed says otherwise: the study's regolith's.
 pub const DEFAULT_ROLLING_FRICTION: f64 = 0.2;
+
+/// Longest the pour of a bed settles, s of simulated time, unless a scene file's bed says
+/// otherwise: what every named bed was settled with.
+pub const DEFAULT_SETTLE_S: f64 = 3.0;
+
+/// Longest settling a bed may ask for, s: 20 times the default, hours for a large bed.
+pub const MAX_SETTLE_S: f64 = 60.0;
 
 impl CustomBed {
     /// The used zones, finest first.
@@ -77,6 +88,10 @@ impl CustomBed {
         // And so does a bed of the study's grains.
         if self.rolling_friction.to_bits() != DEFAULT_ROLLING_FRICTION.to_bits() {
             b.push(self.rolling_friction.to_bits());
+        }
+        // And a bed settled for the default time.
+        if self.settle_s.to_bits() != DEFAULT_SETTLE_S.to_bits() {
+            b.push(self.settle_s.to_bits());
         }
         b
     }
@@ -137,6 +152,12 @@ impl CustomBed {
             return Err(format!(
                 "bed.rolling_friction must lie in [0, 1], got {}",
                 self.rolling_friction
+            ));
+        }
+        if !(self.settle_s.is_finite() && self.settle_s > 0.0 && self.settle_s <= MAX_SETTLE_S) {
+            return Err(format!(
+                "bed.settle_s must lie in (0, {MAX_SETTLE_S}] s of simulated time, got {}",
+                self.settle_s
             ));
         }
         let zs = self.zones();
@@ -336,6 +357,7 @@ mod tests {
             zone_count: 2,
             raised: [0.0; 2],
             rolling_friction: DEFAULT_ROLLING_FRICTION,
+            settle_s: DEFAULT_SETTLE_S,
         }
     }
 
@@ -361,6 +383,7 @@ mod tests {
             zone_count: 3,
             raised: [0.0; 2],
             rolling_friction: DEFAULT_ROLLING_FRICTION,
+            settle_s: DEFAULT_SETTLE_S,
         };
         let n = fine.estimated_grains();
         assert!((n / 90_176.0 - 1.0).abs() < 0.25, "{n}");
@@ -388,5 +411,13 @@ mod tests {
         assert_eq!(bed().name(), "custom-8b32ad0b");
         d.rolling_friction = 1.5;
         assert!(d.validate().unwrap_err().contains("bed.rolling_friction"));
+        // A longer settling is another bed; the default keeps the name.
+        let mut e = bed();
+        e.settle_s = 10.0;
+        assert_ne!(e.name(), bed().name());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 61.0] {
+            e.settle_s = bad;
+            assert!(e.validate().unwrap_err().contains("bed.settle_s"), "{bad}");
+        }
     }
 }

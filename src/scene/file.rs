@@ -25,6 +25,8 @@
 //! #                         # the study's "middle protrusion" (its rim slumps as it settles)
 //! # rolling_friction = 0.2  # the grains' (default the study's 0.2): a coarse-grained bed
 //! #                         # recalibrated to a finer one's bearing changes it
+//! # settle_s = 3            # longest the pour settles, s simulated (default 3, as every
+//! #                         # named bed): a deep bed's pour needs longer (a warning says)
 //! [buffer]
 //! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
 //! foil_mm = 0.0508
@@ -233,6 +235,7 @@ struct RawBed {
     raised: Option<RawRaised>,
     rolling_friction: Option<f64>,
     impact_energy_j: Option<f64>,
+    settle_s: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -264,13 +267,14 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         || b.zones.is_some()
         || b.raised.is_some()
         || b.rolling_friction.is_some()
-        || b.impact_energy_j.is_some();
+        || b.impact_energy_j.is_some()
+        || b.settle_s.is_some();
     match (&b.size, laid_out) {
         (Some(_), true) => {
             return bad(
                 "bed: give size (a settled bed) or its layout (pad_radius_m, \
                  container_radius_m, depth_m or impact_energy_j, zones, raised, \
-                 rolling_friction), not both"
+                 rolling_friction, settle_s), not both"
                     .into(),
             )
         }
@@ -330,6 +334,7 @@ fn bed(b: &RawBed) -> Result<BedSize, String> {
         rolling_friction: b
             .rolling_friction
             .unwrap_or(super::custom_bed::DEFAULT_ROLLING_FRICTION),
+        settle_s: b.settle_s.unwrap_or(super::custom_bed::DEFAULT_SETTLE_S),
     };
     if let Some(r) = &b.raised {
         // Zero would read as "none": a raised part must be there to be named.

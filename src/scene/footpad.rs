@@ -297,6 +297,14 @@ impl BedSize {
         }
     }
 
+    /// Longest its pour settles, s simulated: a scene file's bed may ask for longer.
+    pub fn settle_s(self) -> f64 {
+        match self {
+            BedSize::Custom(c) => c.settle_s,
+            _ => super::custom_bed::DEFAULT_SETTLE_S,
+        }
+    }
+
     /// The raised middle part of a laid-out bed that has one.
     fn raised(self) -> Option<graded::Raised> {
         match self {
@@ -579,12 +587,30 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     let settings = WorldSettings {
         gravity: g,
         max_impact_speed: IMPACT_SPEED,
-        global_damping: 8.0,
+        global_damping: POUR_DAMPING,
         ledger: false,
         ..Default::default()
     };
     let mut w = World::new(mats.clone(), ps, BondSet::new(), bodies.clone(), settings)?;
-    settle(&mut w, 3.0, 2e-3);
+    let pour = settle(&mut w, p.size.settle_s(), 2e-3);
+    if !pour.converged {
+        // The top of the pour falls at the damping's terminal speed g / c: a deep bed's
+        // grains may still be in the air when the time runs out.
+        let fall = poured / (norm(g) / POUR_DAMPING);
+        log::warn!(
+            "bed {}: the pour had not settled after {:.1} s simulated ({} of {} grains still \
+             faster than {BED_MOVING_SPEED} m/s, the fastest at {:.3} m/s); the landing meets a \
+             bed still moving. A scene file's bed can settle longer: [bed] settle_s = {:.0} \
+             (twice the {:.1} s the pour's top takes to fall at the settling's terminal speed)",
+            p.size.name(),
+            pour.t,
+            moving_grains(w.particles()),
+            w.particles().len(),
+            pour.fastest,
+            (2.0 * fall).ceil().min(super::custom_bed::MAX_SETTLE_S),
+            fall
+        );
+    }
 
     // Start again without damping, from rest; the pad joins out of reach of the grains.
     let mut ps = w.particles().clone();
@@ -614,7 +640,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         ..Default::default()
     };
     let mut w = World::new(mats, ps, BondSet::new(), bodies, settings)?;
-    settle(&mut w, 0.3, 2e-3);
+    let _ = settle(&mut w, 0.3, 2e-3);
     // The last settling may have lifted a grain: place the terrain again from the final bed
     // and move the pad there, still out of contact.
     let frame_pos = place_terrain(w.particles(), &frame_rot, pad_r);
@@ -658,22 +684,54 @@ pub fn surface_point(reach: f64, slope_deg: f64) -> V3 {
     [0.0, 0.0, -reach * slope_deg.to_radians().tan().abs()]
 }
 
+/// Viscous damping of the pour's settling, 1/s (grains fall through it at g / c at most).
+const POUR_DAMPING: f64 = 8.0;
+
+/// Speed above which a grain of a bed counts as still moving, m/s.
+pub const BED_MOVING_SPEED: f64 = 0.01;
+
+/// Grains faster than [`BED_MOVING_SPEED`].
+pub fn moving_grains(ps: &ParticleSet) -> usize {
+    ps.vel
+        .iter()
+        .filter(|v| norm2(**v) > BED_MOVING_SPEED * BED_MOVING_SPEED)
+        .count()
+}
+
+/// How a settling ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Settled {
+    /// Simulated time it ran, s.
+    pub t: f64,
+    /// Speed of the fastest grain at the end, m/s.
+    pub fastest: f64,
+    /// Whether the fastest grain fell below the tolerance (else `t_max` ran out).
+    pub converged: bool,
+}
+
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
-pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) {
+pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) -> Settled {
     let chunk = ((0.01 / w.dt()).ceil() as u64).max(1);
     let mut t = 0.0;
     let start = std::time::Instant::now();
     let mut said = 0.0;
+    let fastest = |w: &World| {
+        w.particles()
+            .vel
+            .iter()
+            .fold(0.0f64, |m, v| m.max(norm2(*v)))
+            .sqrt()
+    };
     while t < t_max {
         w.step_n(chunk);
         t += chunk as f64 * w.dt();
-        let vmax2 = w
-            .particles()
-            .vel
-            .iter()
-            .fold(0.0f64, |m, v| m.max(norm2(*v)));
-        if vmax2 < v_tol * v_tol && t > 0.05 {
-            break;
+        let vmax = fastest(w);
+        if vmax < v_tol && t > 0.05 {
+            return Settled {
+                t,
+                fastest: vmax,
+                converged: true,
+            };
         }
         // Large beds settle for minutes: say how far it has got, every 30 s of wall time.
         let wall = start.elapsed().as_secs_f64();
@@ -681,11 +739,15 @@ pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) {
             said = wall;
             log::info!(
                 "settling a bed of {} grains: {t:.2} of at most {t_max} s simulated, fastest \
-                 grain {:.3} m/s (still below {v_tol}), {wall:.0} s so far",
+                 grain {vmax:.3} m/s (still below {v_tol}), {wall:.0} s so far",
                 w.particles().len(),
-                vmax2.sqrt()
             );
         }
+    }
+    Settled {
+        t,
+        fastest: fastest(w),
+        converged: false,
     }
 }
 

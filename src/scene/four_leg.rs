@@ -123,7 +123,7 @@ pub fn build(
         ..Default::default()
     };
     let mut w = World::new(w0.materials().clone(), ps, BondSet::new(), bodies, settings)?;
-    footpad::settle(&mut w, 0.2, 2e-3);
+    let _ = footpad::settle(&mut w, 0.2, 2e-3);
 
     // The terrain goes where the highest grain under any foot is at z = 0 (world).
     let mut h = f64::NEG_INFINITY;
