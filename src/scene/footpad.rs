@@ -819,8 +819,12 @@ pub fn load_bed(bytes: &[u8], want: &FootpadParams) -> Result<(World, LanderSpec
     if crc32fast::hash(&bytes[16..]) != crc {
         return Err(EngineError::Corrupt("settled bed checksum mismatch".into()));
     }
-    let f: BedFile = postcard::from_bytes(&bytes[16..])
-        .map_err(|e| EngineError::Corrupt(format!("settled bed payload: {e}")))?;
+    let f: BedFile = postcard::from_bytes(&bytes[16..]).map_err(|e| {
+        EngineError::Corrupt(format!(
+            "settled bed payload: {e} (its checksum holds, so another build wrote it: \
+                 the files of laid-out beds from before they took settle_s, 2026-12-21, read so)"
+        ))
+    })?;
     if f.params != *want {
         return Err(EngineError::Corrupt(format!(
             "settled bed was built for {:?}, not {:?}",
