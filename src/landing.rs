@@ -388,9 +388,8 @@ impl BedGeometry {
             .map(|k| ps.pos[k][2] + ps.radius[k])
             .fold(f64::NEG_INFINITY, f64::max);
         let fastest_grain_mps = grains().map(|k| norm(ps.vel[k])).fold(0.0, f64::max);
-        let moving = crate::scene::footpad::BED_MOVING_SPEED;
         let moving_grains = grains()
-            .filter(|&k| norm2(ps.vel[k]) > moving * moving)
+            .filter(|&k| crate::scene::footpad::is_moving(ps.vel[k]))
             .count();
         depth_m.is_finite().then(|| Self {
             pad_radius_m: (spec.bearing_area / (std::f64::consts::PI * containers.len() as f64))

@@ -601,14 +601,14 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
             "bed {}: the pour had not settled after {:.1} s simulated ({} of {} grains still \
              faster than {BED_MOVING_SPEED} m/s, the fastest at {:.3} m/s); the landing meets a \
              bed still moving. A scene file's bed can settle longer: [bed] settle_s = {:.0} \
-             (twice the {:.1} s the pour's top takes to fall at the settling's terminal speed)",
+             (twice the {fall:.1} s in which the settling's terminal speed covers the pour's \
+             {poured:.2} m)",
             p.size.name(),
             pour.t,
-            moving_grains(w.particles()),
+            w.particles().vel.iter().filter(|v| is_moving(**v)).count(),
             w.particles().len(),
             pour.fastest,
             (2.0 * fall).ceil().min(super::custom_bed::MAX_SETTLE_S),
-            fall
         );
     }
 
@@ -690,12 +690,9 @@ const POUR_DAMPING: f64 = 8.0;
 /// Speed above which a grain of a bed counts as still moving, m/s.
 pub const BED_MOVING_SPEED: f64 = 0.01;
 
-/// Grains faster than [`BED_MOVING_SPEED`].
-pub fn moving_grains(ps: &ParticleSet) -> usize {
-    ps.vel
-        .iter()
-        .filter(|v| norm2(**v) > BED_MOVING_SPEED * BED_MOVING_SPEED)
-        .count()
+/// Whether a grain moving with `v` (m/s) counts as still moving.
+pub fn is_moving(v: V3) -> bool {
+    norm2(v) > BED_MOVING_SPEED * BED_MOVING_SPEED
 }
 
 /// How a settling ended.
