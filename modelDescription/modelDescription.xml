@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{505b5863-d96c-27cf-e04f-c52779358720}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{8d8aee24-e48c-9787-bbda-717c85f42f86}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -38,7 +38,7 @@
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Lifecycle: instantiation, initialization, scene building, reset"/>
-    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, and the engine&apos;s warnings (a bed still moving, a step above its limit)"/>
     <Category name="logStatusError" description="Calls that return fmi2Error or fmi2Fatal (always logged)"/>
     <Category name="logDem" description="Per communication step: DEM sub-steps, wrench, energy residual"/>
   </LogCategories>

@@ -720,3 +720,42 @@ fn a_scene_file_is_a_scene() {
     let now = unsafe { CStr::from_ptr(s) }.to_str().unwrap();
     assert_eq!(now, touchdown::fmi2::variables::DEFAULT_SCENE);
 }
+
+/// The engine's warnings reach the importer's logger: a laid-out bed given 0.06 s to settle
+/// (its grains fall for about a second) is still falling when the landing starts, and the
+/// pour's warning (logged on a worker thread, inside the instance's pool) arrives as an
+/// fmi2Warning under logStatusWarning, naming the call and the key that would fix it.
+#[test]
+fn the_engines_warnings_reach_the_importers_logger() {
+    let dir = std::env::temp_dir().join("touchdown-fmi2-engine-log");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("unsettled.toml");
+    std::fs::write(
+        &scene,
+        "[bed]\npad_radius_m = 0.03\nzones = [\n{ grain_radius_m = 0.005 }\n]\nsettle_s = 0.06\n",
+    )
+    .unwrap();
+    let f = Fmu::instantiate();
+    unsafe {
+        assert_eq!(fmi2SetDebugLogging(f.c, 1, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(f.set_string("scene", scene.to_str().unwrap()), fmi2OK);
+        assert_eq!(f.set_int("threads", 2), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(
+            fmi2ExitInitializationMode(f.c),
+            fmi2OK,
+            "{:?}",
+            f.messages()
+        );
+    }
+    let log = f.log.lock().unwrap().clone();
+    let w = log
+        .iter()
+        .find(|m| m.2.contains("had not settled"))
+        .unwrap_or_else(|| panic!("no pour warning in {log:?}"));
+    assert_eq!(w.0, fmi2Warning as c_int);
+    assert_eq!(w.1, "logStatusWarning");
+    assert!(w.2.starts_with("fmi2ExitInitializationMode: "), "{}", w.2);
+    assert!(w.2.contains("settle_s"), "{}", w.2);
+}

@@ -368,7 +368,10 @@ answered with fmi2Warning.</li>
 on it), and <code>fmi2Reset</code>.</li>
 <li>Log categories: <code>logEvents</code>, <code>logStatusWarning</code>,
 <code>logStatusError</code> (errors are always logged), <code>logDem</code> (one line per
-step).</li>
+step). The engine's own warnings (a bed whose pour ran out of settling time, an inner step
+forced above its stability limit, a bed file ignored) arrive as fmi2Warning messages under
+<code>logStatusWarning</code> when the call they happened in returns; the call itself
+returns fmi2OK.</li>
 </ul>
 
 <h2>Variables</h2>

@@ -10,6 +10,7 @@ use std::thread::ThreadId;
 
 use super::ctypes::*;
 use super::instance::{Fail, Instance, Res};
+use super::log_bridge;
 use super::state::{self, FmuState};
 use super::variables as vars;
 
@@ -108,14 +109,17 @@ unsafe fn call(
     };
     let inst_ptr: *mut Instance = inst;
     DEPTH.with(|d| d.set(d.get() + 1));
+    let serving = log_bridge::serve(inst.log_id);
     let r = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: the pointer was checked above; FMI gives an instance to one thread at a time.
         let inst = &mut *inst_ptr;
         inst.check(func)?;
         f(inst)
     }));
+    drop(serving);
     DEPTH.with(|d| d.set(d.get() - 1));
     let inst = &mut *inst_ptr;
+    inst.forward_engine_log(func);
     match r {
         Ok(Ok(())) => fmi2Status::fmi2OK,
         Ok(Err(fail)) => inst.fail(func, fail),
@@ -250,6 +254,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     install_panic_hook();
+    log_bridge::install();
     let Some(f) = functions.as_ref().copied() else {
         return std::ptr::null_mut();
     };
@@ -304,7 +309,11 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     }
     DEPTH.with(|d| d.set(d.get() + 1));
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        drop(Box::from_raw(c as *mut Instance));
+        let inst = Box::from_raw(c as *mut Instance);
+        let id = inst.log_id;
+        drop(inst);
+        // Whatever its worker threads logged on the way out has no one to go to.
+        drop(log_bridge::take(id));
     }));
     DEPTH.with(|d| d.set(d.get() - 1));
 }

@@ -11,6 +11,7 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 use super::ctypes::*;
+use super::log_bridge;
 use super::state::{self, Snapshot};
 use super::variables::{self as vars, Causality, Kind, Slot, Start, Variable};
 use crate::coupling::{Outputs, Pose, Twist, TwistRate};
@@ -202,8 +203,9 @@ pub struct JoinedPool {
 }
 
 impl JoinedPool {
-    /// A pool of `threads` workers (0: all cores), named touchdown-N.
-    pub fn new(threads: usize) -> Result<Self, String> {
+    /// A pool of `threads` workers (0: all cores), named touchdown-N, whose `log` records
+    /// go to instance `log_id`'s queue.
+    pub fn new(threads: usize, log_id: u64) -> Result<Self, String> {
         let handles: Arc<Mutex<Vec<JoinHandle<()>>>> = Default::default();
         let h = handles.clone();
         let pool = rayon::ThreadPoolBuilder::new()
@@ -217,7 +219,10 @@ impl JoinedPool {
                 if let Some(size) = t.stack_size() {
                     b = b.stack_size(size);
                 }
-                h.lock().unwrap().push(b.spawn(|| t.run())?);
+                h.lock().unwrap().push(b.spawn(move || {
+                    log_bridge::serve_forever(log_id);
+                    t.run()
+                })?);
                 Ok(())
             })
             .build()
@@ -264,6 +269,8 @@ const CATEGORY_NAMES: [&CStr; 4] = [
 #[repr(C)]
 pub struct Instance {
     live: u64,
+    /// This instance's queue of `log` records (see `log_bridge`).
+    pub log_id: u64,
     name: CString,
     callbacks: fmi2CallbackFunctions,
     logging_on: bool,
@@ -371,6 +378,7 @@ impl Instance {
         let p = Self::start_params(resources.as_deref())?;
         Ok(Box::new(Self {
             live: LIVE,
+            log_id: log_bridge::new_id(),
             name: CString::new(name).map_err(|_| "instanceName contains NUL")?,
             callbacks,
             logging_on,
@@ -422,6 +430,19 @@ impl Instance {
                     m.as_ptr(),
                 );
             }
+        }
+    }
+
+    /// Hands the engine's `log` records queued during `func` to the importer's logger:
+    /// warnings under logStatusWarning, the rest under logEvents.
+    pub fn forward_engine_log(&self, func: &str) {
+        for (level, text) in log_bridge::take(self.log_id) {
+            let (status, cat) = if level <= log::Level::Warn {
+                (fmi2Status::fmi2Warning, vars::LOG_WARNING)
+            } else {
+                (fmi2Status::fmi2OK, vars::LOG_EVENTS)
+            };
+            self.log(status, cat, &format!("{func}: {text}"));
         }
     }
 
@@ -588,7 +609,7 @@ impl Instance {
         let threads = self.p.threads as usize;
         if self.pool.as_ref().map(|p| p.threads) != Some(threads) {
             self.pool = None;
-            self.pool = Some(JoinedPool::new(threads).map_err(Fail::error)?);
+            self.pool = Some(JoinedPool::new(threads, self.log_id).map_err(Fail::error)?);
         }
         let pool = self.pool.as_ref().unwrap().arc();
         let dir = self.resources.as_ref().map(|r| r.join("beds"));
@@ -1039,7 +1060,9 @@ impl Instance {
         };
         if let Some(c) = model.as_mut() {
             if self.pool.is_none() {
-                self.pool = Some(JoinedPool::new(s.params.threads as usize).map_err(Fail::error)?);
+                self.pool = Some(
+                    JoinedPool::new(s.params.threads as usize, self.log_id).map_err(Fail::error)?,
+                );
             }
             c.set_pool(Some(self.pool.as_ref().unwrap().arc()));
         }

@@ -3,6 +3,7 @@
 pub mod ctypes;
 pub mod exports;
 mod instance;
+mod log_bridge;
 mod state;
 pub mod variables;
 

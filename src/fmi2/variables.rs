@@ -19,7 +19,10 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "logEvents",
         "Lifecycle: instantiation, initialization, scene building, reset",
     ),
-    ("logStatusWarning", "Calls that return fmi2Warning"),
+    (
+        "logStatusWarning",
+        "Calls that return fmi2Warning, and the engine's warnings (a bed still moving, a step above its limit)",
+    ),
     (
         "logStatusError",
         "Calls that return fmi2Error or fmi2Fatal (always logged)",

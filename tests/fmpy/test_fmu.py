@@ -331,3 +331,34 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
             start_values={"scene": str(bad)}, debug_logging=True, logger=logger,
         )
     assert any("unknown field `sise`" in m for m in logs), logs
+
+
+def test_engine_warnings_reach_fmpys_logger(md, tmp_path):
+    """The engine's own warnings (here a pour cut short: a laid-out bed given 0.06 s to
+    settle, whose grains fall for about a second) reach the importer's logger through the
+    built library, as fmi2Warning under logStatusWarning, and the run goes on."""
+    scene = tmp_path / "unsettled.toml"
+    scene.write_text(
+        "[bed]\npad_radius_m = 0.03\nzones = [\n{ grain_radius_m = 0.005 }\n]\nsettle_s = 0.06\n"
+    )
+    logs = []
+
+    def logger(env, name, status, category, message):
+        logs.append((status, category.decode(), message.decode()))
+
+    stop, h = 0.005, 1e-3
+    z0 = start_z(md)
+    inp = np.array(
+        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
+    )
+    res = simulate_fmu(
+        str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+        start_values={"scene": str(scene)}, debug_logging=True, logger=logger,
+    )
+    assert abs(res["time"][-1] - stop) < 1e-9, "the run goes on"
+    warned = [m for m in logs if "had not settled" in m[2]]
+    assert warned, logs
+    status, category, message = warned[0]
+    assert status == 1 and category == "logStatusWarning", warned[0]
+    assert "settle_s" in message, message
