@@ -107,9 +107,19 @@ impl Fmu {
     }
 
     fn init(&self, threads: i32) {
+        self.init_on("footpad-regolith-tiny", threads);
+    }
+
+    /// Initialized on `scene` (a name or a file's path) with `threads` workers.
+    fn init_on(&self, scene: &str, threads: i32) {
         unsafe {
             assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            self.set_string("scene", "footpad-regolith-tiny");
+            assert_eq!(
+                self.set_string("scene", scene),
+                fmi2OK,
+                "{:?}",
+                self.messages()
+            );
             assert_eq!(self.set_int("threads", threads), fmi2OK);
             assert_eq!(fmi2EnterInitializationMode(self.c), fmi2OK);
             assert_eq!(
@@ -736,19 +746,11 @@ fn the_engines_warnings_reach_the_importers_logger() {
     )
     .unwrap();
     let f = Fmu::instantiate();
-    unsafe {
-        assert_eq!(fmi2SetDebugLogging(f.c, 1, 0, std::ptr::null()), fmi2OK);
-        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        assert_eq!(f.set_string("scene", scene.to_str().unwrap()), fmi2OK);
-        assert_eq!(f.set_int("threads", 2), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
-        assert_eq!(
-            fmi2ExitInitializationMode(f.c),
-            fmi2OK,
-            "{:?}",
-            f.messages()
-        );
-    }
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, 1, 0, std::ptr::null()) },
+        fmi2OK
+    );
+    f.init_on(scene.to_str().unwrap(), 2);
     let log = f.log.lock().unwrap().clone();
     let w = log
         .iter()
