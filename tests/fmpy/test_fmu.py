@@ -46,6 +46,15 @@ def start_z(md):
     return next(float(v.start) for v in md.modelVariables if v.name == "lander.pos.z")
 
 
+def descent_input(md, stop):
+    """fmpy input for a descent at SPEED from the start height until `stop`."""
+    z0 = start_z(md)
+    return np.array(
+        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
+    )
+
+
 def test_fmpy_validate():
     r = run(BIN / "fmpy", "validate", FMU)
     assert r.returncode == 0 and "No problems found" in r.stdout, r.stdout + r.stderr
@@ -154,11 +163,7 @@ def test_default_scene_loads_its_shipped_bed(md, tmp_path):
         logs.append(message.decode())
 
     stop, h = 0.01, 1e-3
-    z0 = start_z(md)
-    inp = np.array(
-        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
-        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
-    )
+    inp = descent_input(md, stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         debug_logging=True, logger=logger,
@@ -246,11 +251,7 @@ def test_slope_settles_a_new_bed_and_pushes_up(md, slope):
     # initialization. The tiny bed has some six grains across the pad, too coarse for the
     # sign of the lateral force to follow the slope; that check belongs to a full bed.
     stop, h = 0.03, 1e-3
-    z0 = start_z(md)
-    inp = np.array(
-        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
-        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
-    )
+    inp = descent_input(md, stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         start_values={"scene": "footpad-regolith-tiny", "slope": slope},
@@ -299,11 +300,7 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
                   "four-leg-cobweb-lander")
     ), names
     stop, h = 0.01, 1e-3
-    z0 = start_z(md)
-    inp = np.array(
-        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
-        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
-    )
+    inp = descent_input(md, stop)
     out = {}
     for label, scene in (("file", str(tmp_path / "pad.toml")), ("builtin", "footpad-regolith-tiny")):
         res = simulate_fmu(
@@ -347,11 +344,7 @@ def test_engine_warnings_reach_fmpys_logger(md, tmp_path):
         logs.append((status, category.decode(), message.decode()))
 
     stop, h = 0.005, 1e-3
-    z0 = start_z(md)
-    inp = np.array(
-        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
-        dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
-    )
+    inp = descent_input(md, stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         start_values={"scene": str(scene)}, debug_logging=True, logger=logger,
