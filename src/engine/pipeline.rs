@@ -1328,6 +1328,7 @@ fn touching(
 ) -> usize {
     let len = jl.len();
     assert!(own.len() == len && touch.len() == len && hist.len() == len && cand.len() == len);
+    #[allow(unused_mut)]
     let (mut cnt, mut done) = (0, 0);
     #[cfg(target_arch = "x86_64")]
     {
@@ -1336,9 +1337,30 @@ fn touching(
             // below xr.len() (checked for the gather's 32-bit offsets), and `cand`, `touch`
             // and `hist` hold `len` entries, as asserted.
             (cnt, done) = unsafe { touching_avx512(xr, jl, own, touch, hist, cand) };
+        } else if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2; every index read is a list entry's particle (the
+            // list holds only particles of `xr`, checked per group), and `cand`, `touch`
+            // and `hist` hold `len` entries, as asserted.
+            (cnt, done) = unsafe { touching_avx2(xr, jl, own, touch, hist, cand) };
         }
     }
-    for k in done..len {
+    touching_from(xr, jl, own, touch, hist, cand, done, cnt)
+}
+
+/// The scalar loop of [`touching`] from entry `from` on, `cnt` touching entries found
+/// before it; returns the count.
+#[allow(clippy::too_many_arguments)]
+fn touching_from(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut HistMut,
+    cand: &mut [u64],
+    from: usize,
+    mut cnt: usize,
+) -> usize {
+    for k in from..jl.len() {
         let (a, b) = (xr[own[k] as usize], xr[jl[k] as usize]);
         let reach = a[3] + b[3];
         let d2 = norm2([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
@@ -1403,6 +1425,84 @@ unsafe fn touching_avx512(
             separate(hist, k, touch[k]);
             touch[k] = 0;
             parted &= parted - 1;
+        }
+    }
+    (cnt, len)
+}
+
+/// [`touching`] four entries at a time, for the whole groups of four, where the CPU has
+/// AVX2 but not AVX-512 (no gathers worth having, no compressing store): each side's packed
+/// row (centre and radius) is one 256-bit load, four rows are transposed into columns, and
+/// the touching entries are written with a branch-free count as the scalar loop does.
+/// Returns the count and how many entries it did; the same comparisons on the same values
+/// as the scalar loop (a subtraction, three products and two sums in its order).
+///
+/// # Safety
+/// The CPU must have AVX2, and `own`, `touch`, `hist` and `cand` must hold `jl.len()`
+/// entries.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn touching_avx2(
+    xr: &[[f64; 4]],
+    jl: &[u32],
+    own: &[u32],
+    touch: &mut [u8],
+    hist: &mut HistMut,
+    cand: &mut [u64],
+) -> (usize, usize) {
+    use std::arch::x86_64::*;
+    #[inline(always)]
+    unsafe fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+    let len = jl.len() / 4 * 4;
+    let n = xr.len();
+    let mut cnt = 0;
+    for g in (0..len).step_by(4) {
+        let jj = [0, 1, 2, 3].map(|l| *jl.get_unchecked(g + l) as usize);
+        let ii = [0, 1, 2, 3].map(|l| *own.get_unchecked(g + l) as usize);
+        // A list names only its own particles; a stale one must not read past them.
+        assert!(
+            jj.iter().chain(&ii).all(|&p| p < n),
+            "a list entry beyond the particles"
+        );
+        let a = transpose(ii.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
+        let b = transpose(jj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
+        let dx = _mm256_sub_pd(b[0], a[0]);
+        let dy = _mm256_sub_pd(b[1], a[1]);
+        let dz = _mm256_sub_pd(b[2], a[2]);
+        let reach = _mm256_add_pd(a[3], b[3]);
+        let d2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+            _mm256_mul_pd(dz, dz),
+        );
+        let hit = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_LT_OQ>(d2, _mm256_mul_pd(reach, reach)),
+            _mm256_cmp_pd::<_CMP_NEQ_UQ>(d2, _mm256_setzero_pd()),
+        );
+        let bits = _mm256_movemask_pd(hit) as u32;
+        for (l, &i) in ii.iter().enumerate() {
+            *cand.get_unchecked_mut(cnt) = (g + l) as u64 | ((i as u64) << 32);
+            cnt += ((bits >> l) & 1) as usize;
+        }
+        let t = u32::from_le_bytes([0, 1, 2, 3].map(|l| *touch.get_unchecked(g + l)));
+        if t != 0 {
+            for l in 0..4 {
+                let k = g + l;
+                if (bits >> l) & 1 == 0 && touch[k] != 0 {
+                    separate(hist, k, touch[k]);
+                    touch[k] = 0;
+                }
+            }
         }
     }
     (cnt, len)
@@ -1715,4 +1815,97 @@ fn kinetic_potential(ps: &ParticleSet, bodies: &BodySet, g: V3) -> (f64, f64) {
         }
     }
     (ke, pe)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::contact::Histories;
+
+    /// The vectorised distance test (AVX-512 or AVX2, whichever this CPU has) finds the
+    /// same touching entries in the same order, and ends the same parted histories, as the
+    /// scalar loop does, on entries that touch, part, coincide and stand apart, with a
+    /// partial last group.
+    #[test]
+    fn vectorised_touching_equals_the_scalar_loop() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 61;
+        let mut xr: Vec<[f64; 4]> = (0..n)
+            .map(|_| {
+                [
+                    next() * 0.01,
+                    next() * 0.01,
+                    next() * 0.01,
+                    0.001 + 0.002 * next(),
+                ]
+            })
+            .collect();
+        // Two coincident centres: apart by the rule, however large the radii.
+        xr[7] = xr[3];
+        let ne = 4 * 53 + 3;
+        let own: Vec<u32> = (0..ne).map(|k| (k * n / ne) as u32).collect();
+        let jl: Vec<u32> = (0..ne)
+            .map(|k| {
+                if k == 40 {
+                    7
+                } else {
+                    ((k * 29 + 11) % n) as u32
+                }
+            })
+            .collect();
+        let own = {
+            let mut o = own;
+            o[40] = 3;
+            o
+        };
+        let touch0: Vec<u8> = (0..ne)
+            .map(|k| [0, TOUCH, OFFSET, TOUCH | OFFSET][k % 4])
+            .collect();
+        let mut runs = Vec::new();
+        for fast in [true, false] {
+            let mut hs = Histories::new(ne);
+            for e in 0..ne {
+                let off = [0.0, 1e-6, f64::INFINITY][e % 3];
+                hs.set(
+                    e,
+                    ContactHistory {
+                        xi: [1.0, 2.0, e as f64],
+                        roll: [3.0, 4.0, 5.0],
+                        offset: off,
+                    },
+                );
+            }
+            let mut touch = touch0.clone();
+            let mut cand = vec![0u64; ne];
+            let cnt = {
+                let mut hist = hs.split_at_ends(&[ne]).pop().unwrap();
+                if fast {
+                    touching(&xr, &jl, &own, &mut touch, &mut hist, &mut cand)
+                } else {
+                    touching_from(&xr, &jl, &own, &mut touch, &mut hist, &mut cand, 0, 0)
+                }
+            };
+            let hist: Vec<String> = (0..ne).map(|e| format!("{:?}", hs.get(e))).collect();
+            runs.push((cand[..cnt].to_vec(), touch, hist));
+        }
+        let (fast, slow) = (&runs[0], &runs[1]);
+        assert!(
+            slow.0.len() > ne / 10 && slow.0.len() < ne * 9 / 10,
+            "the scene mixes touching and apart entries: {} of {ne} touch",
+            slow.0.len()
+        );
+        assert!(
+            !slow.0.iter().any(|&c| c & 0xffff_ffff == 40),
+            "coincident centres touch"
+        );
+        assert_eq!(fast.0, slow.0, "touching entries");
+        assert_eq!(fast.1, slow.1, "touch states");
+        assert_eq!(fast.2, slow.2, "histories");
+    }
 }
