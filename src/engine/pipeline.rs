@@ -1494,15 +1494,17 @@ unsafe fn touching_avx2(
             *cand.get_unchecked_mut(cnt) = (g + l) as u64 | ((i as u64) << 32);
             cnt += ((bits >> l) & 1) as usize;
         }
-        let t = u32::from_le_bytes([0, 1, 2, 3].map(|l| *touch.get_unchecked(g + l)));
-        if t != 0 {
-            for l in 0..4 {
-                let k = g + l;
-                if (bits >> l) & 1 == 0 && touch[k] != 0 {
-                    separate(hist, k, touch[k]);
-                    touch[k] = 0;
-                }
-            }
+        // Entries that touched and touch no more: rare, so one branch for the four (a
+        // branch per entry on the touch test is a coin toss for the predictor).
+        let was = (0..4).fold(0u32, |m, l| {
+            m | ((*touch.get_unchecked(g + l) != 0) as u32) << l
+        });
+        let mut parted = was & !bits;
+        while parted != 0 {
+            let k = g + parted.trailing_zeros() as usize;
+            separate(hist, k, touch[k]);
+            touch[k] = 0;
+            parted &= parted - 1;
         }
     }
     (cnt, len)
