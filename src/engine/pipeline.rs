@@ -1039,7 +1039,7 @@ impl Pipeline {
                             if fuse {
                                 moved |= drift.one(
                                     i,
-                                    false,
+                                    None,
                                     f,
                                     t,
                                     &mut vs[k],
@@ -1073,12 +1073,15 @@ impl Pipeline {
                         }
                         fs[k] = f;
                         ts[k] = t;
-                        vs[k] = add(vs[k], scale(f, half / m));
-                        ws[k] = add(ws[k], scale(t, half / inertia[i]));
+                        // The next step's first half-kick uses the same factors: one
+                        // division each instead of two.
+                        let kick = (half / m, half / inertia[i]);
+                        vs[k] = add(vs[k], scale(f, kick.0));
+                        ws[k] = add(ws[k], scale(t, kick.1));
                         if fuse {
                             moved |= drift.one(
                                 i,
-                                true,
+                                Some(kick),
                                 f,
                                 t,
                                 &mut vs[k],
@@ -1650,7 +1653,7 @@ fn kick_drift(
                 }
                 moved |= drift.one(
                     i,
-                    kick,
+                    kick.then(|| drift.factors(i)),
                     force[i],
                     torque[i],
                     &mut vs[k],
@@ -1711,14 +1714,21 @@ impl<'a> Drift<'a> {
         }
     }
 
-    /// Kicks (when `kick`: not fixed, not asleep) with force `f` and torque `t`, drifts,
-    /// packs, and says whether the particle has moved half a skin since the rebuild.
+    /// The half-kick's factors of particle `i`: half a step over its mass and its inertia.
+    #[inline(always)]
+    fn factors(&self, i: usize) -> (f64, f64) {
+        (self.half / self.mass[i], self.half / self.inertia[i])
+    }
+
+    /// Kicks (given the [`Drift::factors`]: not fixed, not asleep) with force `f` and
+    /// torque `t`, drifts, packs, and says whether the particle has moved half a skin since
+    /// the rebuild.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn one(
         &self,
         i: usize,
-        kick: bool,
+        kick: Option<(f64, f64)>,
         f: V3,
         t: V3,
         v: &mut V3,
@@ -1727,9 +1737,9 @@ impl<'a> Drift<'a> {
         xr: &mut [f64; 4],
         side: &mut Side,
     ) -> bool {
-        if kick {
-            *v = add(*v, scale(f, self.half / self.mass[i]));
-            *w = add(*w, scale(t, self.half / self.inertia[i]));
+        if let Some((fm, fi)) = kick {
+            *v = add(*v, scale(f, fm));
+            *w = add(*w, scale(t, fi));
         }
         *x = add(*x, scale(*v, self.dt));
         let moved = self
