@@ -1476,20 +1476,8 @@ unsafe fn touching_avx2(
     hist: &mut HistMut,
     cand: &mut [u64],
 ) -> (usize, usize) {
+    use super::contact::block::transpose4;
     use std::arch::x86_64::*;
-    #[inline(always)]
-    unsafe fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        [
-            _mm256_permute2f128_pd::<0x20>(t0, t2),
-            _mm256_permute2f128_pd::<0x20>(t1, t3),
-            _mm256_permute2f128_pd::<0x31>(t0, t2),
-            _mm256_permute2f128_pd::<0x31>(t1, t3),
-        ]
-    }
     let len = jl.len() / 4 * 4;
     let n = xr.len();
     let mut cnt = 0;
@@ -1501,8 +1489,8 @@ unsafe fn touching_avx2(
             jj.iter().chain(&ii).all(|&p| p < n),
             "a list entry beyond the particles"
         );
-        let a = transpose(ii.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
-        let b = transpose(jj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
+        let a = transpose4(ii.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
+        let b = transpose4(jj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
         let dx = _mm256_sub_pd(b[0], a[0]);
         let dy = _mm256_sub_pd(b[1], a[1]);
         let dz = _mm256_sub_pd(b[2], a[2]);

@@ -335,6 +335,29 @@ unsafe fn gather_avx512(
     len
 }
 
+/// Four rows of four numbers in, four columns out, for the AVX2 loaders. Inlined into
+/// their AVX2 bodies, which is where its instructions may run.
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) unsafe fn transpose4(
+    r: [std::arch::x86_64::__m256d; 4],
+) -> [std::arch::x86_64::__m256d; 4] {
+    use std::arch::x86_64::*;
+    let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+    let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+    let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+    let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+    [
+        _mm256_permute2f128_pd::<0x20>(t0, t2),
+        _mm256_permute2f128_pd::<0x20>(t1, t3),
+        _mm256_permute2f128_pd::<0x31>(t0, t2),
+        _mm256_permute2f128_pd::<0x31>(t1, t3),
+    ]
+}
+
 /// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2 but not
 /// AVX-512: each particle's packed row (centre and radius; velocity and mass; spin and
 /// inertia) is one 256-bit load, and four lanes' rows are transposed into the block's
@@ -353,20 +376,6 @@ unsafe fn gather_avx2(
     hist: &HistMut,
 ) -> usize {
     use std::arch::x86_64::*;
-    // Four rows in, four columns out.
-    #[inline(always)]
-    unsafe fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        [
-            _mm256_permute2f128_pd::<0x20>(t0, t2),
-            _mm256_permute2f128_pd::<0x20>(t1, t3),
-            _mm256_permute2f128_pd::<0x31>(t0, t2),
-            _mm256_permute2f128_pd::<0x31>(t1, t3),
-        ]
-    }
     // The first three numbers of a V3 (the fourth lane reads nothing: it cannot fault).
     let three = _mm256_set_epi64x(0, -1, -1, -1);
     let len = used / 4 * 4;
@@ -377,17 +386,17 @@ unsafe fn gather_avx2(
             [0, 1, 2, 3].map(|l| b.gj[g + l] as usize),
             [0, 1, 2, 3].map(|l| b.gk[g + l] as usize),
         );
-        let pi = transpose(gi.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
-        let pj = transpose(gj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
+        let pi = transpose4(gi.map(|i| _mm256_loadu_pd(xr.as_ptr().add(i).cast())));
+        let pj = transpose4(gj.map(|j| _mm256_loadu_pd(xr.as_ptr().add(j).cast())));
         // Side is 64-byte aligned: velocity and mass, then spin and inertia.
         let row = |i: usize, half: usize| {
             _mm256_load_pd(side.as_ptr().add(i).cast::<f64>().add(4 * half))
         };
-        let vi = transpose(gi.map(|i| row(i, 0)));
-        let vj = transpose(gj.map(|j| row(j, 0)));
-        let wi = transpose(gi.map(|i| row(i, 1)));
-        let wj = transpose(gj.map(|j| row(j, 1)));
-        let xi = transpose(gk.map(|k| _mm256_maskload_pd(hx.add(k).cast(), three)));
+        let vi = transpose4(gi.map(|i| row(i, 0)));
+        let vj = transpose4(gj.map(|j| row(j, 0)));
+        let wi = transpose4(gi.map(|i| row(i, 1)));
+        let wj = transpose4(gj.map(|j| row(j, 1)));
+        let xi = transpose4(gk.map(|k| _mm256_maskload_pd(hx.add(k).cast(), three)));
         for c in 0..3 {
             _mm256_storeu_pd(b.d[c].as_mut_ptr().add(g), _mm256_sub_pd(pj[c], pi[c]));
             _mm256_storeu_pd(b.vi[c].as_mut_ptr().add(g), vi[c]);
@@ -404,7 +413,7 @@ unsafe fn gather_avx2(
             b.off[g + l] = *hist.offset.get_unchecked(k);
         }
         if b.sd {
-            let roll = transpose(gk.map(|k| _mm256_maskload_pd(hr.add(k).cast(), three)));
+            let roll = transpose4(gk.map(|k| _mm256_maskload_pd(hr.add(k).cast(), three)));
             for c in 0..3 {
                 _mm256_storeu_pd(b.roll[c].as_mut_ptr().add(g), roll[c]);
             }
