@@ -310,9 +310,6 @@ impl Sums {
 pub struct Pipeline {
     /// Per-chunk force and torque accumulators covering the chunk and the next one.
     acc: Vec<[V3; 2]>,
-    /// True when every accumulator is zero: the gather zeroes each one as it reads it, while
-    /// its cache line is at hand, so the pair pass need not clear them all again.
-    acc_zero: bool,
     /// Per chunk, its contributions to particles beyond its window, sorted by particle.
     spills: Vec<Vec<Spill>>,
     /// True when `xr` and `side` hold the particles as they are now (packed by the drift).
@@ -566,8 +563,6 @@ impl Pipeline {
         let list = &mut s.contacts.list;
         let ne = list.j.len();
         self.acc.resize(nchunks * WINDOW, [[0.0; 3]; 2]);
-        let acc_zero = std::mem::take(&mut self.acc_zero);
-        debug_assert!(!acc_zero || self.acc.iter().all(|a| *a == [[0.0; 3]; 2]));
         self.pair_ledger.resize(ne, PairLedger::default());
         let fresh = self.touch.len() != ne;
         if fresh {
@@ -731,9 +726,7 @@ impl Pipeline {
                     // Pairs of sleeping grains, summed apart so the order of the block
                     // flushes does not mix with theirs.
                     let mut frozen = Sums::default();
-                    if !acc_zero {
-                        acc.fill([[0.0; 3]; 2]);
-                    }
+                    acc.fill([[0.0; 3]; 2]);
                     spill.clear();
                     let mut out = Accum {
                         lo: c * CHUNK,
@@ -945,6 +938,7 @@ impl Pipeline {
     fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, whole: bool, fuse: bool) -> f64 {
         let t0 = Instant::now();
         let bonds = &*s.bonds;
+        let acc = &self.acc;
         let spills = &self.spills;
         let bout = &self.bond_out;
         let body = &s.contacts.body;
@@ -963,15 +957,6 @@ impl Pipeline {
         let drift = Drift::new(&s.contacts.list, (&ps.mass, &ps.inertia, &ps.radius), dt, n);
         let (pos, xr, side) = (&mut ps.pos[..dn], &mut self.xr[..dn], &mut self.side[..dn]);
         let (mass, inertia) = (&ps.mass, &ps.inertia);
-        // Chunk c reads (and zeroes) the second half of chunk c - 1's window and the first
-        // half of its own: one piece of the accumulators each, [c W - CHUNK, c W + CHUNK).
-        let nchunks = n.div_ceil(CHUNK);
-        assert!(
-            self.acc.len() >= nchunks * WINDOW,
-            "gather before the forces"
-        );
-        let ends: Vec<usize> = (0..nchunks).map(|c| c * WINDOW + CHUNK).collect();
-        let acc_parts = split_at_ends(&mut self.acc, &ends);
         let parts: Vec<(f64, bool)> = ps
             .force
             .par_chunks_mut(CHUNK)
@@ -983,15 +968,9 @@ impl Pipeline {
             .zip(chunks_or_empty(pos, CHUNK, n))
             .zip(chunks_or_empty(xr, CHUNK, n))
             .zip(chunks_or_empty(side, CHUNK, n))
-            .zip(acc_parts)
             .enumerate()
             .map(
-                |(ci, (((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss), acc))| {
-                    let (prev, own) = if ci == 0 {
-                        (&mut [][..], acc)
-                    } else {
-                        acc.split_at_mut(CHUNK)
-                    };
+                |(ci, ((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss))| {
                     let mut slept = 0.0;
                     let mut moved = false;
                     let lo = ci * CHUNK;
@@ -1022,13 +1001,13 @@ impl Pipeline {
                         }
                         // Pair forces in a fixed order: this chunk's window, the previous
                         // chunk's, then spills by chunk of origin.
-                        let a = std::mem::take(&mut own[k]);
-                        add_assign(&mut f, a[0]);
-                        add_assign(&mut t, a[1]);
+                        let own = acc[ci * WINDOW + k];
+                        add_assign(&mut f, own[0]);
+                        add_assign(&mut t, own[1]);
                         if ci > 0 {
-                            let a = std::mem::take(&mut prev[k]);
-                            add_assign(&mut f, a[0]);
-                            add_assign(&mut t, a[1]);
+                            let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
+                            add_assign(&mut f, prev[0]);
+                            add_assign(&mut t, prev[1]);
                         }
                         while let Some((x, rest)) = from.split_first() {
                             if x.0 as usize != i {
@@ -1149,8 +1128,6 @@ impl Pipeline {
             self.drifted = Some(parts.iter().any(|p| p.1) || !drift.listed);
             self.packed = true;
         }
-        // Every accumulator the pair pass can write was read, and zeroed, above.
-        self.acc_zero = true;
         self.counters.gather += t0.elapsed();
         parts.into_iter().map(|p| p.0).sum()
     }
