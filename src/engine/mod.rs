@@ -8,6 +8,8 @@ pub mod material;
 pub mod neighbor;
 pub mod particles;
 pub mod pipeline;
+#[cfg(test)]
+mod test_rng;
 pub mod timestep;
 pub mod vec3;
 

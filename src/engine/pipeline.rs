@@ -1335,12 +1335,9 @@ fn touching(
     let (mut cnt, mut done) = (0, 0);
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx512f") && xr.len() < (i32::MAX / 4) as usize {
-            // SAFETY: the CPU has AVX-512F; every index read is a list entry's particle,
-            // below xr.len() (checked for the gather's 32-bit offsets), and `cand`, `touch`
-            // and `hist` hold `len` entries, as asserted.
-            (cnt, done) = unsafe { touching_avx512(xr, jl, own, touch, hist, cand) };
-        } else if std::is_x86_feature_detected!("avx2") {
+        // Four-wide row loads, not AVX-512 gathers where the CPU has them: on an AMD EPYC
+        // with AVX-512 (2026-12-21) the bed benchmark ran 20-25% faster on these.
+        if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2; every index read is a list entry's particle (the
             // list holds only particles of `xr`, checked per group), and `cand`, `touch`
             // and `hist` hold `len` entries, as asserted.
@@ -1380,61 +1377,8 @@ fn touching_from(
     cnt
 }
 
-/// [`touching`] eight entries at a time, for the whole groups of eight; returns the count
-/// and how many entries it did. The same comparisons in the same order as the scalar loop.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn touching_avx512(
-    xr: &[[f64; 4]],
-    jl: &[u32],
-    own: &[u32],
-    touch: &mut [u8],
-    hist: &mut HistMut,
-    cand: &mut [u64],
-) -> (usize, usize) {
-    use std::arch::x86_64::*;
-    let len = jl.len() / 8 * 8;
-    let xp = xr.as_ptr().cast::<f64>();
-    let four = _mm256_set1_epi32(4);
-    let iota = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
-    let mut cnt = 0;
-    for g in (0..len).step_by(8) {
-        let j = _mm256_mullo_epi32(_mm256_loadu_si256(jl.as_ptr().add(g).cast()), four);
-        let i32s = _mm256_loadu_si256(own.as_ptr().add(g).cast());
-        let i = _mm256_mullo_epi32(i32s, four);
-        let at = |idx: __m256i, c: i32| {
-            _mm512_i32gather_pd::<8>(_mm256_add_epi32(idx, _mm256_set1_epi32(c)), xp.cast())
-        };
-        let dx = _mm512_sub_pd(at(j, 0), at(i, 0));
-        let dy = _mm512_sub_pd(at(j, 1), at(i, 1));
-        let dz = _mm512_sub_pd(at(j, 2), at(i, 2));
-        let reach = _mm512_add_pd(at(i, 3), at(j, 3));
-        let d2 = _mm512_add_pd(
-            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
-            _mm512_mul_pd(dz, dz),
-        );
-        let hit = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(reach, reach))
-            & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(d2, _mm512_setzero_pd());
-        let packed = _mm512_or_si512(
-            _mm512_add_epi64(_mm512_set1_epi64(g as i64), iota),
-            _mm512_slli_epi64::<32>(_mm512_cvtepu32_epi64(i32s)),
-        );
-        _mm512_mask_compressstoreu_epi64(cand.as_mut_ptr().add(cnt).cast(), hit, packed);
-        cnt += hit.count_ones() as usize;
-        let t = _mm512_cvtepu8_epi64(_mm_loadl_epi64(touch.as_ptr().add(g).cast()));
-        let mut parted = _mm512_test_epi64_mask(t, t) & !hit;
-        while parted != 0 {
-            let k = g + parted.trailing_zeros() as usize;
-            separate(hist, k, touch[k]);
-            touch[k] = 0;
-            parted &= parted - 1;
-        }
-    }
-    (cnt, len)
-}
-
 /// [`touching`] four entries at a time, for the whole groups of four, where the CPU has
-/// AVX2 but not AVX-512 (no gathers worth having, no compressing store): each side's packed
+/// AVX2: each side's packed
 /// row (centre and radius) is one 256-bit load, four rows are transposed into columns, and
 /// the touching entries are written with a branch-free count as the scalar loop does.
 /// Returns the count and how many entries it did; the same comparisons on the same values
@@ -1490,15 +1434,21 @@ unsafe fn touching_avx2(
         let was = (0..4).fold(0u32, |m, l| {
             m | ((*touch.get_unchecked(g + l) != 0) as u32) << l
         });
-        let mut parted = was & !bits;
-        while parted != 0 {
-            let k = g + parted.trailing_zeros() as usize;
-            separate(hist, k, touch[k]);
-            touch[k] = 0;
-            parted &= parted - 1;
-        }
+        end_parted(hist, touch, g, was & !bits);
     }
     (cnt, len)
+}
+
+/// Ends the contacts of the entries from `g` whose bit is set in `parted` (they touched
+/// and touch no more): their histories cleared, their touch flags reset.
+#[inline(always)]
+fn end_parted(hist: &mut HistMut, touch: &mut [u8], g: usize, mut parted: u32) {
+    while parted != 0 {
+        let k = g + parted.trailing_zeros() as usize;
+        separate(hist, k, touch[k]);
+        touch[k] = 0;
+        parted &= parted - 1;
+    }
 }
 
 /// Packs centres, radii and motion for the pair loop.
@@ -1822,19 +1772,13 @@ mod tests {
     use super::*;
     use crate::engine::contact::Histories;
 
-    /// The vectorised distance test (AVX-512 or AVX2, whichever this CPU has) finds the
+    /// The vectorised distance test (AVX2, where the CPU has it) finds the
     /// same touching entries in the same order, and ends the same parted histories, as the
     /// scalar loop does, on entries that touch, part, coincide and stand apart, with a
     /// partial last group.
     #[test]
     fn vectorised_touching_equals_the_scalar_loop() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::engine::test_rng::uniform(0x2545_f491_4f6c_dd1d);
         let n = 61;
         let mut xr: Vec<[f64; 4]> = (0..n)
             .map(|_| {

@@ -155,8 +155,8 @@ impl Block {
     }
 
     /// Loads the first `used` lanes named by [`Block::lane`] from the packed particles and
-    /// the histories, as [`Block::load`] does one at a time; eight at a time where the CPU
-    /// gathers (the same values: a load and a subtraction are exact either way).
+    /// the histories, as [`Block::load`] does one at a time; four at a time where the CPU has
+    /// AVX2 (the same values: a load and a subtraction are exact either way).
     pub(crate) fn gather(&mut self, used: usize, xr: &[[f64; 4]], side: &[Side], hist: &HistMut) {
         assert!(used <= B);
         let (n, nh) = (xr.len().min(side.len()), hist.len());
@@ -171,22 +171,15 @@ impl Block {
             fits,
             "a block lane names a particle or history beyond its arrays"
         );
+        #[allow(unused_mut)]
         let mut done = 0;
+        // AVX2 row loads, not AVX-512 gathers, even where the CPU has them: on an AMD EPYC
+        // with AVX-512 (2026-12-21) the gathers made the bed benchmark 25% slower.
         #[cfg(target_arch = "x86_64")]
-        {
-            // Offsets are in f64 and 32-bit: the arrays must be small enough.
-            let f64s = |t: usize| (i32::MAX as usize) / t * std::mem::size_of::<f64>();
-            let small =
-                n < f64s(std::mem::size_of::<Side>()) && nh < f64s(std::mem::size_of::<V3>());
-            if small && std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F; every index was checked above against the
-                // arrays it reads, and their f64 offsets fit the gathers' 32-bit offsets.
-                done = unsafe { gather_avx512(self, used, xr, side, hist) };
-            } else if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2; every index was checked above against the
-                // arrays it reads.
-                done = unsafe { gather_avx2(self, used, xr, side, hist) };
-            }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2; every index was checked above against the arrays it
+            // reads.
+            done = unsafe { gather_avx2(self, used, xr, side, hist) };
         }
         for l in done..used {
             let (i, j, k) = (
@@ -264,77 +257,6 @@ unsafe fn compute_avx512<const SD: bool>(b: &mut Block, dt: f64) {
     compute_body::<SD>(b, dt)
 }
 
-/// [`Block::gather`] for the whole groups of eight lanes; returns how many lanes it loaded.
-///
-/// # Safety
-/// The CPU must have AVX-512F, and every lane's indices must be within the arrays, with
-/// f64 offsets below `i32::MAX`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn gather_avx512(
-    b: &mut Block,
-    used: usize,
-    xr: &[[f64; 4]],
-    side: &[Side],
-    hist: &HistMut,
-) -> usize {
-    use std::arch::x86_64::*;
-    use std::mem::{offset_of, size_of};
-    const F: usize = size_of::<f64>();
-    let xp = xr.as_ptr().cast::<f64>();
-    let sp = side.as_ptr().cast::<f64>();
-    let (hx, hr, ho) = (
-        hist.xi.as_ptr().cast::<f64>(),
-        hist.roll.as_ptr().cast::<f64>(),
-        hist.offset.as_ptr(),
-    );
-    let (sv, sm, sw, si) = (
-        offset_of!(Side, v) / F,
-        offset_of!(Side, m) / F,
-        offset_of!(Side, w) / F,
-        offset_of!(Side, inertia) / F,
-    );
-    let sides = _mm256_set1_epi32((size_of::<Side>() / F) as i32);
-    let three = _mm256_set1_epi32(3);
-    let len = used / 8 * 8;
-    for g in (0..len).step_by(8) {
-        let ii = _mm256_loadu_si256(b.gi.as_ptr().add(g).cast());
-        let jj = _mm256_loadu_si256(b.gj.as_ptr().add(g).cast());
-        let kk = _mm256_loadu_si256(b.gk.as_ptr().add(g).cast());
-        let (xi4, xj4) = (_mm256_slli_epi32::<2>(ii), _mm256_slli_epi32::<2>(jj));
-        let (si8, sj8) = (_mm256_mullo_epi32(ii, sides), _mm256_mullo_epi32(jj, sides));
-        let hk3 = _mm256_mullo_epi32(kk, three);
-        let at = |base: *const f64, idx: __m256i, c: usize| {
-            _mm512_i32gather_pd::<8>(
-                _mm256_add_epi32(idx, _mm256_set1_epi32(c as i32)),
-                base.cast(),
-            )
-        };
-        for c in 0..3 {
-            let d = _mm512_sub_pd(at(xp, xj4, c), at(xp, xi4, c));
-            _mm512_storeu_pd(b.d[c].as_mut_ptr().add(g), d);
-            _mm512_storeu_pd(b.vi[c].as_mut_ptr().add(g), at(sp, si8, sv + c));
-            _mm512_storeu_pd(b.vj[c].as_mut_ptr().add(g), at(sp, sj8, sv + c));
-            _mm512_storeu_pd(b.wi[c].as_mut_ptr().add(g), at(sp, si8, sw + c));
-            _mm512_storeu_pd(b.wj[c].as_mut_ptr().add(g), at(sp, sj8, sw + c));
-            _mm512_storeu_pd(b.xi[c].as_mut_ptr().add(g), at(hx, hk3, c));
-        }
-        _mm512_storeu_pd(b.ri.as_mut_ptr().add(g), at(xp, xi4, 3));
-        _mm512_storeu_pd(b.rj.as_mut_ptr().add(g), at(xp, xj4, 3));
-        _mm512_storeu_pd(b.off.as_mut_ptr().add(g), at(ho, kk, 0));
-        _mm512_storeu_pd(b.mi.as_mut_ptr().add(g), at(sp, si8, sm));
-        _mm512_storeu_pd(b.mj.as_mut_ptr().add(g), at(sp, sj8, sm));
-        if b.sd {
-            for c in 0..3 {
-                _mm512_storeu_pd(b.roll[c].as_mut_ptr().add(g), at(hr, hk3, c));
-            }
-            _mm512_storeu_pd(b.ii.as_mut_ptr().add(g), at(sp, si8, si));
-            _mm512_storeu_pd(b.ij.as_mut_ptr().add(g), at(sp, sj8, si));
-        }
-    }
-    len
-}
-
 /// Four rows of four numbers in, four columns out, for the AVX2 loaders. Inlined into
 /// their AVX2 bodies, which is where its instructions may run.
 ///
@@ -358,8 +280,7 @@ pub(crate) unsafe fn transpose4(
     ]
 }
 
-/// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2 but not
-/// AVX-512: each particle's packed row (centre and radius; velocity and mass; spin and
+/// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2: each particle's packed row (centre and radius; velocity and mass; spin and
 /// inertia) is one 256-bit load, and four lanes' rows are transposed into the block's
 /// columns, instead of a scalar load and store per number. Returns how many lanes it
 /// loaded; the values are those of [`Block::load`] (a load and a subtraction are exact).
@@ -695,20 +616,14 @@ mod tests {
         b
     }
 
-    /// The vectorised loads (AVX-512 or AVX2, whichever the CPU has) fill a block with
+    /// The vectorised loads (AVX2, where the CPU has it) fill a block with
     /// exactly the numbers that the scalar [`Block::load`] does, lane for lane, for both
     /// rolling models and a partial last group.
     #[test]
     fn gathered_lanes_equal_scalar_loads() {
         use crate::engine::contact::histories::Histories;
-        // A small deterministic generator: the values only need to differ everywhere.
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = crate::engine::test_rng::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut next = || uniform() - 0.5;
         let n = 97;
         let xr: Vec<[f64; 4]> = (0..n).map(|_| [next(), next(), next(), next()]).collect();
         let side: Vec<Side> = (0..n)
