@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -41,6 +41,11 @@ enum What {
         /// beside it (a shared machine's speed drifts between runs).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=25))]
         rounds: u32,
+        /// Seconds of idle before each timed run with --vs-liggghts, ours and the peer's
+        /// alike: on a shared 2-vCPU host a run begun the moment the other ended was
+        /// measured 10-15% slower than one begun after a pause.
+        #[arg(long, default_value_t = 3.0)]
+        pause: f64,
         /// Folder holding the anchor decks (in.bench, in.bed, in.bed2).
         #[arg(long, default_value = "../shared/anchors/liggghts")]
         anchors: PathBuf,
@@ -73,18 +78,29 @@ pub(super) fn run(a: BenchArgs) -> Result<(), String> {
             particles,
             vs_liggghts,
             rounds,
+            pause,
             anchors,
             fresh,
             json,
-        } => bed(
-            threads,
-            steps,
-            particles,
-            vs_liggghts.then_some(anchors.as_path()),
-            rounds as usize,
-            fresh,
-            json,
-        ),
+        } => {
+            if !(0.0..=60.0).contains(&pause) {
+                return Err(format!(
+                    "bench bed: --pause must be between 0 and 60 s, got {pause}"
+                ));
+            }
+            bed(
+                threads,
+                steps,
+                particles,
+                vs_liggghts.then_some(Peer {
+                    anchors: anchors.as_path(),
+                    pause: Duration::from_secs_f64(pause),
+                }),
+                rounds as usize,
+                fresh,
+                json,
+            )
+        }
         What::Bonds {
             threads,
             steps,
@@ -185,11 +201,17 @@ fn median(v: &[f64]) -> f64 {
     }
 }
 
+/// The peer beside our runs: where its decks are, and the idle before each timed run.
+struct Peer<'a> {
+    anchors: &'a Path,
+    pause: Duration,
+}
+
 fn bed(
     threads: usize,
     steps: u64,
     particles: usize,
-    peer_decks: Option<&Path>,
+    peer: Option<Peer>,
     rounds: usize,
     fresh: bool,
     json_out: bool,
@@ -202,9 +224,13 @@ fn bed(
     let mut peers = Vec::new();
     let pb = progress(rounds as u64, "rounds", json_out || rounds == 1);
     for _ in 0..rounds {
+        if let Some(p) = &peer {
+            std::thread::sleep(p.pause);
+        }
         runs.push(time_bed(&saved, threads, steps)?);
-        if let Some(anchors) = peer_decks {
-            peers.push(liggghts(anchors, steps, nthreads, json_out)?);
+        if let Some(p) = &peer {
+            std::thread::sleep(p.pause);
+            peers.push(liggghts(p.anchors, steps, nthreads, json_out)?);
         }
         pb.inc(1);
     }
@@ -253,6 +279,7 @@ fn bed(
             v["liggghts_particle_steps_per_s_runs"] = json!(peers);
             v["ratio_vs_liggghts"] = json!(median(&ratios));
             v["ratio_vs_liggghts_runs"] = json!(ratios);
+            v["pause_s"] = json!(peer.as_ref().map_or(0.0, |p| p.pause.as_secs_f64()));
         }
         super::print_json(&v);
     } else {
