@@ -8,7 +8,10 @@ fn touchdown(args: &[&str]) -> (bool, String) {
         .args(args)
         .output()
         .expect("the touchdown binary runs");
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).into())
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
 }
 
 #[test]
