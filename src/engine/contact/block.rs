@@ -280,10 +280,11 @@ pub(crate) unsafe fn transpose4(
     ]
 }
 
-/// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2: each particle's packed row (centre and radius; velocity and mass; spin and
-/// inertia) is one 256-bit load, and four lanes' rows are transposed into the block's
-/// columns, instead of a scalar load and store per number. Returns how many lanes it
-/// loaded; the values are those of [`Block::load`] (a load and a subtraction are exact).
+/// [`Block::gather`] for the whole groups of four lanes, where the CPU has AVX2: each
+/// particle's packed row (centre and radius; velocity and mass; spin and inertia) is one
+/// 256-bit load, and four lanes' rows are transposed into the block's columns, instead of
+/// a scalar load and store per number. Returns how many lanes it loaded; the values are
+/// those of [`Block::load`] (a load and a subtraction are exact).
 ///
 /// # Safety
 /// The CPU must have AVX2, and every lane's indices must be within the arrays.
