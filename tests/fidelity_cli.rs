@@ -2,19 +2,10 @@
 //! of `fine`, and `touchdown tradeoff` on a tiny case (one speed, one slope).
 
 use std::path::PathBuf;
-use std::process::Command;
 
-fn touchdown(args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .expect("touchdown runs");
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+mod common;
+
+use common::cli::touchdown;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("touchdown-{name}-{}", std::process::id()));

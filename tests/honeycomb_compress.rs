@@ -1,7 +1,9 @@
 //! Honeycomb compression: the elastic slope against the lattice's analytic stiffness, the
 //! absorbed energy against the engine's own work books, and the CLI's files and errors.
 
-use std::process::Command;
+mod common;
+
+use common::cli::touchdown;
 
 use touchdown::scene::compress::{CompressSpec, CompressTest, CurvePoint, Direction};
 use touchdown::scene::core::Core;
@@ -94,18 +96,6 @@ fn in_plane_runs_along_its_axis() {
     assert!((o.area - 8e-3 * o.info.height).abs() < 1e-12);
     assert!(o.gauge > 7e-3 && o.gauge < 9e-3);
     assert!(o.summary.absorbed_energy_j >= 0.0);
-}
-
-fn touchdown(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
 }
 
 /// `touchdown compress --json` prints the four fields and writes every file; bad input

@@ -1,6 +1,8 @@
 //! Small scenes shared by the physics tests.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use touchdown::engine::body::{Body, BodySet, Shape};
 use touchdown::engine::bond::BondSet;
 use touchdown::engine::material::{Material, MaterialTable, RollingModel};
