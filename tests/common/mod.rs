@@ -1,4 +1,4 @@
-//! Small scenes shared by the physics tests.
+//! Small scenes shared by the physics tests, and (`cli`) the binary as the CLI tests run it.
 #![allow(dead_code)]
 
 pub mod cli;
