@@ -1,5 +1,6 @@
 //! The DEM engine: particles, contacts, bonds, bodies, integration and the energy ledger.
 
+mod accum;
 pub mod body;
 pub mod bond;
 pub mod contact;

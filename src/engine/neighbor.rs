@@ -1,7 +1,7 @@
 //! Neighbour search: a sparse cell grid keyed by Morton code, and a Verlet half list with a
 //! skin that carries each contact's history across rebuilds.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -89,32 +89,48 @@ pub fn pairs_within(
             _ => cells.push((key, k as u32, k as u32 + 1)),
         }
     }
-    (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let c = coords[i];
-            let (xi, ri) = (ps.pos[i], ps.radius[i]);
-            let mut out = Vec::new();
+    let mut cell_of = vec![0u32; n];
+    for (ci, &(_, s, e)) in cells.iter().enumerate() {
+        for &(_, i) in &order[s as usize..e as usize] {
+            cell_of[i as usize] = ci as u32;
+        }
+    }
+    // Each occupied cell's neighbourhood (itself and the 26 around it, as ranges of
+    // `order`), looked up once for all the particles it holds.
+    let near: Vec<[(u32, u32); 27]> = cells
+        .par_iter()
+        .map(|&(_, s, _)| {
+            let c = coords[order[s as usize].1 as usize];
+            let mut out = [(0, 0); 27];
+            let mut k = 0;
             for dz in 0..3u64 {
                 for dy in 0..3u64 {
                     for dx in 0..3u64 {
                         let key = morton([c[0] + dx - 1, c[1] + dy - 1, c[2] + dz - 1]);
-                        let Ok(ci) = cells.binary_search_by_key(&key, |c| c.0) else {
-                            continue;
-                        };
-                        let (_, s, e) = cells[ci];
-                        for &(_, j) in &order[s as usize..e as usize] {
-                            let ju = j as usize;
-                            if ju <= i {
-                                continue;
-                            }
-                            let reach = ri + ps.radius[ju] + gap;
-                            if norm2(sub(ps.pos[ju], xi)) < reach * reach
-                                && !exclude(ps.id[i], ps.id[ju])
-                            {
-                                out.push(j);
-                            }
+                        if let Ok(ci) = cells.binary_search_by_key(&key, |c| c.0) {
+                            out[k] = (cells[ci].1, cells[ci].2);
+                            k += 1;
                         }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let (xi, ri) = (ps.pos[i], ps.radius[i]);
+            let mut out = Vec::new();
+            for &(s, e) in &near[cell_of[i] as usize] {
+                for &(_, j) in &order[s as usize..e as usize] {
+                    let ju = j as usize;
+                    if ju <= i {
+                        continue;
+                    }
+                    let reach = ri + ps.radius[ju] + gap;
+                    if norm2(sub(ps.pos[ju], xi)) < reach * reach && !exclude(ps.id[i], ps.id[ju]) {
+                        out.push(j);
                     }
                 }
             }
@@ -165,68 +181,71 @@ impl NeighborList {
             .any(|(x, r)| norm2(sub(*x, *r)) > lim)
     }
 
-    /// Histories of touching pairs keyed by (lower id, higher id), oriented from the lower id.
-    pub fn histories_by_id(&self, ids: &[u32]) -> HashMap<(u32, u32), ContactHistory> {
-        let mut map = HashMap::new();
-        for i in 0..self.start.len().saturating_sub(1) {
-            for e in self.start[i] as usize..self.start[i + 1] as usize {
-                let h = self.hist.get(e);
-                if h == ContactHistory::default() {
-                    continue;
-                }
-                let (a, b) = (ids[i], ids[self.j[e] as usize]);
-                if a < b {
-                    map.insert((a, b), h);
-                } else {
-                    map.insert((b, a), h.flipped());
-                }
-            }
+    /// The history this list holds for the pair of particles `i` and `partner` (its own
+    /// indices), seen from `i`; `None` where it holds none.
+    fn held(&self, i: usize, partner: usize) -> Option<ContactHistory> {
+        let (lo, hi) = (i.min(partner), i.max(partner));
+        let (a, b) = (
+            *self.start.get(lo)? as usize,
+            *self.start.get(lo + 1)? as usize,
+        );
+        // Rows are sorted by partner.
+        let k = self.j[a..b].binary_search(&(hi as u32)).ok()?;
+        let h = self.hist.get(a + k);
+        if h == ContactHistory::default() {
+            None
+        } else if i == lo {
+            Some(h)
+        } else {
+            Some(h.flipped())
         }
-        map
     }
 
     /// Rebuilds the list for the particles' current order and positions, keeping the
-    /// history of every pair that was touching (looked up by stable id). Pairs in `bonded`
-    /// (lower id, higher id, intact bonds) that bring no history get an infinite offset:
-    /// their contact is idle until the bond breaks.
-    pub fn rebuild(
-        &mut self,
-        ps: &ParticleSet,
-        old: &HashMap<(u32, u32), ContactHistory>,
-        bonded: &HashSet<(u32, u32)>,
-    ) {
+    /// history of every pair that was touching. `perm` is the reordering made since the
+    /// last build (new index k held index perm[k]; particles added since come last and
+    /// bring no history). Pairs in `bonded` (lower id, higher id, intact bonds) that bring
+    /// no history get an infinite offset: their contact is idle until the bond breaks.
+    pub fn rebuild(&mut self, ps: &ParticleSet, perm: &[u32], bonded: &HashSet<(u32, u32)>) {
         let n = ps.len();
         let rows = pairs_within(ps, self.skin, &|_, _| false);
-        self.start.clear();
-        self.start.reserve(n + 1);
-        self.start.push(0);
-        self.j.clear();
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
+        let mut j = Vec::with_capacity(rows.iter().map(Vec::len).sum());
         for r in &rows {
-            self.j.extend_from_slice(r);
-            self.start.push(self.j.len() as u32);
+            j.extend_from_slice(r);
+            start.push(j.len() as u32);
         }
         if rows.is_empty() {
-            self.start.resize(n + 1, 0);
+            start.resize(n + 1, 0);
         }
-        self.hist = Histories::new(self.j.len());
-        if !old.is_empty() || !bonded.is_empty() {
-            for i in 0..n {
-                for e in self.start[i] as usize..self.start[i + 1] as usize {
-                    let (a, b) = (ps.id[i], ps.id[self.j[e] as usize]);
-                    let h = if a < b {
-                        old.get(&(a, b)).copied()
-                    } else {
-                        old.get(&(b, a)).map(|h| h.flipped())
-                    };
-                    if let Some(h) = h {
-                        self.hist.set(e, h);
-                    } else if bonded.contains(&(a.min(b), a.max(b))) {
-                        // The bond carries the pair; its contact waits for the bond to break.
-                        self.hist.set_offset(e, f64::INFINITY);
-                    }
-                }
-            }
-        }
+        let hist = if self.hist.is_empty() && bonded.is_empty() {
+            Histories::new(j.len())
+        } else {
+            // Each entry's history is found in the old list's rows by the pair's old
+            // indices: a function of the entry alone, so the entries run in parallel.
+            let (new_start, new_j, old) = (&start, &j, &*self);
+            let h: Vec<ContactHistory> = (0..n)
+                .into_par_iter()
+                .flat_map_iter(|i| {
+                    (new_start[i] as usize..new_start[i + 1] as usize).map(move |e| {
+                        let jn = new_j[e] as usize;
+                        if let Some(h) = old.held(perm[i] as usize, perm[jn] as usize) {
+                            return h;
+                        }
+                        let (a, b) = (ps.id[i], ps.id[jn]);
+                        let mut h = ContactHistory::default();
+                        if bonded.contains(&(a.min(b), a.max(b))) {
+                            // The bond carries the pair; its contact waits for the bond to break.
+                            h.offset = f64::INFINITY;
+                        }
+                        h
+                    })
+                })
+                .collect();
+            Histories::from(h)
+        };
+        (self.start, self.j, self.hist) = (start, j, hist);
         self.x_ref = ps.pos.clone();
         self.rebuilds += 1;
     }
@@ -278,5 +297,82 @@ mod tests {
         }
         assert_eq!(rows.iter().map(|r| r.len()).sum::<usize>(), brute);
         assert!(brute > 100, "the test scene should hold pairs");
+    }
+
+    /// The history each entry holds, keyed by the pair's ids and seen from the lower id.
+    fn by_ids(list: &NeighborList, ps: &ParticleSet) -> Vec<((u32, u32), ContactHistory)> {
+        let mut v = Vec::new();
+        for i in 0..ps.len() {
+            for e in list.start[i] as usize..list.start[i + 1] as usize {
+                let (a, b) = (ps.id[i], ps.id[list.j[e] as usize]);
+                let h = list.hist.get(e);
+                v.push(if a < b {
+                    ((a, b), h)
+                } else {
+                    ((b, a), h.flipped())
+                });
+            }
+        }
+        v.sort_by_key(|x| x.0);
+        v
+    }
+
+    #[test]
+    fn a_rebuild_after_a_reorder_keeps_every_pair_s_history() {
+        let mut u = crate::engine::test_rng::uniform(99);
+        let mut ps = ParticleSet::new();
+        for _ in 0..300 {
+            let p = [u(), u(), 0.3 * u()];
+            ps.add(p, [0.0; 3], 0.02 + 0.02 * u(), 1000.0, 0).unwrap();
+        }
+        let mut list = NeighborList::new(0.004);
+        list.rebuild(&ps, &(0..300).collect::<Vec<u32>>(), &HashSet::new());
+        // A distinct history on every other entry; the rest hold none.
+        for e in (0..list.len()).step_by(2) {
+            let x = e as f64;
+            list.hist.set(
+                e,
+                ContactHistory {
+                    xi: [x, -x, 0.5 * x],
+                    roll: [0.0, x, 1.0],
+                    offset: if e % 4 == 0 { 1e-6 * x } else { 0.0 },
+                },
+            );
+        }
+        let before = by_ids(&list, &ps);
+        // Reverse the order (every pair changes which of its two rows holds it), then add
+        // a particle touching the first one and bond it to it.
+        let perm: Vec<u32> = (0..300).rev().collect();
+        ps.permute(&perm);
+        let mut perm = perm;
+        let p0 = ps.pos[299];
+        let added = ps.add(p0, [0.0; 3], 0.02, 1000.0, 0).unwrap();
+        perm.push(added as u32);
+        let bonded = HashSet::from([(ps.id[299], ps.id[added])]);
+        list.rebuild(&ps, &perm, &bonded);
+        let after = by_ids(&list, &ps);
+        let bond = after
+            .iter()
+            .find(|x| x.0 == bonded.iter().next().copied().unwrap());
+        assert_eq!(bond.map(|x| x.1.offset), Some(f64::INFINITY));
+        let kept: Vec<_> = after
+            .into_iter()
+            .filter(|x| x.0 .1 != ps.id[added])
+            .collect();
+        assert_eq!(
+            kept.len(),
+            before.len(),
+            "the same pairs, the added one's apart"
+        );
+        for (b, a) in before.iter().zip(&kept) {
+            assert_eq!(b, a, "pair {:?}", b.0);
+        }
+        assert!(
+            before
+                .iter()
+                .filter(|x| x.1 != ContactHistory::default())
+                .count()
+                > 50
+        );
     }
 }

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::accum::Spills;
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
 use super::bond::{bond_forces, BondOutput, BondSet};
 use super::contact::block::{Block, Side, B as BLOCK};
@@ -310,8 +311,8 @@ impl Sums {
 pub struct Pipeline {
     /// Per-chunk force and torque accumulators covering the chunk and the next one.
     acc: Vec<[V3; 2]>,
-    /// Per chunk, its contributions to particles beyond its window, sorted by particle.
-    spills: Vec<Vec<Spill>>,
+    /// Per chunk, its contributions to particles beyond its window.
+    spills: Vec<Spills>,
     /// True when `xr` and `side` hold the particles as they are now (packed by the drift).
     packed: bool,
     /// Set when the last gather also made the next step's first half-kick and drift (see
@@ -470,7 +471,6 @@ impl Pipeline {
 
     fn rebuild(&mut self, s: &mut Sets) {
         let ps = &mut *s.particles;
-        let old = s.contacts.list.histories_by_id(&ps.id);
         let skin = s.contacts.list.skin;
         let perm = spatial_order(ps, 2.0 * ps.max_radius() + skin);
         ps.permute(&perm);
@@ -488,7 +488,7 @@ impl Pipeline {
         // Bonded pairs stay in the list, marked with an infinite offset so their contact is
         // idle while the bond holds; when it breaks the entry is there already (no rebuild).
         let bonded = s.bonds.bonded_ids(ps);
-        s.contacts.list.rebuild(ps, &old, &bonded);
+        s.contacts.list.rebuild(ps, &perm, &bonded);
         self.touch.clear();
         self.packed = false;
         self.rebuild_body_candidates(s);
@@ -594,7 +594,7 @@ impl Pipeline {
         let touch_chunks = split_at_ends(&mut self.touch, &ends);
         let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
         self.spills.truncate(nchunks);
-        self.spills.resize_with(nchunks, Vec::new);
+        self.spills.resize_with(nchunks, Spills::default);
         if !std::mem::take(&mut self.packed) {
             pack(ps, &mut self.xr, &mut self.side);
         }
@@ -841,8 +841,7 @@ impl Pipeline {
                         if used > 0 {
                             flush!();
                         }
-                        // Stable: a particle's spills keep their order of arrival.
-                        out.spill.sort_by_key(|x| x.0);
+                        out.spill.seal();
                         sums.add(frozen)
                     })
                 })
@@ -901,16 +900,21 @@ impl Pipeline {
 
         // The body contacts in order, and their loads.
         let mut body_sums = Sums::default();
+        // Refilled in place: the old contacts were read by the pass, and their allocation
+        // serves again.
+        let list = &mut s.contacts.body;
+        list.clear();
         self.body_out.clear();
-        let mut list = Vec::new();
         if let Some(results) = body_results {
+            let total = results.iter().map(|r| r.0.len()).sum();
+            list.reserve(total);
+            self.body_out.reserve(total);
             for (c, o, su) in results {
                 list.extend(c);
                 self.body_out.extend(o);
                 body_sums = body_sums.add(su);
             }
         }
-        s.contacts.body = list;
         for b in &mut s.bodies.bodies {
             b.force = [0.0; 3];
             b.torque = [0.0; 3];
@@ -974,33 +978,20 @@ impl Pipeline {
                     let mut slept = 0.0;
                     let mut moved = false;
                     let lo = ci * CHUNK;
-                    let hi = lo + fs.len();
-                    // Each origin chunk's spills into this chunk, by particle, then by chunk
-                    // of origin, then in order of arrival (a stable sort of them in chunk
-                    // order): the order in which they are summed.
-                    let mut mine: Vec<&Spill> = spills
-                        .iter()
-                        .flat_map(|v| {
-                            let a = v.partition_point(|x| (x.0 as usize) < lo);
-                            let b = v.partition_point(|x| (x.0 as usize) < hi);
-                            &v[a..b]
-                        })
-                        .collect();
-                    mine.sort_by_key(|x| x.0);
-                    let mut from = mine.as_slice();
                     let mut bc = body.partition_point(|c| (c.p as usize) < lo);
+                    // Each particle's force in a fixed order: body loads in contact order,
+                    // this chunk's window, the previous chunk's, then spills by chunk of
+                    // origin and in order of arrival. Summed into the force arrays in two
+                    // passes, so the spills need no sorting by particle.
                     for k in 0..fs.len() {
                         let i = lo + k;
                         let mut f = [0.0; 3];
                         let mut t = [0.0; 3];
-                        // Body loads in contact order.
                         while bc < body.len() && body[bc].p as usize == i {
                             sub_assign(&mut f, body_out[bc].f_b);
                             add_assign(&mut t, body_out[bc].t_p);
                             bc += 1;
                         }
-                        // Pair forces in a fixed order: this chunk's window, the previous
-                        // chunk's, then spills by chunk of origin.
                         let own = acc[ci * WINDOW + k];
                         add_assign(&mut f, own[0]);
                         add_assign(&mut t, own[1]);
@@ -1009,14 +1000,19 @@ impl Pipeline {
                             add_assign(&mut f, prev[0]);
                             add_assign(&mut t, prev[1]);
                         }
-                        while let Some((x, rest)) = from.split_first() {
-                            if x.0 as usize != i {
-                                break;
-                            }
-                            add_assign(&mut f, x.1);
-                            add_assign(&mut t, x.2);
-                            from = rest;
+                        fs[k] = f;
+                        ts[k] = t;
+                    }
+                    for origin in spills {
+                        for x in origin.to_chunk(ci) {
+                            let k = x.0 as usize - lo;
+                            add_assign(&mut fs[k], x.1);
+                            add_assign(&mut ts[k], x.2);
                         }
+                    }
+                    for k in 0..fs.len() {
+                        let i = lo + k;
+                        let (mut f, mut t) = (fs[k], ts[k]);
                         if has_bonds {
                             for &(b, is_j) in &bonds.row
                                 [bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
@@ -1255,9 +1251,6 @@ impl Pipeline {
 /// One chunk's body contacts, their outputs and sums, in order.
 type BodyPart = (Vec<BodyContact>, Vec<BodyOut>, Sums);
 
-/// A pair force and torque for a particle outside the computing chunk's window.
-type Spill = (u32, V3, V3);
-
 /// A pair-loop scratch per worker thread: the block is 30 kB, too big to build on every call.
 struct Scratch {
     blk: Box<Block>,
@@ -1475,26 +1468,8 @@ fn pack(ps: &ParticleSet, xr: &mut Vec<[f64; 4]>, side: &mut Vec<Side>) {
         });
 }
 
-/// Where a chunk's pair forces go: a dense window over the chunk and the next one, and a
-/// spill list for partners beyond it. Order of arrival is the entry order.
-struct Accum<'a> {
-    lo: usize,
-    acc: &'a mut [[V3; 2]],
-    spill: &'a mut Vec<Spill>,
-}
-
-impl Accum<'_> {
-    #[inline(always)]
-    fn add(&mut self, p: usize, f: V3, t: V3) {
-        let k = p - self.lo;
-        if k < WINDOW {
-            add_assign(&mut self.acc[k][0], f);
-            add_assign(&mut self.acc[k][1], t);
-        } else {
-            self.spill.push((p as u32, f, t));
-        }
-    }
-}
+/// Where a chunk's pair forces go: its window over itself and the next chunk, and spills.
+type Accum<'a> = super::accum::Accum<'a, CHUNK, WINDOW>;
 
 /// Computes a block of touching pairs and writes back their histories and forces.
 #[allow(clippy::too_many_arguments)]
