@@ -332,6 +332,8 @@ pub struct Pipeline {
     side: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
+    /// The body contacts being made this step; swapped with the world's list after it.
+    body_next: Vec<BodyContact>,
     /// Per particle: a moving neighbour or body asked this sleeping grain to wake. Set from
     /// any thread during the force pass (every writer writes `true`, so the result does not
     /// depend on their order) and folded into [`WAKE`] by the gather.
@@ -619,6 +621,7 @@ impl Pipeline {
             &s.contacts.cand,
             &s.contacts.cand_start,
         );
+        let (body_next, body_out) = (&mut self.body_next, &mut self.body_out);
         let body_pass = || {
             let t = Instant::now();
             let r: Option<Vec<BodyPart>> = (!cand_particles.is_empty()).then(|| {
@@ -711,7 +714,29 @@ impl Pipeline {
                     })
                     .collect()
             });
-            (r, t.elapsed())
+            // The contacts in order and their loads, made here so that they overlap the
+            // pairs instead of following them on one thread.
+            body_next.clear();
+            body_out.clear();
+            let mut sums = Sums::default();
+            let mut loads = vec![([0.0; 3], [0.0; 3]); bodies.bodies.len()];
+            if let Some(results) = r {
+                let total = results.iter().map(|r| r.0.len()).sum();
+                body_next.reserve(total);
+                body_out.reserve(total);
+                for (c, o, su) in results {
+                    body_next.extend(c);
+                    body_out.extend(o);
+                    sums = sums.add(su);
+                }
+                // Summed in contact order, which is fixed.
+                for (c, o) in body_next.iter().zip(body_out.iter()) {
+                    let l = &mut loads[c.body as usize];
+                    add_assign(&mut l.0, o.f_b);
+                    add_assign(&mut l.1, o.t_b);
+                }
+            }
+            (sums, loads, t.elapsed())
         };
         let pair_pass = || {
             hist_chunks
@@ -847,24 +872,15 @@ impl Pipeline {
                 })
                 .collect::<Vec<Sums>>()
         };
-        let (parts, (body_results, body_time)) = rayon::join(pair_pass, body_pass);
-        let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
-        let t1 = Instant::now();
-        // On one thread the two passes run one after the other; on more they overlap and
-        // the pairs are booked the rest of the wall time.
-        self.counters.contacts += (t1 - t0).saturating_sub(body_time);
-
-        // Bonds.
+        // Bonds, beside the pairs and bodies: they read the same state and write their own.
         let nb = s.bonds.bonds.len();
         self.bond_out.resize(nb, BondOutput::default());
-        // No bonds, no parallel pass: a fork-join costs thread wake-ups even over nothing.
-        let bond_sums: Sums = if nb == 0 {
-            Sums::default()
-        } else {
-            s.bonds
-                .bonds
+        let (bonds, bond_out) = (&mut s.bonds.bonds, &mut self.bond_out);
+        let bond_pass = || {
+            let t = Instant::now();
+            let sums = bonds
                 .par_chunks_mut(BOND_CHUNK)
-                .zip(self.bond_out.par_chunks_mut(BOND_CHUNK))
+                .zip(bond_out.par_chunks_mut(BOND_CHUNK))
                 .map(|(bonds, outs)| {
                     let mut sums = Sums::default();
                     for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
@@ -893,43 +909,31 @@ impl Pipeline {
                 })
                 .collect::<Vec<_>>()
                 .into_iter()
-                .fold(Sums::default(), Sums::add)
+                .fold(Sums::default(), Sums::add);
+            (sums, t.elapsed())
         };
-        let t2 = Instant::now();
-        self.counters.bonds += t2 - t1;
+        // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
+        let (parts, ((body_sums, loads, body_time), (bond_sums, bond_time))) = if nb == 0 {
+            let (parts, body) = rayon::join(pair_pass, body_pass);
+            (parts, (body, (Sums::default(), Duration::ZERO)))
+        } else {
+            rayon::join(pair_pass, || rayon::join(body_pass, bond_pass))
+        };
+        let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
+        let t1 = Instant::now();
+        // On one thread the passes run one after the other; on more they overlap and the
+        // pairs are booked the rest of the wall time.
+        self.counters.contacts += (t1 - t0).saturating_sub(body_time + bond_time);
+        self.counters.bonds += bond_time;
 
-        // The body contacts in order, and their loads.
-        let mut body_sums = Sums::default();
-        // Refilled in place: the old contacts were read by the pass, and their allocation
-        // serves again.
-        let list = &mut s.contacts.body;
-        list.clear();
-        self.body_out.clear();
-        if let Some(results) = body_results {
-            let total = results.iter().map(|r| r.0.len()).sum();
-            list.reserve(total);
-            self.body_out.reserve(total);
-            for (c, o, su) in results {
-                list.extend(c);
-                self.body_out.extend(o);
-                body_sums = body_sums.add(su);
-            }
-        }
-        for b in &mut s.bodies.bodies {
-            b.force = [0.0; 3];
-            b.torque = [0.0; 3];
-        }
-        // Loads summed in contact order, which is fixed.
-        for (c, o) in s.contacts.body.iter().zip(&self.body_out) {
-            let b = &mut s.bodies.bodies[c.body as usize];
-            add_assign(&mut b.force, o.f_b);
-            add_assign(&mut b.torque, o.t_b);
-        }
-        for b in &mut s.bodies.bodies {
+        std::mem::swap(&mut s.contacts.body, &mut self.body_next);
+        for (b, (f, t)) in s.bodies.bodies.iter_mut().zip(loads) {
+            b.force = f;
+            b.torque = t;
             b.impulse = add(b.impulse, scale(b.force, dt));
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
-        self.counters.bodies += body_time + t2.elapsed();
+        self.counters.bodies += body_time + t1.elapsed();
         contact_sums.add(bond_sums).add(body_sums)
     }
 
