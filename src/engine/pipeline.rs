@@ -292,6 +292,9 @@ struct Sums {
     u_b: f64,
     released: f64,
     broke: u64,
+    /// Time spent computing them, summed over threads: it splits the wall time of passes
+    /// that run side by side.
+    busy: Duration,
 }
 
 impl Sums {
@@ -302,6 +305,7 @@ impl Sums {
         self.u_b += o.u_b;
         self.released += o.released;
         self.broke += o.broke;
+        self.busy += o.busy;
         self
     }
 }
@@ -623,11 +627,11 @@ impl Pipeline {
         );
         let (body_next, body_out) = (&mut self.body_next, &mut self.body_out);
         let body_pass = || {
-            let t = Instant::now();
             let r: Option<Vec<BodyPart>> = (!cand_particles.is_empty()).then(|| {
                 cand_particles
                     .par_chunks(BODY_CHUNK)
                     .map(|chunk| {
+                        let t = Instant::now();
                         let mut contacts = Vec::new();
                         let mut outs = Vec::new();
                         let mut sums = Sums::default();
@@ -710,12 +714,14 @@ impl Pipeline {
                                 }
                             }
                         }
+                        sums.busy = t.elapsed();
                         (contacts, outs, sums)
                     })
                     .collect()
             });
             // The contacts in order and their loads, made here so that they overlap the
             // pairs instead of following them on one thread.
+            let t = Instant::now();
             body_next.clear();
             body_out.clear();
             let mut sums = Sums::default();
@@ -736,7 +742,8 @@ impl Pipeline {
                     add_assign(&mut l.1, o.t_b);
                 }
             }
-            (sums, loads, t.elapsed())
+            sums.busy += t.elapsed();
+            (sums, loads)
         };
         let pair_pass = || {
             hist_chunks
@@ -747,6 +754,7 @@ impl Pipeline {
                 .zip(self.spills.par_iter_mut())
                 .enumerate()
                 .map(|(c, ((((mut hist, acc), led), touch), spill))| {
+                    let t = Instant::now();
                     let mut sums = Sums::default();
                     // Pairs of sleeping grains, summed apart so the order of the block
                     // flushes does not mix with theirs.
@@ -867,6 +875,7 @@ impl Pipeline {
                             flush!();
                         }
                         out.spill.seal();
+                        sums.busy = t.elapsed();
                         sums.add(frozen)
                     })
                 })
@@ -877,11 +886,11 @@ impl Pipeline {
         self.bond_out.resize(nb, BondOutput::default());
         let (bonds, bond_out) = (&mut s.bonds.bonds, &mut self.bond_out);
         let bond_pass = || {
-            let t = Instant::now();
-            let sums = bonds
+            bonds
                 .par_chunks_mut(BOND_CHUNK)
                 .zip(bond_out.par_chunks_mut(BOND_CHUNK))
                 .map(|(bonds, outs)| {
+                    let t = Instant::now();
                     let mut sums = Sums::default();
                     for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
                         if !b.intact {
@@ -905,26 +914,36 @@ impl Pipeline {
                         sums.released += o.released;
                         sums.broke += o.broke as u64;
                     }
+                    sums.busy = t.elapsed();
                     sums
                 })
                 .collect::<Vec<_>>()
                 .into_iter()
-                .fold(Sums::default(), Sums::add);
-            (sums, t.elapsed())
+                .fold(Sums::default(), Sums::add)
         };
         // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
-        let (parts, ((body_sums, loads, body_time), (bond_sums, bond_time))) = if nb == 0 {
+        let tj = Instant::now();
+        let (parts, ((body_sums, loads), bond_sums)) = if nb == 0 {
             let (parts, body) = rayon::join(pair_pass, body_pass);
-            (parts, (body, (Sums::default(), Duration::ZERO)))
+            (parts, (body, Sums::default()))
         } else {
             rayon::join(pair_pass, || rayon::join(body_pass, bond_pass))
         };
         let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
         let t1 = Instant::now();
-        // On one thread the passes run one after the other; on more they overlap and the
-        // pairs are booked the rest of the wall time.
-        self.counters.contacts += (t1 - t0).saturating_sub(body_time + bond_time);
-        self.counters.bonds += bond_time;
+        // The passes ran side by side: their wall time is booked in proportion to the time
+        // each took (on one thread, the time each took).
+        let busy = (contact_sums.busy + body_sums.busy + bond_sums.busy).as_secs_f64();
+        let part = |b: Duration| {
+            if busy > 0.0 {
+                (t1 - tj).mul_f64(b.as_secs_f64() / busy)
+            } else {
+                Duration::ZERO
+            }
+        };
+        self.counters.contacts += (tj - t0) + part(contact_sums.busy);
+        self.counters.bonds += part(bond_sums.busy);
+        let body_time = part(body_sums.busy);
 
         std::mem::swap(&mut s.contacts.body, &mut self.body_next);
         for (b, (f, t)) in s.bodies.bodies.iter_mut().zip(loads) {
