@@ -921,8 +921,8 @@ impl Pipeline {
                 .into_iter()
                 .fold(Sums::default(), Sums::add)
         };
-        // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
         let tj = Instant::now();
+        // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
         let (parts, ((body_sums, loads), bond_sums)) = if nb == 0 {
             let (parts, body) = rayon::join(pair_pass, body_pass);
             (parts, (body, Sums::default()))
