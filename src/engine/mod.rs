@@ -4,6 +4,7 @@ mod accum;
 pub mod body;
 pub mod bond;
 pub mod contact;
+mod handoff;
 pub mod ledger;
 pub mod material;
 pub mod neighbor;
