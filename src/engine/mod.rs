@@ -4,7 +4,6 @@ mod accum;
 pub mod body;
 pub mod bond;
 pub mod contact;
-mod handoff;
 pub mod ledger;
 pub mod material;
 pub mod neighbor;

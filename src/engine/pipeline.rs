@@ -5,7 +5,7 @@
 //! reduced in chunk order, and forces are computed per pair and then gathered per particle
 //! in a fixed order, so the bits do not depend on the number of threads.
 
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -13,10 +13,9 @@ use serde::{Deserialize, Serialize};
 
 use super::accum::Spills;
 use super::body::{BodySet, MeshHit, Motion, SurfacePoint};
-use super::bond::{bond_forces, Bond, BondOutput, BondSet};
+use super::bond::{bond_forces, BondOutput, BondSet};
 use super::contact::block::{Block, Side, B as BLOCK};
 use super::contact::{hertz_mindlin, ContactHistory, ContactKinematics, HistMut};
-use super::handoff::{run_in_order, Handoff};
 use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
 use super::neighbor::{spatial_order, NeighborList};
@@ -335,10 +334,6 @@ pub struct Pipeline {
     xr: Vec<[f64; 4]>,
     /// Motion of each particle, packed for the pair loop.
     side: Vec<Side>,
-    /// The next step's `xr` and `side`, packed by a fused gather while the forces read
-    /// these; swapped in after it.
-    xr_next: Vec<[f64; 4]>,
-    side_next: Vec<Side>,
     bond_out: Vec<BondOutput>,
     body_out: Vec<BodyOut>,
     /// The body contacts being made this step; swapped with the world's list after it.
@@ -387,7 +382,8 @@ impl Pipeline {
         if s.contacts.needs_rebuild(s.particles, s.bodies) {
             self.rebuild(s);
         }
-        let (sums, _) = self.forces_and_gather(s, st, 0.0, true, false);
+        let sums = self.forces(s, st, 0.0, true);
+        self.gather(s, st, 0.0, true, false);
         let l = &mut *s.ledger;
         l.elastic_normal = sums.u_n;
         l.elastic_tangential = sums.u_t;
@@ -439,8 +435,9 @@ impl Pipeline {
         let check = st
             .sleep
             .is_some_and(|sl| index.is_multiple_of(sl.steps as u64));
-        let fuse = next && !st.ledger && st.sleep.is_none() && dt > 0.0;
-        let (sums, slept) = self.forces_and_gather(s, st, dt, check, fuse);
+        let sums = self.forces(s, st, dt, check);
+        let fuse = next && !st.ledger && st.sleep.is_none() && sums.broke == 0 && dt > 0.0;
+        let slept = self.gather(s, st, dt, check, fuse);
         let t2 = Instant::now();
         let l = &mut *s.ledger;
         l.sleep += slept;
@@ -562,33 +559,13 @@ impl Pipeline {
             .collect();
     }
 
-    /// Computes pair, bond and body forces, advancing histories by `dt`, and sums them into
-    /// every particle with the second half-kick, all in one fork (see [`handoff`]): the
-    /// threads take body, bond and pair chunks, then the gather of each particle chunk as
-    /// soon as the forces it sums are made. With `check`, the pairs of sleeping grains are
-    /// evaluated too, and a sleeping grain whose whole force would bring it to the sleep
-    /// speed within the sleep steps is woken. With `fuse` and no bond broken this step, each
-    /// particle goes on to the next step's first half-kick and drift.
-    ///
-    /// Returns the sums and the kinetic energy the grains put to sleep had, J.
-    fn forces_and_gather(
-        &mut self,
-        s: &mut Sets,
-        st: &StepSettings,
-        dt: f64,
-        check: bool,
-        fuse: bool,
-    ) -> (Sums, f64) {
+    /// Computes pair, bond and body forces into scratch; advances histories by `dt`. With
+    /// `all`, pairs of sleeping grains too.
+    fn forces(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, all: bool) -> Sums {
         let t0 = Instant::now();
         let keep_ledger = st.ledger;
         let n = s.particles.len();
         let nchunks = n.div_ceil(CHUNK);
-        if !std::mem::take(&mut self.packed) {
-            pack(s.particles, &mut self.xr, &mut self.side);
-        }
-        // The fused drift packs the next step's copies beside the ones the forces read.
-        self.xr_next.resize(n, [0.0; 4]);
-        self.side_next.resize(n, Side::default());
         let list = &mut s.contacts.list;
         let ne = list.j.len();
         self.acc.resize(nchunks * WINDOW, [[0.0; 3]; 2]);
@@ -613,660 +590,565 @@ impl Pipeline {
         let ends: Vec<usize> = (0..nchunks)
             .map(|c| list.start[((c + 1) * CHUNK).min(n)] as usize)
             .collect();
+        let ps = &*s.particles;
+        let mats = s.materials;
+        let start = &list.start;
+        let jlist = &list.j;
+        let hist_chunks = list.hist.split_at_ends(&ends);
+        let acc_chunks = self.acc.chunks_mut(WINDOW);
+        let led_chunks = split_at_ends(&mut self.pair_ledger, &ends);
+        let touch_chunks = split_at_ends(&mut self.touch, &ends);
+        let acc_chunks: Vec<&mut [[V3; 2]]> = acc_chunks.collect();
         self.spills.truncate(nchunks);
         self.spills.resize_with(nchunks, Spills::default);
+        if !std::mem::take(&mut self.packed) {
+            pack(ps, &mut self.xr, &mut self.side);
+        }
         let sleep = st.sleep;
         if sleep.is_some() && self.wake.len() != n {
             self.wake.clear();
             self.wake.resize_with(n, || AtomicBool::new(false));
         }
-        let has_bonds = !s.bonds.bonds.is_empty() && s.bonds.rows_valid(n);
-        let nb = s.bonds.bonds.len();
-        self.bond_out.resize(nb, BondOutput::default());
-
-        let mats = s.materials;
-        let bodies = &*s.bodies;
-        let g = st.gravity;
-        let damping = st.global_damping;
-        let half = 0.5 * dt;
-        let wake2 = sleep.map_or(f64::INFINITY, |sl| sl.wake_speed * sl.wake_speed);
-        // Priming (dt = 0) evaluates forces only: nobody falls asleep.
-        let sleep_gather = sleep.filter(|_| dt > 0.0);
-        let (start, jlist) = (&list.start, &list.j);
-        let ParticleSet {
-            pos,
-            vel,
-            omega,
-            force,
-            torque,
-            ext_force,
-            mass,
-            inertia,
-            radius,
-            material,
-            flags,
-            quiet,
-            ..
-        } = &mut *s.particles;
-        let (ext_force, mass, inertia, radius, material) =
-            (&*ext_force, &*mass, &*inertia, &*radius, &*material);
-        let drift = Drift::new(
-            (&list.x_ref, list.start.len(), list.skin),
-            (mass, inertia, radius),
-            dt,
-            n,
-        );
-        let listed = drift.listed;
-        // A gather sets the flags of its chunk while the pairs of later chunks read theirs.
-        let flags = atomic_bytes(flags);
-        let (xr, side) = (&self.xr, &self.side);
         let wake = &self.wake;
+        let flags = &ps.flags;
+        let wake2 = sleep.map_or(f64::INFINITY, |sl| sl.wake_speed * sl.wake_speed);
+        let xr = &self.xr;
+        let side = &self.side;
         let owner = &self.owner;
-        let BondSet {
-            bonds: bond_list,
-            row: bond_row,
-            row_start: bond_row_start,
-            ..
-        } = &mut *s.bonds;
-        let (bond_row, bond_row_start) = (&*bond_row, &*bond_row_start);
+        // Particle-body contacts, only for particles that have a body within a skin. They
+        // run beside the pairs, so a thread that finishes its pair chunks takes them up
+        // (alone, as a stage of their own, they were too short to wake the other thread).
+        let bodies = &*s.bodies;
         let old = &s.contacts.body;
         let (cand_particles, cand, cand_start) = (
             &s.contacts.cand_particles,
             &s.contacts.cand,
             &s.contacts.cand_start,
         );
-
-        // The tasks, in the order the threads take them: body chunks and bond chunks first
-        // (every gather reads them all), then pair chunks, the body contacts' assembly, and
-        // the gathers (gather c reads pair chunks 0..=c: a pair chunk writes only to its
-        // own particles and later ones, and reads only those).
-        let n_body = cand_particles.len().div_ceil(BODY_CHUNK);
-        let n_bond = nb.div_ceil(BOND_CHUNK);
-        let body_parts: Handoff<BodyPart> = Handoff::new((0..n_body).map(|_| BodyPart::default()));
-        let bond_slots = Handoff::new(
-            bond_list
-                .chunks_mut(BOND_CHUNK)
-                .zip(self.bond_out.chunks_mut(BOND_CHUNK))
-                .map(|(bonds, outs)| BondSlot {
-                    bonds,
-                    outs,
-                    sums: Sums::default(),
-                }),
-        );
-        let pair_slots = Handoff::new(
-            list.hist
-                .split_at_ends(&ends)
-                .into_iter()
-                .zip(self.acc.chunks_mut(WINDOW))
-                .zip(split_at_ends(&mut self.pair_ledger, &ends))
-                .zip(split_at_ends(&mut self.touch, &ends))
-                .zip(self.spills.iter_mut())
-                .map(|((((hist, acc), led), touch), spill)| PairSlot {
-                    hist,
-                    acc,
-                    led,
-                    touch,
-                    spill,
-                    sums: Sums::default(),
-                }),
-        );
-        let flat = Handoff::new([Flat {
-            next: std::mem::take(&mut self.body_next),
-            out: std::mem::take(&mut self.body_out),
-            loads: Vec::new(),
-            body: Sums::default(),
-            bonds: Sums::default(),
-        }]);
-        let gather_slots = Handoff::new(
-            force
-                .chunks_mut(CHUNK)
-                .zip(torque.chunks_mut(CHUNK))
-                .zip(vel.chunks_mut(CHUNK))
-                .zip(omega.chunks_mut(CHUNK))
-                .zip(quiet.chunks_mut(CHUNK))
-                .zip(pos.chunks_mut(CHUNK))
-                .zip(self.xr_next.chunks_mut(CHUNK))
-                .zip(self.side_next.chunks_mut(CHUNK))
-                .map(|(((((((fs, ts), vs), ws), qs), xs), xrs), ss)| GatherSlot {
-                    fs,
-                    ts,
-                    vs,
-                    ws,
-                    qs,
-                    xs,
-                    xrs,
-                    ss,
-                    slept: 0.0,
-                    moved: false,
-                    busy: Duration::ZERO,
-                }),
-        );
-
-        // Particle-body contacts, only for particles that have a body within a skin.
-        let body_task = |k: usize, part: &mut BodyPart| {
-            let t = Instant::now();
-            let chunk =
-                &cand_particles[k * BODY_CHUNK..((k + 1) * BODY_CHUNK).min(cand_particles.len())];
-            let (contacts, outs, sums) = part;
-            let mut hits: Vec<MeshHit> = Vec::new();
-            let mut pts: Vec<SurfacePoint> = Vec::new();
-            contacts.reserve(chunk.len());
-            outs.reserve(chunk.len());
-            // Old contacts are sorted by particle, as the chunk is: walk them along.
-            let mut from = old.partition_point(|o| o.p < chunk[0]);
-            for &i in chunk {
-                while from < old.len() && old[from].p < i {
-                    from += 1;
-                }
-                let mut to = from;
-                while to < old.len() && old[to].p == i {
-                    to += 1;
-                }
-                let mine = &old[from..to];
-                let i = i as usize;
-                // The packed copies: two cache lines instead of six arrays.
-                let (xr, sd) = (xr[i], side[i]);
-                let (x, r) = ([xr[0], xr[1], xr[2]], xr[3]);
-                let (v, w, m, inertia) = (sd.v, sd.w, sd.m, sd.inertia);
-                for &bi in &cand[cand_start[i] as usize..cand_start[i + 1] as usize] {
-                    let bi = bi as usize;
-                    let b = &bodies.bodies[bi];
-                    pts.clear();
-                    b.shape
-                        .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
-                    for sp in &pts {
-                        let arm = sub(sp.point, x);
-                        let vb = b.point_velocity(sp.point);
-                        if sleep.is_some()
-                            && flags[i].load(Relaxed) & ASLEEP != 0
-                            && norm2(vb) > wake2
-                        {
-                            wake[i].store(true, Relaxed);
-                        }
-                        let vp = add(v, cross(w, arm));
-                        let mb = b.mass();
-                        let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
-                        let kin = ContactKinematics {
-                            n: sp.n,
-                            delta: sp.delta,
-                            r_eff: r,
-                            m_eff,
-                            i_eff: inertia + m * r * r,
-                            v_rel: sub(vb, vp),
-                            w_rel: sub(w, b.omega),
-                        };
-                        let key = (bi as u16, sp.feature);
-                        let mut h = mine
-                            .iter()
-                            .find(|o| (o.body, o.feature) == key)
-                            .map(|o| o.hist)
-                            .unwrap_or_default();
-                        let p = mats.pair(material[i], b.material);
-                        let o = hertz_mindlin(p, &kin, &mut h, dt);
-                        let fp = scale(o.force_b, -1.0);
-                        let tp = add(cross(arm, fp), o.roll_a);
-                        let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
-                        contacts.push(BodyContact {
-                            p: i as u32,
-                            body: bi as u16,
-                            feature: sp.feature,
-                            hist: h,
-                        });
-                        outs.push(BodyOut {
-                            point: sp.point,
-                            f_b: o.force_b,
-                            t_b: tb,
-                            t_p: tp,
-                            roll_a: o.roll_a,
-                            damp: o.f_damp,
-                            ts: o.f_spring_t,
-                        });
-                        sums.u_n += o.u_normal;
-                        sums.u_t += o.u_tangential;
-                        sums.u_r += o.u_rolling;
-                    }
-                }
-            }
-            sums.busy = t.elapsed();
-        };
-
-        // Bonds read the packed copies, which hold the positions, velocities, spins and
-        // radii the bond needs, so that the gathers may move the particles meanwhile.
-        let bond_task = |slot: &mut BondSlot| {
-            let t = Instant::now();
-            let mut sums = Sums::default();
-            for (b, o) in slot.bonds.iter_mut().zip(slot.outs.iter_mut()) {
-                if !b.intact {
-                    *o = BondOutput::default();
-                    continue;
-                }
-                let (i, j) = (b.i as usize, b.j as usize);
-                let (xi, xj) = (xr[i], xr[j]);
-                *o = bond_forces(
-                    b,
-                    [xi[0], xi[1], xi[2]],
-                    [xj[0], xj[1], xj[2]],
-                    side[i].v,
-                    side[j].v,
-                    side[i].w,
-                    side[j].w,
-                    xi[3],
-                    xj[3],
-                    dt,
-                );
-                sums.u_b += o.energy;
-                sums.released += o.released;
-                sums.broke += o.broke as u64;
-            }
-            sums.busy = t.elapsed();
-            slot.sums = sums;
-        };
-
-        let pair_task = |c: usize, slot: &mut PairSlot| {
-            let t = Instant::now();
-            let PairSlot {
-                hist,
-                acc,
-                led,
-                touch,
-                spill,
-                sums: out_sums,
-            } = slot;
-            let mut sums = Sums::default();
-            // Pairs of sleeping grains, summed apart so the order of the block flushes does
-            // not mix with theirs.
-            let mut frozen = Sums::default();
-            acc.fill([[0.0; 3]; 2]);
-            spill.clear();
-            let mut out = Accum {
-                lo: c * CHUNK,
-                acc,
-                spill,
-            };
-            let lo = c * CHUNK;
-            let hi = ((c + 1) * CHUNK).min(n);
-            let base = start[lo] as usize;
-            SCRATCH.with_borrow_mut(|sc| {
-                let Scratch { blk, cand } = sc;
-                let blk: &mut Block = blk;
-                // Pass 1, branch-free on the distance test (about half the entries touch,
-                // which no predictor guesses): the touching entries, in entry order.
-                let end = start[hi] as usize;
-                // Written before it is read: only its length matters.
-                if cand.len() < end - base {
-                    cand.resize(end - base, 0);
-                }
-                let cnt = touching(
-                    xr,
-                    &jlist[base..end],
-                    &owner[base..end],
-                    touch,
-                    hist,
-                    &mut cand[..end - base],
-                );
-                // Pass 2: blocks of touching pairs.
-                let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
-                let mut used = 0;
-                let mut key = (u16::MAX, u16::MAX);
-                // Computes the gathered lanes and writes their results back.
-                macro_rules! flush {
-                    () => {
-                        blk.gather(used, xr, side, hist);
-                        flush_block(
-                            blk,
-                            &lanes[..used],
-                            hist,
-                            &mut out,
-                            led,
-                            keep_ledger,
-                            dt,
-                            &mut sums,
-                        )
-                    };
-                }
-                for (q, &ki) in cand[..cnt].iter().enumerate() {
-                    let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
-                    let j = jlist[base + k] as usize;
-                    if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
-                        let ka = (ahead & 0xffff_ffff) as usize;
-                        prefetch(&hist.xi[ka]);
-                        prefetch(&hist.offset[ka]);
-                        prefetch(&side[jlist[base + ka] as usize]);
-                    }
-                    let off = hist.offset[k];
-                    if sleep.is_some() {
-                        let si = flags[i].load(Relaxed) & ASLEEP != 0;
-                        let sj = flags[j].load(Relaxed) & ASLEEP != 0;
-                        if si && sj && off == 0.0 && !check {
-                            // Both at rest: the contact holds what it held.
-                            if keep_ledger {
-                                let p = mats.pair(material[i], material[j]);
-                                let (un, ut, ur) = frozen_energy(p, &xr[i], &xr[j], &hist.get(k));
-                                frozen.u_n += un;
-                                frozen.u_t += ut;
-                                frozen.u_r += ur;
+        let (body_next, body_out) = (&mut self.body_next, &mut self.body_out);
+        let body_pass = || {
+            let r: Option<Vec<BodyPart>> = (!cand_particles.is_empty()).then(|| {
+                cand_particles
+                    .par_chunks(BODY_CHUNK)
+                    .map(|chunk| {
+                        let t = Instant::now();
+                        let mut contacts = Vec::new();
+                        let mut outs = Vec::new();
+                        let mut sums = Sums::default();
+                        let mut hits: Vec<MeshHit> = Vec::new();
+                        let mut pts: Vec<SurfacePoint> = Vec::new();
+                        contacts.reserve(chunk.len());
+                        outs.reserve(chunk.len());
+                        // Old contacts are sorted by particle, as the chunk is: walk them along.
+                        let mut from = old.partition_point(|o| o.p < chunk[0]);
+                        for &i in chunk {
+                            while from < old.len() && old[from].p < i {
+                                from += 1;
                             }
-                            touch[k] = TOUCH;
-                            continue;
-                        }
-                        if si != sj {
-                            let (asleep, awake) = if si { (i, j) } else { (j, i) };
-                            if faster(&side[awake], xr[awake][3], wake2) {
-                                wake[asleep].store(true, Relaxed);
+                            let mut to = from;
+                            while to < old.len() && old[to].p == i {
+                                to += 1;
+                            }
+                            let mine = &old[from..to];
+                            let i = i as usize;
+                            // The packed copies: two cache lines instead of six arrays.
+                            let (xr, sd) = (xr[i], side[i]);
+                            let (x, r) = ([xr[0], xr[1], xr[2]], xr[3]);
+                            let (v, w, m, inertia) = (sd.v, sd.w, sd.m, sd.inertia);
+                            for &bi in &cand[cand_start[i] as usize..cand_start[i + 1] as usize] {
+                                let bi = bi as usize;
+                                let b = &bodies.bodies[bi];
+                                pts.clear();
+                                b.shape
+                                    .sphere_contacts(&b.frame, b.pos, x, r, &mut hits, &mut pts);
+                                for sp in &pts {
+                                    let arm = sub(sp.point, x);
+                                    let vb = b.point_velocity(sp.point);
+                                    if sleep.is_some()
+                                        && flags[i] & ASLEEP != 0
+                                        && norm2(vb) > wake2
+                                    {
+                                        wake[i].store(true, Relaxed);
+                                    }
+                                    let vp = add(v, cross(w, arm));
+                                    let mb = b.mass();
+                                    let m_eff = if mb.is_finite() { m * mb / (m + mb) } else { m };
+                                    let kin = ContactKinematics {
+                                        n: sp.n,
+                                        delta: sp.delta,
+                                        r_eff: r,
+                                        m_eff,
+                                        i_eff: inertia + m * r * r,
+                                        v_rel: sub(vb, vp),
+                                        w_rel: sub(w, b.omega),
+                                    };
+                                    let key = (bi as u16, sp.feature);
+                                    let mut h = mine
+                                        .iter()
+                                        .find(|o| (o.body, o.feature) == key)
+                                        .map(|o| o.hist)
+                                        .unwrap_or_default();
+                                    let p = mats.pair(ps.material[i], b.material);
+                                    let o = hertz_mindlin(p, &kin, &mut h, dt);
+                                    let fp = scale(o.force_b, -1.0);
+                                    let tp = add(cross(arm, fp), o.roll_a);
+                                    let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
+                                    contacts.push(BodyContact {
+                                        p: i as u32,
+                                        body: bi as u16,
+                                        feature: sp.feature,
+                                        hist: h,
+                                    });
+                                    outs.push(BodyOut {
+                                        point: sp.point,
+                                        f_b: o.force_b,
+                                        t_b: tb,
+                                        t_p: tp,
+                                        roll_a: o.roll_a,
+                                        damp: o.f_damp,
+                                        ts: o.f_spring_t,
+                                    });
+                                    sums.u_n += o.u_normal;
+                                    sums.u_t += o.u_tangential;
+                                    sums.u_r += o.u_rolling;
+                                }
                             }
                         }
-                    }
-                    if off > 0.0 {
-                        let (a, b) = (xr[i], xr[j]);
-                        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                        if a[3] + b[3] - norm2(d).sqrt() <= off {
-                            // Bonded (infinite offset), or a broken pair still inside the
-                            // overlap it had when its bond broke: no contact force.
-                            touch[k] = OFFSET;
-                            continue;
-                        }
-                        touch[k] = TOUCH | OFFSET;
-                    } else {
-                        touch[k] = TOUCH;
-                    }
-                    let pair_key = (material[i], material[j]);
-                    if pair_key != key {
-                        if used > 0 {
-                            flush!();
-                            used = 0;
-                        }
-                        blk.set_params(mats.pair(pair_key.0, pair_key.1));
-                        key = pair_key;
-                    }
-                    blk.lane(used, i, j, k);
-                    lanes[used] = (k, i, j);
-                    used += 1;
-                    if used == BLOCK {
-                        // The history of a lane is read before its block computes, and
-                        // each entry belongs to one lane, so deferring the write is safe.
-                        flush!();
-                        used = 0;
-                    }
-                }
-                if used > 0 {
-                    flush!();
-                }
+                        sums.busy = t.elapsed();
+                        (contacts, outs, sums)
+                    })
+                    .collect()
             });
-            out.spill.seal();
-            sums.busy = t.elapsed();
-            *out_sums = sums.add(frozen);
-        };
-
-        // The body contacts in order and their loads, and the bonds' sums.
-        let flat_task = |f: &mut Flat| {
+            // The contacts in order and their loads, made here so that they overlap the
+            // pairs instead of following them on one thread.
             let t = Instant::now();
-            let (next, out) = (&mut f.next, &mut f.out);
-            next.clear();
-            out.clear();
+            body_next.clear();
+            body_out.clear();
             let mut sums = Sums::default();
-            f.loads.clear();
-            f.loads.resize(bodies.bodies.len(), ([0.0; 3], [0.0; 3]));
-            if n_body > 0 {
-                let total = (0..n_body).map(|k| body_parts.wait(k).0.len()).sum();
-                next.reserve(total);
-                out.reserve(total);
-                for k in 0..n_body {
-                    let (c, o, su) = body_parts.wait(k);
-                    next.extend_from_slice(c);
-                    out.extend_from_slice(o);
-                    sums = sums.add(*su);
+            let mut loads = vec![([0.0; 3], [0.0; 3]); bodies.bodies.len()];
+            if let Some(results) = r {
+                let total = results.iter().map(|r| r.0.len()).sum();
+                body_next.reserve(total);
+                body_out.reserve(total);
+                for (c, o, su) in results {
+                    body_next.extend(c);
+                    body_out.extend(o);
+                    sums = sums.add(su);
                 }
                 // Summed in contact order, which is fixed.
-                for (c, o) in next.iter().zip(out.iter()) {
-                    let l = &mut f.loads[c.body as usize];
+                for (c, o) in body_next.iter().zip(body_out.iter()) {
+                    let l = &mut loads[c.body as usize];
                     add_assign(&mut l.0, o.f_b);
                     add_assign(&mut l.1, o.t_b);
                 }
             }
             sums.busy += t.elapsed();
-            f.body = sums;
-            f.bonds = (0..n_bond)
-                .map(|k| bond_slots.wait(k).sums)
-                .fold(Sums::default(), Sums::add);
+            (sums, loads)
         };
-
-        let gather_task = |ci: usize, slot: &mut GatherSlot| {
-            let f = flat.wait(0);
-            let fuse = fuse && f.bonds.broke == 0;
-            let (body, body_out) = (&f.next, &f.out);
-            let pairs: Vec<&PairSlot> = (0..=ci).map(|o| pair_slots.wait(o)).collect();
-            let t = Instant::now();
-            let GatherSlot {
-                fs,
-                ts,
-                vs,
-                ws,
-                qs,
-                xs,
-                xrs,
-                ss,
-                ..
-            } = slot;
-            let mut slept = 0.0;
-            let mut moved = false;
-            let lo = ci * CHUNK;
-            let mut bc = body.partition_point(|c| (c.p as usize) < lo);
-            // Each particle's force in a fixed order: body loads in contact order, this
-            // chunk's window, the previous chunk's, then spills by chunk of origin and in
-            // order of arrival. Summed into the force arrays in two passes, so the spills
-            // need no sorting by particle.
-            for k in 0..fs.len() {
-                let i = lo + k;
-                let mut f = [0.0; 3];
-                let mut t = [0.0; 3];
-                while bc < body.len() && body[bc].p as usize == i {
-                    sub_assign(&mut f, body_out[bc].f_b);
-                    add_assign(&mut t, body_out[bc].t_p);
-                    bc += 1;
-                }
-                let own = pairs[ci].acc[k];
-                add_assign(&mut f, own[0]);
-                add_assign(&mut t, own[1]);
-                if ci > 0 {
-                    let prev = pairs[ci - 1].acc[CHUNK + k];
-                    add_assign(&mut f, prev[0]);
-                    add_assign(&mut t, prev[1]);
-                }
-                fs[k] = f;
-                ts[k] = t;
-            }
-            // Spills go only to later chunks than their origin's window.
-            for origin in &pairs[..ci] {
-                for x in origin.spill.to_chunk(ci) {
-                    let k = x.0 as usize - lo;
-                    add_assign(&mut fs[k], x.1);
-                    add_assign(&mut ts[k], x.2);
-                }
-            }
-            for k in 0..fs.len() {
-                let i = lo + k;
-                let (mut f, mut t) = (fs[k], ts[k]);
-                if has_bonds {
-                    for &(b, is_j) in
-                        &bond_row[bond_row_start[i] as usize..bond_row_start[i + 1] as usize]
-                    {
-                        let b = b as usize;
-                        let o = &bond_slots.wait(b / BOND_CHUNK).outs[b % BOND_CHUNK];
-                        if is_j {
-                            add_assign(&mut f, o.f_j);
-                            add_assign(&mut t, o.t_j);
-                        } else {
-                            sub_assign(&mut f, o.f_j);
-                            add_assign(&mut t, o.t_i);
+        let pair_pass = || {
+            hist_chunks
+                .into_par_iter()
+                .zip(acc_chunks)
+                .zip(led_chunks)
+                .zip(touch_chunks)
+                .zip(self.spills.par_iter_mut())
+                .enumerate()
+                .map(|(c, ((((mut hist, acc), led), touch), spill))| {
+                    let t = Instant::now();
+                    let mut sums = Sums::default();
+                    // Pairs of sleeping grains, summed apart so the order of the block
+                    // flushes does not mix with theirs.
+                    let mut frozen = Sums::default();
+                    acc.fill([[0.0; 3]; 2]);
+                    spill.clear();
+                    let mut out = Accum {
+                        lo: c * CHUNK,
+                        acc,
+                        spill,
+                    };
+                    let lo = c * CHUNK;
+                    let hi = ((c + 1) * CHUNK).min(n);
+                    let base = start[lo] as usize;
+                    SCRATCH.with_borrow_mut(|sc| {
+                        let Scratch { blk, cand } = sc;
+                        let blk: &mut Block = blk;
+                        // Pass 1, branch-free on the distance test (about half the entries touch,
+                        // which no predictor guesses): the touching entries, in entry order.
+                        let end = start[hi] as usize;
+                        // Written before it is read: only its length matters.
+                        if cand.len() < end - base {
+                            cand.resize(end - base, 0);
                         }
-                    }
-                }
-                let m = mass[i];
-                f = add(f, add(scale(g, m), ext_force[i]));
-                let fl = flags[i].load(Relaxed);
-                if fl & FIXED != 0 {
-                    fs[k] = f;
-                    ts[k] = t;
-                    if fuse {
-                        moved |= drift.one(
-                            i,
-                            None,
-                            f,
-                            t,
-                            &mut vs[k],
-                            &mut ws[k],
-                            &mut xs[k],
-                            &mut xrs[k],
-                            &mut ss[k],
+                        let cnt = touching(
+                            xr,
+                            &jlist[base..end],
+                            &owner[base..end],
+                            touch,
+                            &mut hist,
+                            &mut cand[..end - base],
                         );
-                    }
-                    continue;
-                }
-                if sleep_gather.is_some() && fl & ASLEEP != 0 {
-                    // At rest; its force lacks its sleeping neighbours' contacts.
-                    fs[k] = f;
-                    ts[k] = t;
-                    let mut up = wake[i].swap(false, Relaxed);
-                    if let Some(sl) = sleep_gather.filter(|_| check) {
-                        // Unbalanced: it would reach the sleep speed within its steps.
-                        let a = sl.speed / (sl.steps as f64 * dt);
-                        let (fm, tm) = (m * a, inertia[i] * a / radius[i]);
-                        up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
-                    }
-                    if up {
-                        flags[i].store(fl | WAKE, Relaxed);
-                    }
-                    continue;
-                }
-                if damping > 0.0 {
-                    f = sub(f, scale(vs[k], damping * m));
-                    t = sub(t, scale(ws[k], damping * inertia[i]));
-                }
-                fs[k] = f;
-                ts[k] = t;
-                // The next step's first half-kick uses the same factors: one division each
-                // instead of two.
-                let kick = (half / m, half / inertia[i]);
-                vs[k] = add(vs[k], scale(f, kick.0));
-                ws[k] = add(ws[k], scale(t, kick.1));
-                if fuse {
-                    moved |= drift.one(
-                        i,
-                        Some(kick),
-                        f,
-                        t,
-                        &mut vs[k],
-                        &mut ws[k],
-                        &mut xs[k],
-                        &mut xrs[k],
-                        &mut ss[k],
-                    );
-                }
-                if let Some(sl) = sleep_gather.filter(|_| fl & SLEEPY != 0) {
-                    let v2 = sl.speed * sl.speed;
-                    let r = radius[i];
-                    // Still, and balanced by the test that would wake it.
-                    let a = sl.speed / (sl.steps as f64 * dt);
-                    let (fm, tm) = (m * a, inertia[i] * a / r);
-                    if norm2(vs[k]) < v2
-                        && norm2(ws[k]) * r * r < v2
-                        && norm2(f) <= fm * fm
-                        && norm2(t) <= tm * tm
-                    {
-                        qs[k] = qs[k].saturating_add(1);
-                        if qs[k] >= sl.steps {
-                            slept += 0.5 * (m * norm2(vs[k]) + inertia[i] * norm2(ws[k]));
-                            vs[k] = [0.0; 3];
-                            ws[k] = [0.0; 3];
-                            flags[i].store(fl | ASLEEP, Relaxed);
-                            qs[k] = 0;
+                        // Pass 2: blocks of touching pairs.
+                        let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
+                        let mut used = 0;
+                        let mut key = (u16::MAX, u16::MAX);
+                        // Computes the gathered lanes and writes their results back.
+                        macro_rules! flush {
+                            () => {
+                                blk.gather(used, xr, side, &hist);
+                                flush_block(
+                                    blk,
+                                    &lanes[..used],
+                                    &mut hist,
+                                    &mut out,
+                                    led,
+                                    keep_ledger,
+                                    dt,
+                                    &mut sums,
+                                )
+                            };
                         }
-                    } else {
-                        qs[k] = 0;
-                    }
-                }
-            }
-            slot.slept = slept;
-            slot.moved = moved;
-            slot.busy = t.elapsed();
+                        for (q, &ki) in cand[..cnt].iter().enumerate() {
+                            let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
+                            let j = jlist[base + k] as usize;
+                            if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
+                                let ka = (ahead & 0xffff_ffff) as usize;
+                                prefetch(&hist.xi[ka]);
+                                prefetch(&hist.offset[ka]);
+                                prefetch(&side[jlist[base + ka] as usize]);
+                            }
+                            let off = hist.offset[k];
+                            if sleep.is_some() {
+                                let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
+                                if si && sj && off == 0.0 && !all {
+                                    // Both at rest: the contact holds what it held.
+                                    if keep_ledger {
+                                        let p = mats.pair(ps.material[i], ps.material[j]);
+                                        let (un, ut, ur) =
+                                            frozen_energy(p, &xr[i], &xr[j], &hist.get(k));
+                                        frozen.u_n += un;
+                                        frozen.u_t += ut;
+                                        frozen.u_r += ur;
+                                    }
+                                    touch[k] = TOUCH;
+                                    continue;
+                                }
+                                if si != sj {
+                                    let (asleep, awake) = if si { (i, j) } else { (j, i) };
+                                    if faster(&side[awake], xr[awake][3], wake2) {
+                                        wake[asleep].store(true, Relaxed);
+                                    }
+                                }
+                            }
+                            if off > 0.0 {
+                                let (a, b) = (xr[i], xr[j]);
+                                let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                                if a[3] + b[3] - norm2(d).sqrt() <= off {
+                                    // Bonded (infinite offset), or a broken pair still inside the
+                                    // overlap it had when its bond broke: no contact force.
+                                    touch[k] = OFFSET;
+                                    continue;
+                                }
+                                touch[k] = TOUCH | OFFSET;
+                            } else {
+                                touch[k] = TOUCH;
+                            }
+                            let pair_key = (ps.material[i], ps.material[j]);
+                            if pair_key != key {
+                                if used > 0 {
+                                    flush!();
+                                    used = 0;
+                                }
+                                blk.set_params(mats.pair(pair_key.0, pair_key.1));
+                                key = pair_key;
+                            }
+                            blk.lane(used, i, j, k);
+                            lanes[used] = (k, i, j);
+                            used += 1;
+                            if used == BLOCK {
+                                // The history of a lane is read before its block computes, and
+                                // each entry belongs to one lane, so deferring the write is safe.
+                                flush!();
+                                used = 0;
+                            }
+                        }
+                        if used > 0 {
+                            flush!();
+                        }
+                        out.spill.seal();
+                        sums.busy = t.elapsed();
+                        sums.add(frozen)
+                    })
+                })
+                .collect::<Vec<Sums>>()
         };
-
+        // Bonds, beside the pairs and bodies: they read the same state and write their own.
+        let nb = s.bonds.bonds.len();
+        self.bond_out.resize(nb, BondOutput::default());
+        let (bonds, bond_out) = (&mut s.bonds.bonds, &mut self.bond_out);
+        let bond_pass = || {
+            bonds
+                .par_chunks_mut(BOND_CHUNK)
+                .zip(bond_out.par_chunks_mut(BOND_CHUNK))
+                .map(|(bonds, outs)| {
+                    let t = Instant::now();
+                    let mut sums = Sums::default();
+                    for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
+                        if !b.intact {
+                            *o = BondOutput::default();
+                            continue;
+                        }
+                        let (i, j) = (b.i as usize, b.j as usize);
+                        *o = bond_forces(
+                            b,
+                            ps.pos[i],
+                            ps.pos[j],
+                            ps.vel[i],
+                            ps.vel[j],
+                            ps.omega[i],
+                            ps.omega[j],
+                            ps.radius[i],
+                            ps.radius[j],
+                            dt,
+                        );
+                        sums.u_b += o.energy;
+                        sums.released += o.released;
+                        sums.broke += o.broke as u64;
+                    }
+                    sums.busy = t.elapsed();
+                    sums
+                })
+                .collect::<Vec<_>>()
+                .into_iter()
+                .fold(Sums::default(), Sums::add)
+        };
         let tj = Instant::now();
-        let (p0, p1) = (n_body + n_bond, n_body + n_bond + nchunks);
-        run_in_order(p1 + 1 + nchunks, |t| {
-            if t < n_body {
-                body_parts.fill(t, |part| body_task(t, part));
-            } else if t < p0 {
-                bond_slots.fill(t - n_body, bond_task);
-            } else if t < p1 {
-                pair_slots.fill(t - p0, |slot| pair_task(t - p0, slot));
-            } else if t == p1 {
-                flat.fill(0, flat_task);
-            } else {
-                let c = t - p1 - 1;
-                gather_slots.fill(c, |slot| gather_task(c, slot));
-            }
-        });
+        // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
+        let (parts, ((body_sums, loads), bond_sums)) = if nb == 0 {
+            let (parts, body) = rayon::join(pair_pass, body_pass);
+            (parts, (body, Sums::default()))
+        } else {
+            rayon::join(pair_pass, || rayon::join(body_pass, bond_pass))
+        };
+        let contact_sums = parts.into_iter().fold(Sums::default(), Sums::add);
         let t1 = Instant::now();
-        let busy = |d: Duration| d.as_secs_f64();
-        let contact_sums = pair_slots
-            .into_inner()
-            .into_iter()
-            .map(|p| p.sums)
-            .fold(Sums::default(), Sums::add);
-        let gathered = gather_slots.into_inner();
-        let gather_busy: Duration = gathered.iter().map(|g| g.busy).sum();
-        let moved = gathered.iter().any(|g| g.moved);
-        let slept: f64 = gathered.iter().map(|g| g.slept).sum();
-        drop(gathered);
-        drop(body_parts);
-        drop(bond_slots);
-        let Flat {
-            next,
-            out,
-            loads,
-            body: body_sums,
-            bonds: bond_sums,
-        } = flat.into_inner().pop().expect("one body assembly");
-        let fused = fuse && bond_sums.broke == 0;
-        // The passes ran side by side: the fork's wall time is booked in proportion to the
-        // time each took (on one thread, the time each took).
-        let total = busy(contact_sums.busy)
-            + busy(body_sums.busy)
-            + busy(bond_sums.busy)
-            + busy(gather_busy);
+        // The passes ran side by side: their wall time is booked in proportion to the time
+        // each took (on one thread, the time each took).
+        let busy = (contact_sums.busy + body_sums.busy + bond_sums.busy).as_secs_f64();
         let part = |b: Duration| {
-            if total > 0.0 {
-                (t1 - tj).mul_f64(busy(b) / total)
+            if busy > 0.0 {
+                (t1 - tj).mul_f64(b.as_secs_f64() / busy)
             } else {
                 Duration::ZERO
             }
         };
         self.counters.contacts += (tj - t0) + part(contact_sums.busy);
         self.counters.bonds += part(bond_sums.busy);
-        self.counters.gather += part(gather_busy);
         let body_time = part(body_sums.busy);
 
-        self.body_out = out;
-        self.body_next = std::mem::replace(&mut s.contacts.body, next);
+        std::mem::swap(&mut s.contacts.body, &mut self.body_next);
         for (b, (f, t)) in s.bodies.bodies.iter_mut().zip(loads) {
             b.force = f;
             b.torque = t;
             b.impulse = add(b.impulse, scale(b.force, dt));
             b.angular_impulse = add(b.angular_impulse, scale(b.torque, dt));
         }
+        self.counters.bodies += body_time + t1.elapsed();
+        contact_sums.add(bond_sums).add(body_sums)
+    }
+
+    /// Sums every particle's force in a fixed order and applies the second half-kick; puts
+    /// still grains to sleep and passes wake requests on. Returns the kinetic energy the
+    /// grains put to sleep had, J.
+    /// With `whole` (the forces included the pairs of sleeping grains), a sleeping grain
+    /// whose force would bring it to the sleep speed within the sleep steps is woken.
+    /// With `fuse`, each particle goes on to the next step's first half-kick and drift.
+    fn gather(&mut self, s: &mut Sets, st: &StepSettings, dt: f64, whole: bool, fuse: bool) -> f64 {
+        let t0 = Instant::now();
+        let bonds = &*s.bonds;
+        let acc = &self.acc;
+        let spills = &self.spills;
+        let bout = &self.bond_out;
+        let body = &s.contacts.body;
+        let body_out = &self.body_out;
+        let g = st.gravity;
+        let c = st.global_damping;
+        let ps = &mut *s.particles;
+        let has_bonds = !bonds.bonds.is_empty() && bonds.rows_valid(ps.len());
+        let half = 0.5 * dt;
+        // Priming (dt = 0) evaluates forces only: nobody falls asleep.
+        let sleep = st.sleep.filter(|_| dt > 0.0);
+        let wake = &self.wake;
+        let n = ps.len();
+        // Only the fused pass drifts: the others leave positions and the packed copies be.
+        let dn = if fuse { n } else { 0 };
+        let drift = Drift::new(&s.contacts.list, (&ps.mass, &ps.inertia, &ps.radius), dt, n);
+        let (pos, xr, side) = (&mut ps.pos[..dn], &mut self.xr[..dn], &mut self.side[..dn]);
+        let (mass, inertia) = (&ps.mass, &ps.inertia);
+        let parts: Vec<(f64, bool)> = ps
+            .force
+            .par_chunks_mut(CHUNK)
+            .zip(ps.torque.par_chunks_mut(CHUNK))
+            .zip(ps.vel.par_chunks_mut(CHUNK))
+            .zip(ps.omega.par_chunks_mut(CHUNK))
+            .zip(ps.flags.par_chunks_mut(CHUNK))
+            .zip(ps.quiet.par_chunks_mut(CHUNK))
+            .zip(chunks_or_empty(pos, CHUNK, n))
+            .zip(chunks_or_empty(xr, CHUNK, n))
+            .zip(chunks_or_empty(side, CHUNK, n))
+            .enumerate()
+            .map(
+                |(ci, ((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss))| {
+                    let mut slept = 0.0;
+                    let mut moved = false;
+                    let lo = ci * CHUNK;
+                    let mut bc = body.partition_point(|c| (c.p as usize) < lo);
+                    // Each particle's force in a fixed order: body loads in contact order,
+                    // this chunk's window, the previous chunk's, then spills by chunk of
+                    // origin and in order of arrival. Summed into the force arrays in two
+                    // passes, so the spills need no sorting by particle.
+                    for k in 0..fs.len() {
+                        let i = lo + k;
+                        let mut f = [0.0; 3];
+                        let mut t = [0.0; 3];
+                        while bc < body.len() && body[bc].p as usize == i {
+                            sub_assign(&mut f, body_out[bc].f_b);
+                            add_assign(&mut t, body_out[bc].t_p);
+                            bc += 1;
+                        }
+                        let own = acc[ci * WINDOW + k];
+                        add_assign(&mut f, own[0]);
+                        add_assign(&mut t, own[1]);
+                        if ci > 0 {
+                            let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
+                            add_assign(&mut f, prev[0]);
+                            add_assign(&mut t, prev[1]);
+                        }
+                        fs[k] = f;
+                        ts[k] = t;
+                    }
+                    for origin in spills {
+                        for x in origin.to_chunk(ci) {
+                            let k = x.0 as usize - lo;
+                            add_assign(&mut fs[k], x.1);
+                            add_assign(&mut ts[k], x.2);
+                        }
+                    }
+                    for k in 0..fs.len() {
+                        let i = lo + k;
+                        let (mut f, mut t) = (fs[k], ts[k]);
+                        if has_bonds {
+                            for &(b, is_j) in &bonds.row
+                                [bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
+                            {
+                                let o = &bout[b as usize];
+                                if is_j {
+                                    add_assign(&mut f, o.f_j);
+                                    add_assign(&mut t, o.t_j);
+                                } else {
+                                    sub_assign(&mut f, o.f_j);
+                                    add_assign(&mut t, o.t_i);
+                                }
+                            }
+                        }
+                        let m = mass[i];
+                        f = add(f, add(scale(g, m), ps.ext_force[i]));
+                        if fl[k] & FIXED != 0 {
+                            fs[k] = f;
+                            ts[k] = t;
+                            if fuse {
+                                moved |= drift.one(
+                                    i,
+                                    None,
+                                    f,
+                                    t,
+                                    &mut vs[k],
+                                    &mut ws[k],
+                                    &mut xs[k],
+                                    &mut xrs[k],
+                                    &mut ss[k],
+                                );
+                            }
+                            continue;
+                        }
+                        if sleep.is_some() && fl[k] & ASLEEP != 0 {
+                            // At rest; its force lacks its sleeping neighbours' contacts.
+                            fs[k] = f;
+                            ts[k] = t;
+                            let mut up = wake[i].swap(false, Relaxed);
+                            if let Some(sl) = sleep.filter(|_| whole) {
+                                // Unbalanced: it would reach the sleep speed within its steps.
+                                let a = sl.speed / (sl.steps as f64 * dt);
+                                let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
+                                up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
+                            }
+                            if up {
+                                fl[k] |= WAKE;
+                            }
+                            continue;
+                        }
+                        if c > 0.0 {
+                            f = sub(f, scale(vs[k], c * m));
+                            t = sub(t, scale(ws[k], c * ps.inertia[i]));
+                        }
+                        fs[k] = f;
+                        ts[k] = t;
+                        // The next step's first half-kick uses the same factors: one
+                        // division each instead of two.
+                        let kick = (half / m, half / inertia[i]);
+                        vs[k] = add(vs[k], scale(f, kick.0));
+                        ws[k] = add(ws[k], scale(t, kick.1));
+                        if fuse {
+                            moved |= drift.one(
+                                i,
+                                Some(kick),
+                                f,
+                                t,
+                                &mut vs[k],
+                                &mut ws[k],
+                                &mut xs[k],
+                                &mut xrs[k],
+                                &mut ss[k],
+                            );
+                        }
+                        if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
+                            let v2 = sl.speed * sl.speed;
+                            let r = ps.radius[i];
+                            // Still, and balanced by the test that would wake it.
+                            let a = sl.speed / (sl.steps as f64 * dt);
+                            let (fm, tm) = (m * a, ps.inertia[i] * a / r);
+                            if norm2(vs[k]) < v2
+                                && norm2(ws[k]) * r * r < v2
+                                && norm2(f) <= fm * fm
+                                && norm2(t) <= tm * tm
+                            {
+                                qs[k] = qs[k].saturating_add(1);
+                                if qs[k] >= sl.steps {
+                                    slept +=
+                                        0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
+                                    vs[k] = [0.0; 3];
+                                    ws[k] = [0.0; 3];
+                                    fl[k] |= ASLEEP;
+                                    qs[k] = 0;
+                                }
+                            } else {
+                                qs[k] = 0;
+                            }
+                        }
+                    }
+                    (slept, moved)
+                },
+            )
+            .collect();
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, half);
         }
-        if fused {
+        if fuse {
             // The list's rebuild rule reads this at the next step, as it reads the drift's.
-            self.drifted = Some(moved || !listed);
+            self.drifted = Some(parts.iter().any(|p| p.1) || !drift.listed);
             self.packed = true;
-            std::mem::swap(&mut self.xr, &mut self.xr_next);
-            std::mem::swap(&mut self.side, &mut self.side_next);
         }
-        self.counters.bodies += body_time + t1.elapsed();
-        (contact_sums.add(bond_sums).add(body_sums), slept)
+        self.counters.gather += t0.elapsed();
+        parts.into_iter().map(|p| p.0).sum()
     }
 
     /// Books the step's work and dissipation with the end-of-step velocities.
@@ -1391,58 +1273,6 @@ impl Pipeline {
 
 /// One chunk's body contacts, their outputs and sums, in order.
 type BodyPart = (Vec<BodyContact>, Vec<BodyOut>, Sums);
-
-/// A chunk of bonds and their outputs, handed to the gathers.
-struct BondSlot<'a> {
-    bonds: &'a mut [Bond],
-    outs: &'a mut [BondOutput],
-    sums: Sums,
-}
-
-/// A chunk of the pair list and where its forces go, handed to the gathers.
-struct PairSlot<'a> {
-    hist: HistMut<'a>,
-    /// Forces on the chunk's particles and the next chunk's.
-    acc: &'a mut [[V3; 2]],
-    led: &'a mut [PairLedger],
-    touch: &'a mut [u8],
-    /// Forces on particles beyond the window.
-    spill: &'a mut Spills,
-    sums: Sums,
-}
-
-/// The body contacts of a step in order, each body's load, and the sums of the bodies
-/// and of the bonds.
-struct Flat {
-    next: Vec<BodyContact>,
-    out: Vec<BodyOut>,
-    loads: Vec<(V3, V3)>,
-    body: Sums,
-    bonds: Sums,
-}
-
-/// A chunk of particles that a gather sums the forces of and moves on.
-struct GatherSlot<'a> {
-    fs: &'a mut [V3],
-    ts: &'a mut [V3],
-    vs: &'a mut [V3],
-    ws: &'a mut [V3],
-    qs: &'a mut [u16],
-    xs: &'a mut [V3],
-    /// The next step's packed copies (written by a fused gather only).
-    xrs: &'a mut [[f64; 4]],
-    ss: &'a mut [Side],
-    slept: f64,
-    moved: bool,
-    busy: Duration,
-}
-
-/// `v` as atomics, so that tasks may set some while others read others.
-fn atomic_bytes(v: &mut [u8]) -> &[AtomicU8] {
-    // SAFETY: AtomicU8 has the size and alignment of u8, and the exclusive borrow keeps every
-    // other access out for as long as the view lives.
-    unsafe { &*(v as *mut [u8] as *const [AtomicU8]) }
-}
 
 /// A pair-loop scratch per worker thread: the block is 30 kB, too big to build on every call.
 struct Scratch {
@@ -1735,12 +1565,7 @@ fn kick_drift(
         ..
     } = ps;
     let (force, torque) = (&*force, &*torque);
-    let drift = Drift::new(
-        (&list.x_ref, list.start.len(), list.skin),
-        (mass, inertia, radius),
-        dt,
-        n,
-    );
+    let drift = Drift::new(list, (mass, inertia, radius), dt, n);
     let moved = pos
         .par_chunks_mut(CHUNK)
         .zip(vel.par_chunks_mut(CHUNK))
@@ -1783,6 +1608,18 @@ fn kick_drift(
 /// Mass, inertia and radius of every particle.
 type Fields<'a> = (&'a [f64], &'a [f64], &'a [f64]);
 
+/// `v` in chunks of `chunk`, or as many empty pieces as `n` items make chunks when `v` is
+/// empty (a pass that leaves these arrays alone).
+fn chunks_or_empty<T: Send>(v: &mut [T], chunk: usize, n: usize) -> Vec<&mut [T]> {
+    if v.is_empty() {
+        (0..n.div_ceil(chunk))
+            .map(|_| <&mut [T]>::default())
+            .collect()
+    } else {
+        v.chunks_mut(chunk).collect()
+    }
+}
+
 /// The first half-kick and drift of one particle, and its packing for the pair loop.
 struct Drift<'a> {
     /// Positions at the list's rebuild (empty when the list is not for these particles).
@@ -1799,19 +1636,12 @@ struct Drift<'a> {
 }
 
 impl<'a> Drift<'a> {
-    /// For the list given by its positions at the rebuild, its number of row starts and
-    /// its skin.
-    fn new(
-        (x_ref, starts, skin): (&'a [V3], usize, f64),
-        (mass, inertia, radius): Fields<'a>,
-        dt: f64,
-        n: usize,
-    ) -> Self {
-        let listed = x_ref.len() == n && starts == n + 1;
+    fn new(list: &'a NeighborList, (mass, inertia, radius): Fields<'a>, dt: f64, n: usize) -> Self {
+        let listed = list.x_ref.len() == n && list.start.len() == n + 1;
         Self {
-            x_ref: if listed { x_ref } else { &[] },
+            x_ref: if listed { &list.x_ref } else { &[] },
             listed,
-            lim: 0.25 * skin * skin,
+            lim: 0.25 * list.skin * list.skin,
             half: 0.5 * dt,
             dt,
             mass,
