@@ -9,6 +9,7 @@ pub mod material;
 pub mod neighbor;
 pub mod particles;
 pub mod pipeline;
+mod schedule;
 #[cfg(test)]
 mod test_rng;
 pub mod timestep;

@@ -20,6 +20,7 @@ use super::ledger::EnergyLedger;
 use super::material::MaterialTable;
 use super::neighbor::{spatial_order, NeighborList};
 use super::particles::{ParticleSet, ASLEEP, FIXED, SLEEPY, WAKE};
+use super::schedule::run_two_ended;
 use super::vec3::*;
 
 /// Particles per parallel work unit. Fixed, so results do not depend on the thread count.
@@ -745,141 +746,146 @@ impl Pipeline {
             sums.busy += t.elapsed();
             (sums, loads)
         };
+        let pair_items: Vec<_> = hist_chunks
+            .into_iter()
+            .zip(acc_chunks)
+            .zip(led_chunks)
+            .zip(touch_chunks)
+            .zip(self.spills.iter_mut())
+            .map(|((((hist, acc), led), touch), spill)| {
+                (hist, acc, led, touch, spill, Sums::default())
+            })
+            .collect();
         let pair_pass = || {
-            hist_chunks
-                .into_par_iter()
-                .zip(acc_chunks)
-                .zip(led_chunks)
-                .zip(touch_chunks)
-                .zip(self.spills.par_iter_mut())
-                .enumerate()
-                .map(|(c, ((((mut hist, acc), led), touch), spill))| {
-                    let t = Instant::now();
-                    let mut sums = Sums::default();
-                    // Pairs of sleeping grains, summed apart so the order of the block
-                    // flushes does not mix with theirs.
-                    let mut frozen = Sums::default();
-                    acc.fill([[0.0; 3]; 2]);
-                    spill.clear();
-                    let mut out = Accum {
-                        lo: c * CHUNK,
-                        acc,
-                        spill,
-                    };
-                    let lo = c * CHUNK;
-                    let hi = ((c + 1) * CHUNK).min(n);
-                    let base = start[lo] as usize;
-                    SCRATCH.with_borrow_mut(|sc| {
-                        let Scratch { blk, cand } = sc;
-                        let blk: &mut Block = blk;
-                        // Pass 1, branch-free on the distance test (about half the entries touch,
-                        // which no predictor guesses): the touching entries, in entry order.
-                        let end = start[hi] as usize;
-                        // Written before it is read: only its length matters.
-                        if cand.len() < end - base {
-                            cand.resize(end - base, 0);
+            run_two_ended(pair_items, |c, (hist, acc, led, touch, spill, out_sums)| {
+                let t = Instant::now();
+                let mut sums = Sums::default();
+                // Pairs of sleeping grains, summed apart so the order of the block
+                // flushes does not mix with theirs.
+                let mut frozen = Sums::default();
+                acc.fill([[0.0; 3]; 2]);
+                spill.clear();
+                let mut out = Accum {
+                    lo: c * CHUNK,
+                    acc,
+                    spill,
+                };
+                let lo = c * CHUNK;
+                let hi = ((c + 1) * CHUNK).min(n);
+                let base = start[lo] as usize;
+                SCRATCH.with_borrow_mut(|sc| {
+                    let Scratch { blk, cand } = sc;
+                    let blk: &mut Block = blk;
+                    // Pass 1, branch-free on the distance test (about half the entries touch,
+                    // which no predictor guesses): the touching entries, in entry order.
+                    let end = start[hi] as usize;
+                    // Written before it is read: only its length matters.
+                    if cand.len() < end - base {
+                        cand.resize(end - base, 0);
+                    }
+                    let cnt = touching(
+                        xr,
+                        &jlist[base..end],
+                        &owner[base..end],
+                        touch,
+                        hist,
+                        &mut cand[..end - base],
+                    );
+                    // Pass 2: blocks of touching pairs.
+                    let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
+                    let mut used = 0;
+                    let mut key = (u16::MAX, u16::MAX);
+                    // Computes the gathered lanes and writes their results back.
+                    macro_rules! flush {
+                        () => {
+                            blk.gather(used, xr, side, hist);
+                            flush_block(
+                                blk,
+                                &lanes[..used],
+                                hist,
+                                &mut out,
+                                led,
+                                keep_ledger,
+                                dt,
+                                &mut sums,
+                            )
+                        };
+                    }
+                    for (q, &ki) in cand[..cnt].iter().enumerate() {
+                        let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
+                        let j = jlist[base + k] as usize;
+                        if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
+                            let ka = (ahead & 0xffff_ffff) as usize;
+                            prefetch(&hist.xi[ka]);
+                            prefetch(&hist.offset[ka]);
+                            prefetch(&side[jlist[base + ka] as usize]);
                         }
-                        let cnt = touching(
-                            xr,
-                            &jlist[base..end],
-                            &owner[base..end],
-                            touch,
-                            &mut hist,
-                            &mut cand[..end - base],
-                        );
-                        // Pass 2: blocks of touching pairs.
-                        let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
-                        let mut used = 0;
-                        let mut key = (u16::MAX, u16::MAX);
-                        // Computes the gathered lanes and writes their results back.
-                        macro_rules! flush {
-                            () => {
-                                blk.gather(used, xr, side, &hist);
-                                flush_block(
-                                    blk,
-                                    &lanes[..used],
-                                    &mut hist,
-                                    &mut out,
-                                    led,
-                                    keep_ledger,
-                                    dt,
-                                    &mut sums,
-                                )
-                            };
-                        }
-                        for (q, &ki) in cand[..cnt].iter().enumerate() {
-                            let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
-                            let j = jlist[base + k] as usize;
-                            if let Some(&ahead) = cand[..cnt].get(q + PREFETCH) {
-                                let ka = (ahead & 0xffff_ffff) as usize;
-                                prefetch(&hist.xi[ka]);
-                                prefetch(&hist.offset[ka]);
-                                prefetch(&side[jlist[base + ka] as usize]);
-                            }
-                            let off = hist.offset[k];
-                            if sleep.is_some() {
-                                let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
-                                if si && sj && off == 0.0 && !all {
-                                    // Both at rest: the contact holds what it held.
-                                    if keep_ledger {
-                                        let p = mats.pair(ps.material[i], ps.material[j]);
-                                        let (un, ut, ur) =
-                                            frozen_energy(p, &xr[i], &xr[j], &hist.get(k));
-                                        frozen.u_n += un;
-                                        frozen.u_t += ut;
-                                        frozen.u_r += ur;
-                                    }
-                                    touch[k] = TOUCH;
-                                    continue;
+                        let off = hist.offset[k];
+                        if sleep.is_some() {
+                            let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
+                            if si && sj && off == 0.0 && !all {
+                                // Both at rest: the contact holds what it held.
+                                if keep_ledger {
+                                    let p = mats.pair(ps.material[i], ps.material[j]);
+                                    let (un, ut, ur) =
+                                        frozen_energy(p, &xr[i], &xr[j], &hist.get(k));
+                                    frozen.u_n += un;
+                                    frozen.u_t += ut;
+                                    frozen.u_r += ur;
                                 }
-                                if si != sj {
-                                    let (asleep, awake) = if si { (i, j) } else { (j, i) };
-                                    if faster(&side[awake], xr[awake][3], wake2) {
-                                        wake[asleep].store(true, Relaxed);
-                                    }
-                                }
-                            }
-                            if off > 0.0 {
-                                let (a, b) = (xr[i], xr[j]);
-                                let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                                if a[3] + b[3] - norm2(d).sqrt() <= off {
-                                    // Bonded (infinite offset), or a broken pair still inside the
-                                    // overlap it had when its bond broke: no contact force.
-                                    touch[k] = OFFSET;
-                                    continue;
-                                }
-                                touch[k] = TOUCH | OFFSET;
-                            } else {
                                 touch[k] = TOUCH;
+                                continue;
                             }
-                            let pair_key = (ps.material[i], ps.material[j]);
-                            if pair_key != key {
-                                if used > 0 {
-                                    flush!();
-                                    used = 0;
+                            if si != sj {
+                                let (asleep, awake) = if si { (i, j) } else { (j, i) };
+                                if faster(&side[awake], xr[awake][3], wake2) {
+                                    wake[asleep].store(true, Relaxed);
                                 }
-                                blk.set_params(mats.pair(pair_key.0, pair_key.1));
-                                key = pair_key;
                             }
-                            blk.lane(used, i, j, k);
-                            lanes[used] = (k, i, j);
-                            used += 1;
-                            if used == BLOCK {
-                                // The history of a lane is read before its block computes, and
-                                // each entry belongs to one lane, so deferring the write is safe.
+                        }
+                        if off > 0.0 {
+                            let (a, b) = (xr[i], xr[j]);
+                            let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                            if a[3] + b[3] - norm2(d).sqrt() <= off {
+                                // Bonded (infinite offset), or a broken pair still inside the
+                                // overlap it had when its bond broke: no contact force.
+                                touch[k] = OFFSET;
+                                continue;
+                            }
+                            touch[k] = TOUCH | OFFSET;
+                        } else {
+                            touch[k] = TOUCH;
+                        }
+                        let pair_key = (ps.material[i], ps.material[j]);
+                        if pair_key != key {
+                            if used > 0 {
                                 flush!();
                                 used = 0;
                             }
+                            blk.set_params(mats.pair(pair_key.0, pair_key.1));
+                            key = pair_key;
                         }
-                        if used > 0 {
+                        blk.lane(used, i, j, k);
+                        lanes[used] = (k, i, j);
+                        used += 1;
+                        if used == BLOCK {
+                            // The history of a lane is read before its block computes, and
+                            // each entry belongs to one lane, so deferring the write is safe.
                             flush!();
+                            used = 0;
                         }
-                        out.spill.seal();
-                        sums.busy = t.elapsed();
-                        sums.add(frozen)
-                    })
+                    }
+                    if used > 0 {
+                        flush!();
+                    }
+                    out.spill.seal();
+                    sums.busy = t.elapsed();
+                    *out_sums = sums.add(frozen);
                 })
-                .collect::<Vec<Sums>>()
+            })
+            .into_iter()
+            .map(|item| item.5)
+            .collect::<Vec<Sums>>()
         };
         // Bonds, beside the pairs and bodies: they read the same state and write their own.
         let nb = s.bonds.bonds.len();
@@ -984,123 +990,84 @@ impl Pipeline {
         let drift = Drift::new(&s.contacts.list, (&ps.mass, &ps.inertia, &ps.radius), dt, n);
         let (pos, xr, side) = (&mut ps.pos[..dn], &mut self.xr[..dn], &mut self.side[..dn]);
         let (mass, inertia) = (&ps.mass, &ps.inertia);
-        let parts: Vec<(f64, bool)> = ps
+        let items: Vec<_> = ps
             .force
-            .par_chunks_mut(CHUNK)
-            .zip(ps.torque.par_chunks_mut(CHUNK))
-            .zip(ps.vel.par_chunks_mut(CHUNK))
-            .zip(ps.omega.par_chunks_mut(CHUNK))
-            .zip(ps.flags.par_chunks_mut(CHUNK))
-            .zip(ps.quiet.par_chunks_mut(CHUNK))
+            .chunks_mut(CHUNK)
+            .zip(ps.torque.chunks_mut(CHUNK))
+            .zip(ps.vel.chunks_mut(CHUNK))
+            .zip(ps.omega.chunks_mut(CHUNK))
+            .zip(ps.flags.chunks_mut(CHUNK))
+            .zip(ps.quiet.chunks_mut(CHUNK))
             .zip(chunks_or_empty(pos, CHUNK, n))
             .zip(chunks_or_empty(xr, CHUNK, n))
             .zip(chunks_or_empty(side, CHUNK, n))
-            .enumerate()
-            .map(
-                |(ci, ((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss))| {
-                    let mut slept = 0.0;
-                    let mut moved = false;
-                    let lo = ci * CHUNK;
-                    let mut bc = body.partition_point(|c| (c.p as usize) < lo);
-                    // Each particle's force in a fixed order: body loads in contact order,
-                    // this chunk's window, the previous chunk's, then spills by chunk of
-                    // origin and in order of arrival. Summed into the force arrays in two
-                    // passes, so the spills need no sorting by particle.
-                    for k in 0..fs.len() {
-                        let i = lo + k;
-                        let mut f = [0.0; 3];
-                        let mut t = [0.0; 3];
-                        while bc < body.len() && body[bc].p as usize == i {
-                            sub_assign(&mut f, body_out[bc].f_b);
-                            add_assign(&mut t, body_out[bc].t_p);
-                            bc += 1;
+            .map(|((((((((fs, ts), vs), ws), fl), qs), xs), xrs), ss)| {
+                (fs, ts, vs, ws, fl, qs, xs, xrs, ss, (0.0, false))
+            })
+            .collect();
+        let parts: Vec<(f64, bool)> =
+            run_two_ended(items, |ci, (fs, ts, vs, ws, fl, qs, xs, xrs, ss, out)| {
+                let mut slept = 0.0;
+                let mut moved = false;
+                let lo = ci * CHUNK;
+                let mut bc = body.partition_point(|c| (c.p as usize) < lo);
+                // Each particle's force in a fixed order: body loads in contact order,
+                // this chunk's window, the previous chunk's, then spills by chunk of
+                // origin and in order of arrival. Summed into the force arrays in two
+                // passes, so the spills need no sorting by particle.
+                for k in 0..fs.len() {
+                    let i = lo + k;
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    while bc < body.len() && body[bc].p as usize == i {
+                        sub_assign(&mut f, body_out[bc].f_b);
+                        add_assign(&mut t, body_out[bc].t_p);
+                        bc += 1;
+                    }
+                    let own = acc[ci * WINDOW + k];
+                    add_assign(&mut f, own[0]);
+                    add_assign(&mut t, own[1]);
+                    if ci > 0 {
+                        let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
+                        add_assign(&mut f, prev[0]);
+                        add_assign(&mut t, prev[1]);
+                    }
+                    fs[k] = f;
+                    ts[k] = t;
+                }
+                for origin in spills {
+                    for x in origin.to_chunk(ci) {
+                        let k = x.0 as usize - lo;
+                        add_assign(&mut fs[k], x.1);
+                        add_assign(&mut ts[k], x.2);
+                    }
+                }
+                for k in 0..fs.len() {
+                    let i = lo + k;
+                    let (mut f, mut t) = (fs[k], ts[k]);
+                    if has_bonds {
+                        for &(b, is_j) in
+                            &bonds.row[bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
+                        {
+                            let o = &bout[b as usize];
+                            if is_j {
+                                add_assign(&mut f, o.f_j);
+                                add_assign(&mut t, o.t_j);
+                            } else {
+                                sub_assign(&mut f, o.f_j);
+                                add_assign(&mut t, o.t_i);
+                            }
                         }
-                        let own = acc[ci * WINDOW + k];
-                        add_assign(&mut f, own[0]);
-                        add_assign(&mut t, own[1]);
-                        if ci > 0 {
-                            let prev = acc[(ci - 1) * WINDOW + CHUNK + k];
-                            add_assign(&mut f, prev[0]);
-                            add_assign(&mut t, prev[1]);
-                        }
+                    }
+                    let m = mass[i];
+                    f = add(f, add(scale(g, m), ps.ext_force[i]));
+                    if fl[k] & FIXED != 0 {
                         fs[k] = f;
                         ts[k] = t;
-                    }
-                    for origin in spills {
-                        for x in origin.to_chunk(ci) {
-                            let k = x.0 as usize - lo;
-                            add_assign(&mut fs[k], x.1);
-                            add_assign(&mut ts[k], x.2);
-                        }
-                    }
-                    for k in 0..fs.len() {
-                        let i = lo + k;
-                        let (mut f, mut t) = (fs[k], ts[k]);
-                        if has_bonds {
-                            for &(b, is_j) in &bonds.row
-                                [bonds.row_start[i] as usize..bonds.row_start[i + 1] as usize]
-                            {
-                                let o = &bout[b as usize];
-                                if is_j {
-                                    add_assign(&mut f, o.f_j);
-                                    add_assign(&mut t, o.t_j);
-                                } else {
-                                    sub_assign(&mut f, o.f_j);
-                                    add_assign(&mut t, o.t_i);
-                                }
-                            }
-                        }
-                        let m = mass[i];
-                        f = add(f, add(scale(g, m), ps.ext_force[i]));
-                        if fl[k] & FIXED != 0 {
-                            fs[k] = f;
-                            ts[k] = t;
-                            if fuse {
-                                moved |= drift.one(
-                                    i,
-                                    None,
-                                    f,
-                                    t,
-                                    &mut vs[k],
-                                    &mut ws[k],
-                                    &mut xs[k],
-                                    &mut xrs[k],
-                                    &mut ss[k],
-                                );
-                            }
-                            continue;
-                        }
-                        if sleep.is_some() && fl[k] & ASLEEP != 0 {
-                            // At rest; its force lacks its sleeping neighbours' contacts.
-                            fs[k] = f;
-                            ts[k] = t;
-                            let mut up = wake[i].swap(false, Relaxed);
-                            if let Some(sl) = sleep.filter(|_| whole) {
-                                // Unbalanced: it would reach the sleep speed within its steps.
-                                let a = sl.speed / (sl.steps as f64 * dt);
-                                let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
-                                up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
-                            }
-                            if up {
-                                fl[k] |= WAKE;
-                            }
-                            continue;
-                        }
-                        if c > 0.0 {
-                            f = sub(f, scale(vs[k], c * m));
-                            t = sub(t, scale(ws[k], c * ps.inertia[i]));
-                        }
-                        fs[k] = f;
-                        ts[k] = t;
-                        // The next step's first half-kick uses the same factors: one
-                        // division each instead of two.
-                        let kick = (half / m, half / inertia[i]);
-                        vs[k] = add(vs[k], scale(f, kick.0));
-                        ws[k] = add(ws[k], scale(t, kick.1));
                         if fuse {
                             moved |= drift.one(
                                 i,
-                                Some(kick),
+                                None,
                                 f,
                                 t,
                                 &mut vs[k],
@@ -1110,34 +1077,76 @@ impl Pipeline {
                                 &mut ss[k],
                             );
                         }
-                        if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
-                            let v2 = sl.speed * sl.speed;
-                            let r = ps.radius[i];
-                            // Still, and balanced by the test that would wake it.
+                        continue;
+                    }
+                    if sleep.is_some() && fl[k] & ASLEEP != 0 {
+                        // At rest; its force lacks its sleeping neighbours' contacts.
+                        fs[k] = f;
+                        ts[k] = t;
+                        let mut up = wake[i].swap(false, Relaxed);
+                        if let Some(sl) = sleep.filter(|_| whole) {
+                            // Unbalanced: it would reach the sleep speed within its steps.
                             let a = sl.speed / (sl.steps as f64 * dt);
-                            let (fm, tm) = (m * a, ps.inertia[i] * a / r);
-                            if norm2(vs[k]) < v2
-                                && norm2(ws[k]) * r * r < v2
-                                && norm2(f) <= fm * fm
-                                && norm2(t) <= tm * tm
-                            {
-                                qs[k] = qs[k].saturating_add(1);
-                                if qs[k] >= sl.steps {
-                                    slept +=
-                                        0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
-                                    vs[k] = [0.0; 3];
-                                    ws[k] = [0.0; 3];
-                                    fl[k] |= ASLEEP;
-                                    qs[k] = 0;
-                                }
-                            } else {
+                            let (fm, tm) = (m * a, ps.inertia[i] * a / ps.radius[i]);
+                            up |= norm2(f) > fm * fm || norm2(t) > tm * tm;
+                        }
+                        if up {
+                            fl[k] |= WAKE;
+                        }
+                        continue;
+                    }
+                    if c > 0.0 {
+                        f = sub(f, scale(vs[k], c * m));
+                        t = sub(t, scale(ws[k], c * ps.inertia[i]));
+                    }
+                    fs[k] = f;
+                    ts[k] = t;
+                    // The next step's first half-kick uses the same factors: one
+                    // division each instead of two.
+                    let kick = (half / m, half / inertia[i]);
+                    vs[k] = add(vs[k], scale(f, kick.0));
+                    ws[k] = add(ws[k], scale(t, kick.1));
+                    if fuse {
+                        moved |= drift.one(
+                            i,
+                            Some(kick),
+                            f,
+                            t,
+                            &mut vs[k],
+                            &mut ws[k],
+                            &mut xs[k],
+                            &mut xrs[k],
+                            &mut ss[k],
+                        );
+                    }
+                    if let Some(sl) = sleep.filter(|_| fl[k] & SLEEPY != 0) {
+                        let v2 = sl.speed * sl.speed;
+                        let r = ps.radius[i];
+                        // Still, and balanced by the test that would wake it.
+                        let a = sl.speed / (sl.steps as f64 * dt);
+                        let (fm, tm) = (m * a, ps.inertia[i] * a / r);
+                        if norm2(vs[k]) < v2
+                            && norm2(ws[k]) * r * r < v2
+                            && norm2(f) <= fm * fm
+                            && norm2(t) <= tm * tm
+                        {
+                            qs[k] = qs[k].saturating_add(1);
+                            if qs[k] >= sl.steps {
+                                slept += 0.5 * (m * norm2(vs[k]) + ps.inertia[i] * norm2(ws[k]));
+                                vs[k] = [0.0; 3];
+                                ws[k] = [0.0; 3];
+                                fl[k] |= ASLEEP;
                                 qs[k] = 0;
                             }
+                        } else {
+                            qs[k] = 0;
                         }
                     }
-                    (slept, moved)
-                },
-            )
+                }
+                *out = (slept, moved);
+            })
+            .into_iter()
+            .map(|item| item.9)
             .collect();
         for b in &mut s.bodies.bodies {
             b.kick(st.gravity, half);
