@@ -1172,55 +1172,50 @@ impl Pipeline {
         let g = st.gravity;
         let sleep = st.sleep.is_some();
         // (damping work, tangential work, rolling work, global damping, boundary work, external work)
-        let parts: Vec<[f64; 6]> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|ci| {
-                let mut acc = [0.0; 6];
-                for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
-                    let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
-                    let asleep_i = sleep && ps.flags[i] & ASLEEP != 0;
-                    for e in list.start[i] as usize..list.start[i + 1] as usize {
-                        if touch[e] & TOUCH == 0 {
-                            continue;
-                        }
-                        let j = list.j[e] as usize;
-                        if asleep_i && ps.flags[j] & ASLEEP != 0 {
-                            // Both at rest: no work (and `led` was not written).
-                            continue;
-                        }
-                        let l = &led[e];
-                        let d = sub(ps.pos[j], xi);
-                        let dist = norm(d);
-                        let nrm = scale(d, 1.0 / dist);
-                        let rj = ps.radius[j];
-                        let li = dist * ri / (ri + rj);
-                        let lj = dist - li;
-                        let vci = add(vi, cross(wi, scale(nrm, li)));
-                        let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
-                        let v = sub(vcj, vci);
-                        acc[0] += dot(l.damp, v) * dt;
-                        acc[1] += dot(l.ts, v) * dt;
-                        acc[2] += dot(l.roll, sub(wi, ps.omega[j])) * dt;
-                    }
-                    let m = ps.mass[i];
-                    let f = ps.force[i];
-                    if ps.flags[i] & FIXED != 0 {
-                        // A fixed particle is a boundary: the work of the interaction
-                        // forces it feels is done on the rest of the system.
-                        let fi = sub(sub(f, scale(g, m)), ps.ext_force[i]);
-                        acc[4] -= (dot(fi, vi) + dot(ps.torque[i], wi)) * dt;
+        let parts: Vec<[f64; 6]> = run_two_ended(vec![[0.0; 6]; n.div_ceil(CHUNK)], |ci, acc| {
+            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
+                let asleep_i = sleep && ps.flags[i] & ASLEEP != 0;
+                for e in list.start[i] as usize..list.start[i + 1] as usize {
+                    if touch[e] & TOUCH == 0 {
                         continue;
                     }
-                    if c > 0.0 {
-                        let vh = sub(vi, scale(f, 0.5 * dt / m));
-                        let wh = sub(wi, scale(ps.torque[i], 0.5 * dt / ps.inertia[i]));
-                        acc[3] += c * (m * dot(vh, vi) + ps.inertia[i] * dot(wh, wi)) * dt;
+                    let j = list.j[e] as usize;
+                    if asleep_i && ps.flags[j] & ASLEEP != 0 {
+                        // Both at rest: no work (and `led` was not written).
+                        continue;
                     }
-                    acc[5] += dot(ps.ext_force[i], vi) * dt;
+                    let l = &led[e];
+                    let d = sub(ps.pos[j], xi);
+                    let dist = norm(d);
+                    let nrm = scale(d, 1.0 / dist);
+                    let rj = ps.radius[j];
+                    let li = dist * ri / (ri + rj);
+                    let lj = dist - li;
+                    let vci = add(vi, cross(wi, scale(nrm, li)));
+                    let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+                    let v = sub(vcj, vci);
+                    acc[0] += dot(l.damp, v) * dt;
+                    acc[1] += dot(l.ts, v) * dt;
+                    acc[2] += dot(l.roll, sub(wi, ps.omega[j])) * dt;
                 }
-                acc
-            })
-            .collect();
+                let m = ps.mass[i];
+                let f = ps.force[i];
+                if ps.flags[i] & FIXED != 0 {
+                    // A fixed particle is a boundary: the work of the interaction
+                    // forces it feels is done on the rest of the system.
+                    let fi = sub(sub(f, scale(g, m)), ps.ext_force[i]);
+                    acc[4] -= (dot(fi, vi) + dot(ps.torque[i], wi)) * dt;
+                    continue;
+                }
+                if c > 0.0 {
+                    let vh = sub(vi, scale(f, 0.5 * dt / m));
+                    let wh = sub(wi, scale(ps.torque[i], 0.5 * dt / ps.inertia[i]));
+                    acc[3] += c * (m * dot(vh, vi) + ps.inertia[i] * dot(wh, wi)) * dt;
+                }
+                acc[5] += dot(ps.ext_force[i], vi) * dt;
+            }
+        });
         let mut acc = [0.0; 6];
         for p in parts {
             for k in 0..6 {
@@ -1575,42 +1570,44 @@ fn kick_drift(
     } = ps;
     let (force, torque) = (&*force, &*torque);
     let drift = Drift::new(list, (mass, inertia, radius), dt, n);
-    let moved = pos
-        .par_chunks_mut(CHUNK)
-        .zip(vel.par_chunks_mut(CHUNK))
-        .zip(omega.par_chunks_mut(CHUNK))
-        .zip(flags.par_chunks_mut(CHUNK))
-        .zip(quiet.par_chunks_mut(CHUNK))
-        .zip(xr.par_chunks_mut(CHUNK))
-        .zip(side.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(|(ci, ((((((xs, vs), ws), fl), qs), xrs), ss))| {
-            let lo = ci * CHUNK;
-            let mut moved = false;
-            for k in 0..xs.len() {
-                let i = lo + k;
-                let kick = fl[k] & still == 0;
-                if sleep && fl[k] & WAKE != 0 {
-                    // Its force was gathered without its sleeping neighbours: no half-kick
-                    // from it; the gather gives the first one from complete forces.
-                    fl[k] &= !(ASLEEP | WAKE);
-                    qs[k] = 0;
-                }
-                moved |= drift.one(
-                    i,
-                    kick.then(|| drift.factors(i)),
-                    force[i],
-                    torque[i],
-                    &mut vs[k],
-                    &mut ws[k],
-                    &mut xs[k],
-                    &mut xrs[k],
-                    &mut ss[k],
-                );
+    let items: Vec<_> = pos
+        .chunks_mut(CHUNK)
+        .zip(vel.chunks_mut(CHUNK))
+        .zip(omega.chunks_mut(CHUNK))
+        .zip(flags.chunks_mut(CHUNK))
+        .zip(quiet.chunks_mut(CHUNK))
+        .zip(xr.chunks_mut(CHUNK))
+        .zip(side.chunks_mut(CHUNK))
+        .map(|((((((xs, vs), ws), fl), qs), xrs), ss)| (xs, vs, ws, fl, qs, xrs, ss, false))
+        .collect();
+    let moved = run_two_ended(items, |ci, (xs, vs, ws, fl, qs, xrs, ss, out)| {
+        let lo = ci * CHUNK;
+        let mut moved = false;
+        for k in 0..xs.len() {
+            let i = lo + k;
+            let kick = fl[k] & still == 0;
+            if sleep && fl[k] & WAKE != 0 {
+                // Its force was gathered without its sleeping neighbours: no half-kick
+                // from it; the gather gives the first one from complete forces.
+                fl[k] &= !(ASLEEP | WAKE);
+                qs[k] = 0;
             }
-            moved
-        })
-        .reduce(|| false, |a, b| a | b);
+            moved |= drift.one(
+                i,
+                kick.then(|| drift.factors(i)),
+                force[i],
+                torque[i],
+                &mut vs[k],
+                &mut ws[k],
+                &mut xs[k],
+                &mut xrs[k],
+                &mut ss[k],
+            );
+        }
+        *out = moved;
+    })
+    .into_iter()
+    .any(|item| item.7);
     moved || !drift.listed
 }
 
