@@ -746,6 +746,8 @@ impl Pipeline {
             sums.busy += t.elapsed();
             (sums, loads)
         };
+        // Taken from both ends (see `schedule`), as the gather's are: each thread finds its
+        // particles in its own cache.
         let pair_items: Vec<_> = hist_chunks
             .into_iter()
             .zip(acc_chunks)
