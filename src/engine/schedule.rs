@@ -105,8 +105,8 @@ mod tests {
         });
         let mine: Vec<bool> = out.into_iter().map(Option::unwrap).collect();
         // The caller's items are a prefix: once the other thread's begin, the caller's end.
+        // (Either may have taken all of them, if the other was descheduled meanwhile.)
         let first_other = mine.iter().position(|m| !m).unwrap_or(mine.len());
         assert!(mine[first_other..].iter().all(|m| !m), "{mine:?}");
-        assert!(mine[0], "the caller starts at the front");
     }
 }
