@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # Installs the system packages the tests need, once; safe to run again.
-# The FMI importer crate of the Rust tests (fmi-sys, for touchdown_fmu/tests/fmu_importer.rs) runs bindgen, which needs libclang at
-# build time. Python packages are not installed here: tests/fmpy/run.sh keeps them in .venv.
+# The place for the Debian packages the tests need; today none. (The Rust importer test,
+# touchdown_fmu/tests/fmu_importer.rs, runs on fmi-rs, which builds with the C compiler
+# rustc already needs; the `fmi` crate it replaced ran bindgen, which needed libclang.)
+# Python packages are not installed here: tests/fmpy/run.sh keeps them in .venv; cargo-about
+# goes to target/tools (tests/licenses.sh).
 set -euo pipefail
-PKGS=(libclang1-14 libclang-common-14-dev)
+PKGS=()
 missing=()
-for p in "${PKGS[@]}"; do
+for p in "${PKGS[@]+"${PKGS[@]}"}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
 done
 [ "${#missing[@]}" -eq 0 ] && exit 0
 if ! command -v apt-get >/dev/null 2>&1; then
-  echo "tests/setup.sh: install libclang (Debian: ${missing[*]}) by hand; this system has no apt-get" >&2
+  echo "tests/setup.sh: install ${missing[*]} (Debian names) by hand; this system has no apt-get" >&2
   exit 1
 fi
 SUDO=()

@@ -39,6 +39,13 @@ pub trait Model: Sized + 'static {
     /// local file URI); a model that reads no resources ignores it.
     const USES_RESOURCES: bool = false;
 
+    /// Whether fmi2Instantiate takes this `fmuGUID`: the description's own by default; a
+    /// model packed with variant model descriptions (other start values, each with its own
+    /// GUID) accepts theirs too.
+    fn accepts_guid(guid: &str) -> bool {
+        guid == Self::description().guid()
+    }
+
     /// A new model at its start values; an error refuses the instantiation.
     fn instantiate(ctx: &Context) -> Result<Self, String>;
     /// fmi2EnterInitializationMode.

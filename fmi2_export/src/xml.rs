@@ -86,19 +86,7 @@ impl<S> Description<S> {
     /// The model's GUID: a hash of the model description (GUID left out), so that any
     /// change to the interface gives a new one and an old binary refuses a new XML.
     pub fn guid(&self) -> &str {
-        self.guid_cell.get_or_init(|| {
-            let body = self.xml("");
-            let a = fnv1a(body.as_bytes(), 0xcbf2_9ce4_8422_2325);
-            let b = fnv1a(body.as_bytes(), 0x6c62_272e_07bb_0142);
-            format!(
-                "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
-                a >> 32,
-                (a >> 16) & 0xffff,
-                a & 0xffff,
-                b >> 48,
-                b & 0xffff_ffff_ffff
-            )
-        })
+        self.guid_cell.get_or_init(|| guid_of(&self.xml("")))
     }
 
     fn esc(&self, s: &str) -> String {
@@ -285,6 +273,22 @@ fn real(x: f64) -> String {
 }
 
 /// 64-bit FNV-1a from a given offset basis.
+/// A GUID hashed from a model description's text written with an empty GUID: what
+/// [`Description::guid`] gives for the model's own XML, and what a variant of that XML (other
+/// start values, packed with the same binary) gets as its own GUID.
+pub fn guid_of(body: &str) -> String {
+    let a = fnv1a(body.as_bytes(), 0xcbf2_9ce4_8422_2325);
+    let b = fnv1a(body.as_bytes(), 0x6c62_272e_07bb_0142);
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
 fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
     let mut h = basis;
     for &b in bytes {

@@ -26,7 +26,13 @@ fn tiny_touchdown(out_dir: &Path) -> PathBuf {
 }
 
 /// Packs LanderBody.fmu and the two SSPs into `out_dir`; `touchdown` is Touchdown.fmu.
-pub fn write(root: &Path, target: &Path, touchdown: &Path, update_xml: bool) -> Res {
+pub fn write(
+    root: &Path,
+    target: &Path,
+    touchdown: &Path,
+    update_xml: bool,
+    extras: &[(String, Vec<u8>)],
+) -> Res {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root)
@@ -54,14 +60,13 @@ pub fn write(root: &Path, target: &Path, touchdown: &Path, update_xml: bool) -> 
     let out_dir = target.join("fmu");
     let so = stripped(&release.join("liblander_body.so"), &out_dir)?;
     let fmu = out_dir.join("LanderBody.fmu");
-    zip(
-        &fmu,
-        &[
-            ("modelDescription.xml", xml.into_bytes(), true),
-            ("binaries/linux64/lander_body.so", so, true),
-            ("documentation/index.html", DOC.as_bytes().to_vec(), true),
-        ],
-    )?;
+    let mut files = vec![
+        ("modelDescription.xml", xml.into_bytes(), true),
+        ("binaries/linux64/lander_body.so", so, true),
+        ("documentation/index.html", DOC.as_bytes().to_vec(), true),
+    ];
+    files.extend(extras.iter().map(|(n, b)| (n.as_str(), b.clone(), true)));
+    zip(&fmu, &files)?;
     println!("fmu_build: wrote {}", fmu.display());
 
     let src = root.join("examples/landing");

@@ -15,6 +15,7 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
 mod lander_body;
+mod package;
 
 type Res<T = ()> = Result<T, String>;
 
@@ -59,11 +60,44 @@ fn run(update_xml: bool) -> Res<PathBuf> {
 
     let out_dir = target.join("fmu");
     let beds = settled_beds(&out_dir.join("beds"))?;
+    let extras = extras(&root, &target, &beds, "touchdown_fmu/Cargo.toml")?;
     let fmu = out_dir.join("Touchdown.fmu");
-    pack(&fmu, &xml, &so_bytes, &beds, None)?;
-    crosscheck::write(&out_dir, &fmu, &xml, &so_bytes, &beds)?;
-    lander_body::write(&root, &target, &fmu, update_xml)?;
+    pack(&fmu, &xml, &so_bytes, &beds, None, &extras)?;
+    crosscheck::write(&out_dir, &fmu, &so_bytes, &beds, &extras)?;
+    let body_extras = extras_for_body(&root, &target, &extras)?;
+    lander_body::write(&root, &target, &fmu, update_xml, &body_extras)?;
     Ok(fmu)
+}
+
+/// The files every Touchdown FMU carries besides the model: `model.png` and the licence
+/// notices of the crate at `manifest` (see [`package`]).
+fn extras(
+    root: &Path,
+    target: &Path,
+    beds: &[(String, Vec<u8>)],
+    manifest: &str,
+) -> Res<Vec<(String, Vec<u8>)>> {
+    let mut out = vec![(
+        "model.png".to_string(),
+        package::model_png(beds, &target.join("fmu"))?,
+    )];
+    out.extend(package::licenses(root, target, manifest)?);
+    Ok(out)
+}
+
+/// LanderBody.fmu's: the same picture (the lander it integrates), its own crate's notices.
+fn extras_for_body(
+    root: &Path,
+    target: &Path,
+    touchdown: &[(String, Vec<u8>)],
+) -> Res<Vec<(String, Vec<u8>)>> {
+    let mut out: Vec<_> = touchdown
+        .iter()
+        .filter(|(n, _)| n == "model.png")
+        .cloned()
+        .collect();
+    out.extend(package::licenses(root, target, "lander_body/Cargo.toml")?);
+    Ok(out)
 }
 
 /// Writes `xml` to the checked-in copy at `path` with `--update-xml`; otherwise warns when
@@ -82,14 +116,15 @@ fn sync_checked_in(path: &Path, xml: &str, update: bool, source: &str) -> Res {
     Ok(())
 }
 
-/// Zips an FMU: the model description, the library, the beds, the resources README and
-/// the documentation.
+/// Zips an FMU: the model description, the library, the beds, the resources README, the
+/// documentation and `extras` (model.png, the licence notices: see [`extras`]).
 fn pack(
     fmu: &Path,
     xml: &str,
     so_bytes: &[u8],
     beds: &[(String, Vec<u8>)],
     default_scene: Option<&str>,
+    extras: &[(String, Vec<u8>)],
 ) -> Res {
     let file = fs::File::create(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut z = ZipWriter::new(file);
@@ -144,6 +179,9 @@ fn pack(
         documentation().as_bytes(),
         0o644,
     )?;
+    for (name, bytes) in extras {
+        add(name, bytes, 0o644)?;
+    }
     z.finish().map_err(|e| format!("zip: {e}"))?;
     Ok(())
 }
@@ -399,7 +437,7 @@ mod crosscheck {
     use lander_interface::names::POSE_TWIST;
     use touchdown::scene::footpad::START_POS;
     use touchdown_fmu::ctypes::{fmi2CallbackFunctions, fmi2CoSimulation};
-    use touchdown_fmu::variables::{self as vars, Causality, Kind, DESCRIPTION, VARIABLES};
+    use touchdown_fmu::variables::{self as vars, Causality, Kind, VARIABLES};
 
     use super::{pack, Res};
 
@@ -407,6 +445,22 @@ mod crosscheck {
     pub const MODELS: &[(&str, &str)] = &[
         ("FootpadRegolith", "footpad-regolith"),
         ("FootpadRegolithTiny", "footpad-regolith-tiny"),
+        ("CobwebLanderTiny", "cobweb-lander-tiny"),
+    ];
+    /// The outputs `_ref.csv` holds: the cross-check rules allow at most 10 variables, so
+    /// `energy.residual` (the energy ledger's bookkeeping check, no physical output) is left
+    /// out.
+    pub const REF_OUTPUTS: [&str; 10] = [
+        "contact.force.x",
+        "contact.force.y",
+        "contact.force.z",
+        "contact.torque.x",
+        "contact.torque.y",
+        "contact.torque.z",
+        "buffer.stroke",
+        "buffer.energy",
+        "soil.energy",
+        "soil.sinkage",
     ];
     /// The experiment: a constant-speed descent onto the bed from the start pose.
     const SPEED: f64 = 0.4;
@@ -434,39 +488,28 @@ mod crosscheck {
             .vr
     }
 
-    /// The model description with the `scene` parameter's start value set to `scene`.
-    fn xml_for(xml: &str, scene: &str) -> Res<String> {
-        let at = xml
-            .find("<ScalarVariable name=\"scene\"")
-            .ok_or("no scene variable in modelDescription.xml")?;
-        let old = format!("<String start=\"{}\"/>", vars::DEFAULT_SCENE);
-        let rel = xml[at..]
-            .find(&old)
-            .ok_or("scene variable has no String start")?;
-        let mut out = xml.to_string();
-        out.replace_range(
-            at + rel..at + rel + old.len(),
-            &format!("<String start=\"{scene}\"/>"),
-        );
-        Ok(out)
-    }
-
     pub fn write(
         out_dir: &Path,
         fmu: &Path,
-        xml: &str,
         so_bytes: &[u8],
         beds: &[(String, Vec<u8>)],
+        extras: &[(String, Vec<u8>)],
     ) -> Res {
         let base = out_dir
             .join("crosscheck")
             .join("fmus/2.0/cs/linux64/Touchdown")
             .join(env!("CARGO_PKG_VERSION"));
         let _ = fs::remove_dir_all(out_dir.join("crosscheck"));
-        let outputs: Vec<_> = VARIABLES
+        let outputs: Vec<_> = REF_OUTPUTS
             .iter()
-            .filter(|v| v.causality == Causality::Output && v.kind == Kind::Real)
-            .collect();
+            .map(|n| {
+                VARIABLES
+                    .iter()
+                    .find(|v| v.name == *n)
+                    .filter(|v| v.causality == Causality::Output && v.kind == Kind::Real)
+                    .ok_or_else(|| format!("{n} is no Real output of the variable table"))
+            })
+            .collect::<Res<_>>()?;
         for &(model, scene) in MODELS {
             let dir = base.join(model);
             fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -478,7 +521,9 @@ mod crosscheck {
             if scene == vars::DEFAULT_SCENE {
                 fs::copy(fmu, &target).map_err(|e| format!("{}: {e}", target.display()))?;
             } else {
-                pack(&target, &xml_for(xml, scene)?, so_bytes, beds, Some(scene))?;
+                // Its own model description: the scene's start value, and so its own GUID.
+                let xml = vars::scene_variant_xml(scene)?;
+                pack(&target, &xml, so_bytes, beds, Some(scene), extras)?;
             }
             put(
                 format!("{model}_ref.opt"),
@@ -548,7 +593,7 @@ mod crosscheck {
         // The resources folder must hold beds/: out_dir does (the packed beds' cache).
         let uri = CString::new(format!("file://{}/", out_dir.display())).unwrap();
         let name = CString::new("reference").unwrap();
-        let g = CString::new(DESCRIPTION.guid()).unwrap();
+        let g = CString::new(vars::variant_guid(scene)?).unwrap();
         let sc = CString::new(scene).unwrap();
         let ok = |what: &str, s: fmi2Status| -> Res {
             if s == fmi2Status::fmi2OK {

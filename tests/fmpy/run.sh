@@ -9,6 +9,8 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/pip" install --quiet --disable-pip-version-check fmpy fmu-manipulation-toolbox pytest scipy \
   "dask[distributed]" pyarrow matplotlib tqdm
+# fmu_build packs documentation/licenses/ with cargo-about (into target/tools, once).
+[ -x "${CARGO_TARGET_DIR:-target}/tools/bin/cargo-about" ] || bash tests/licenses.sh
 cargo run --release -p fmu_build
 # test_land.py compares the fmpy master with `touchdown land`.
 cargo build --release --bin touchdown

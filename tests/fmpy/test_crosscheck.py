@@ -14,7 +14,7 @@ from fmpy.util import read_csv, read_ref_opt_file, validate_result
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "Touchdown.fmu"))
 BASE = FMU.parent / "crosscheck" / "fmus" / "2.0" / "cs" / "linux64" / "Touchdown"
-MODELS = ("FootpadRegolith", "FootpadRegolithTiny")
+MODELS = ("FootpadRegolith", "FootpadRegolithTiny", "CobwebLanderTiny")
 
 
 def model_dirs():

@@ -104,11 +104,15 @@ def test_ssd_connectors_are_the_fmus_variables(tiny_ssp):
         for c in comp.connectors:
             assert c.name in v, f"{comp.name}.{c.name} is no variable of {comp.source}"
             assert v[c.name].causality == c.kind, f"{comp.name}.{c.name}"
-    _, p = params(tiny_ssp)
-    for name in p:
-        comp, var = name.split(".", 1)
-        md = read_model_description(str(root / f"resources/{comp}.fmu"))
-        assert any(x.name == var and x.causality == "parameter" for x in md.modelVariables), name
+    declared = {(comp.name, c.name): c.kind for comp in ssd.system.elements for c in comp.connectors}
+    for ssp in SSPS.values():  # landing.ssv and landing-tiny.ssv
+        _, p = params(FMU_DIR / ssp)
+        for name in p:
+            comp, var = name.split(".", 1)
+            md = read_model_description(str(root / f"resources/{comp}.fmu"))
+            assert any(x.name == var and x.causality == "parameter" for x in md.modelVariables), name
+            # SSP 1.0: a parameter binding sets a connector of its component.
+            assert declared.get((comp, var)) == "parameter", f"{ssp}: {name} has no parameter connector"
 
 
 def test_ssp_landing_momentum_and_start(tiny_ssp):

@@ -216,6 +216,10 @@ impl fmi2_export::Model for Touchdown {
     const STATE_VERSION: u32 = 5;
     const USES_RESOURCES: bool = true;
 
+    fn accepts_guid(guid: &str) -> bool {
+        vars::known_guid(guid)
+    }
+
     fn instantiate(ctx: &Context) -> Result<Self, String> {
         let p = Self::start_params(ctx.resources())?;
         Ok(Self {

@@ -183,9 +183,81 @@ pub static DESCRIPTION: Description<Slot> = Description {
     guid_cell: OnceLock::new(),
 };
 
+/// The model description with the `scene` parameter's start value set to `scene` (a
+/// built-in scene), under that variant's own GUID ([`variant_guid`]): what the packager
+/// writes into the cross-check FMUs, which share this binary. The default scene's variant
+/// is the model description itself.
+pub fn scene_variant_xml(scene: &str) -> Result<String, String> {
+    if scene == DEFAULT_SCENE {
+        return Ok(DESCRIPTION.model_description());
+    }
+    let body = variant_body(scene)?;
+    let guid = fmi2_export::xml::guid_of(&body);
+    Ok(body.replacen(" guid=\"\"", &format!(" guid=\"{guid}\""), 1))
+}
+
+/// The GUID of [`scene_variant_xml`]`(scene)`: the hash of that text written without a GUID,
+/// as the model's own GUID is of its own.
+pub fn variant_guid(scene: &str) -> Result<String, String> {
+    if scene == DEFAULT_SCENE {
+        return Ok(DESCRIPTION.guid().to_string());
+    }
+    Ok(fmi2_export::xml::guid_of(&variant_body(scene)?))
+}
+
+fn variant_body(scene: &str) -> Result<String, String> {
+    if !SCENES.contains(&scene) {
+        return Err(format!("'{scene}' is not a built-in scene"));
+    }
+    let xml = DESCRIPTION.xml("");
+    let at = xml
+        .find("<ScalarVariable name=\"scene\"")
+        .ok_or("no scene variable in modelDescription.xml")?;
+    let old = format!("<String start=\"{DEFAULT_SCENE}\"/>");
+    let rel = xml[at..]
+        .find(&old)
+        .ok_or("the scene variable has no String start")?;
+    let mut out = xml;
+    out.replace_range(
+        at + rel..at + rel + old.len(),
+        &format!("<String start=\"{scene}\"/>"),
+    );
+    Ok(out)
+}
+
+/// Whether `guid` is the model description's or one of its scene variants'.
+pub fn known_guid(guid: &str) -> bool {
+    static GUIDS: OnceLock<Vec<String>> = OnceLock::new();
+    GUIDS
+        .get_or_init(|| {
+            SCENES
+                .iter()
+                .filter_map(|s| variant_guid(s).ok())
+                .collect()
+        })
+        .iter()
+        .any(|g| g == guid)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scene_variants_have_their_own_guids() {
+        let mut seen = std::collections::HashSet::new();
+        for s in SCENES {
+            let xml = scene_variant_xml(s).unwrap();
+            let g = variant_guid(s).unwrap();
+            assert!(xml.contains(&format!(" guid=\"{g}\"")), "{s}");
+            assert!(xml.contains(&format!("<String start=\"{s}\"/>")), "{s}");
+            assert!(known_guid(&g), "{s}");
+            assert!(seen.insert(g), "{s}: GUID shared with another variant");
+        }
+        assert_eq!(variant_guid(DEFAULT_SCENE).unwrap(), DESCRIPTION.guid());
+        assert!(!known_guid("{00000000-0000-0000-0000-000000000000}"));
+        assert!(scene_variant_xml("no-such-scene").is_err());
+    }
 
     #[test]
     fn value_references_unique_and_sorted() {
