@@ -368,7 +368,7 @@ pub unsafe fn fmi2Instantiate<M: Model>(
                 "fmuType {fmu_type}: this FMU implements co-simulation (fmi2CoSimulation = 1) only"
             ));
         }
-        if !M::accepts_guid(guid) {
+        if !M::accepts_guid(&guid) {
             return Err(format!(
                 "fmuGUID {guid} does not match this binary's {}: the modelDescription.xml belongs to another build",
                 d.guid()

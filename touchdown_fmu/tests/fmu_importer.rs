@@ -147,6 +147,11 @@ fn unzip(path: &Path) -> Import {
     }
 }
 
+fn fmi_version(imp: &Import) -> String {
+    fmi_rs::model_description::peek_fmi_version(&imp.dir.join("modelDescription.xml"))
+        .expect("fmiVersion")
+}
+
 fn import(path: &Path) -> Import {
     let imp = unzip(path);
     assert_eq!(imp.md.guid, touchdown_fmu::variables::DESCRIPTION.guid());
@@ -276,7 +281,7 @@ fn every_packed_model_description_passes_fmi_rs_validation() {
         let imp = unzip(fmu);
         let problems: Vec<String> = imp.md.validate().into_iter().map(|p| p.message).collect();
         assert!(problems.is_empty(), "{}: {problems:?}", fmu.display());
-        assert_eq!(imp.md.fmiVersion, "2.0");
+        assert_eq!(fmi_version(&imp), "2.0", "{}", fmu.display());
         let cs = imp.md.coSimulation.as_ref().expect("co-simulation");
         let lib = imp
             .dir
@@ -398,7 +403,7 @@ fn simulate_with_an_input_csv_reproduces_the_in_process_run() {
 fn loads_through_fmi_rs() {
     let path = require_fmu!();
     let imp = import(&path);
-    assert_eq!(imp.md.fmiVersion, "2.0");
+    assert_eq!(fmi_version(&imp), "2.0");
     assert_eq!(imp.md.modelName, "Touchdown");
     let s = instantiate(&imp, "probe");
     assert_eq!(s.getVersion(), "2.0");
