@@ -41,7 +41,10 @@ pub fn model_png(beds: &[(String, Vec<u8>)], dir: &Path) -> Res<Vec<u8>> {
     if grains.is_empty() {
         return Err(format!("model.png: {name} has no grains in the slice"));
     }
-    let lo = grains.iter().map(|g| g.1 - g.2).fold(f64::INFINITY, f64::min);
+    let lo = grains
+        .iter()
+        .map(|g| g.1 - g.2)
+        .fold(f64::INFINITY, f64::min);
     let half = grains.iter().map(|g| g.0.abs() + g.2).fold(0.0, f64::max);
     let top = START_POS[2] + 3.0 * footpad::PAD_HALF_HEIGHT;
     let span = (2.0 * half).max(top - lo);

@@ -229,12 +229,7 @@ fn variant_body(scene: &str) -> Result<String, String> {
 pub fn known_guid(guid: &str) -> bool {
     static GUIDS: OnceLock<Vec<String>> = OnceLock::new();
     GUIDS
-        .get_or_init(|| {
-            SCENES
-                .iter()
-                .filter_map(|s| variant_guid(s).ok())
-                .collect()
-        })
+        .get_or_init(|| SCENES.iter().filter_map(|s| variant_guid(s).ok()).collect())
         .iter()
         .any(|g| g == guid)
 }

@@ -263,7 +263,11 @@ fn packed_fmus(touchdown: &Path) -> Vec<PathBuf> {
     let mut v = vec![touchdown.to_path_buf(), dir.join("LanderBody.fmu")];
     let base = dir.join("crosscheck/fmus/2.0/cs/linux64/Touchdown");
     for version in std::fs::read_dir(&base).into_iter().flatten().flatten() {
-        for model in std::fs::read_dir(version.path()).into_iter().flatten().flatten() {
+        for model in std::fs::read_dir(version.path())
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
             let name = model.file_name().to_string_lossy().into_owned();
             v.push(model.path().join(format!("{name}.fmu")));
         }
@@ -275,7 +279,10 @@ fn packed_fmus(touchdown: &Path) -> Vec<PathBuf> {
 fn every_packed_model_description_passes_fmi_rs_validation() {
     let path = require_fmu!();
     let fmus = packed_fmus(&path);
-    assert!(fmus.len() >= 5, "Touchdown, LanderBody, three cross-check models: {fmus:?}");
+    assert!(
+        fmus.len() >= 5,
+        "Touchdown, LanderBody, three cross-check models: {fmus:?}"
+    );
     let mut guids = std::collections::HashSet::new();
     for fmu in &fmus {
         let imp = unzip(fmu);
@@ -288,7 +295,11 @@ fn every_packed_model_description_passes_fmi_rs_validation() {
             .join("binaries/linux64")
             .join(format!("{}.so", cs.modelIdentifier));
         assert!(lib.is_file(), "{}: no {}", fmu.display(), lib.display());
-        assert!(guids.insert(imp.md.guid.clone()), "{}: GUID shared", fmu.display());
+        assert!(
+            guids.insert(imp.md.guid.clone()),
+            "{}: GUID shared",
+            fmu.display()
+        );
         // fmi-rs loads the binary and instantiates it under that GUID.
         let s = FMU2::<CS>::new(
             &imp.dir,
@@ -389,11 +400,17 @@ fn simulate_with_an_input_csv_reproduces_the_in_process_run() {
             let y = got.rows[k][j].to_f64().unwrap();
             let d = (y - row[j + 1]).abs() / scale.max(f64::MIN_POSITIVE);
             if d > worst.0 {
-                worst = (d, format!("{name} at t = {}: {y} vs {}", row[0], row[j + 1]));
+                worst = (
+                    d,
+                    format!("{name} at t = {}: {y} vs {}", row[0], row[j + 1]),
+                );
             }
         }
     }
-    eprintln!("fmi-rs simulate vs the in-process run: worst {:e} ({})", worst.0, worst.1);
+    eprintln!(
+        "fmi-rs simulate vs the in-process run: worst {:e} ({})",
+        worst.0, worst.1
+    );
     assert!(worst.0 <= SIMULATE_TOL, "{}", worst.1);
     let fz = names.iter().position(|n| n == "contact.force.z").unwrap();
     assert!(want.last().unwrap()[fz + 1] > 1.0, "the reference lands");
