@@ -8,7 +8,7 @@ TARGET="${CARGO_TARGET_DIR:-target}"
 TOOL="$TARGET/tools/bin/cargo-about"
 if [ ! -x "$TOOL" ]; then
   echo "tests/licenses.sh: installing cargo-about into $TARGET/tools" >&2
-  cargo install cargo-about --locked --root "$TARGET/tools"
+  cargo install cargo-about --locked --features cli --root "$TARGET/tools" --target-dir "$TARGET/tools/build"
 fi
 out="$TARGET/fmu/licenses"
 mkdir -p "$out"

@@ -86,7 +86,8 @@ pub fn model_png(beds: &[(String, Vec<u8>)], dir: &Path) -> Res<Vec<u8>> {
 }
 
 /// The cargo-about the tests install (`bash tests/licenses.sh`: `cargo install
-/// cargo-about --locked --root target/tools`).
+/// cargo-about --locked --features cli --root target/tools`; its binary needs the `cli`
+/// feature).
 fn cargo_about(target: &Path) -> PathBuf {
     target.join("tools").join("bin").join("cargo-about")
 }
@@ -100,7 +101,7 @@ pub fn licenses(root: &Path, target: &Path, manifest: &str) -> Res<Vec<(String, 
     if !tool.is_file() {
         return Err(format!(
             "{} is missing: `bash tests/licenses.sh` installs it (cargo install cargo-about \
-             --locked --root target/tools) and checks every dependency's licence",
+             --locked --features cli --root target/tools) and checks every dependency's licence",
             tool.display()
         ));
     }
