@@ -26,9 +26,11 @@ const SPEED: f64 = 0.4; // m/s, constant descent
 const H: f64 = 1e-3;
 const TINY: &str = "footpad-regolith-tiny";
 /// The largest difference `simulate_with_an_input_csv_reproduces_the_in_process_run`
-/// allows, relative to each output's largest magnitude over the run: see its measurement in
-/// docs/src/verification.md.
-const SIMULATE_TOL: f64 = 0.0;
+/// allows, relative to each output's largest magnitude over the run. Not bit for bit: fmi-rs
+/// interpolates the two input rows as v0 + s (v1 - v0) and steps by differences of
+/// (k + 1) h, where the packager computed z0 - v t and stepped by h, an ulp apart; measured
+/// 2.4e-12 (contact.torque.z, the output nearest zero), so 1e-10 leaves 40x.
+const SIMULATE_TOL: f64 = 1e-10;
 static OUTPUTS: LazyLock<Vec<&str>> = LazyLock::new(|| {
     let mut o = WRENCH.to_vec();
     o.extend(["energy.residual", "soil.sinkage"]);
