@@ -32,6 +32,7 @@ pub fn write(
     touchdown: &Path,
     update_xml: bool,
     platforms: &super::platforms::Platforms,
+    extras: &[(String, Vec<u8>)],
 ) -> Res {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
@@ -60,14 +61,13 @@ pub fn write(
     let out_dir = target.join("fmu");
     let so = stripped(&platforms.linux64(root, target, "lander_body")?, &out_dir)?;
     let fmu = out_dir.join("LanderBody.fmu");
-    zip(
-        &fmu,
-        &[
-            ("modelDescription.xml", xml.into_bytes(), true),
-            ("binaries/linux64/lander_body.so", so, true),
-            ("documentation/index.html", DOC.as_bytes().to_vec(), true),
-        ],
-    )?;
+    let mut files = vec![
+        ("modelDescription.xml", xml.into_bytes(), true),
+        ("binaries/linux64/lander_body.so", so, true),
+        ("documentation/index.html", DOC.as_bytes().to_vec(), true),
+    ];
+    files.extend(extras.iter().map(|(n, b)| (n.as_str(), b.clone(), true)));
+    zip(&fmu, &files)?;
     platforms.add_win64(root, target, &fmu, "lander_body", "lander_body")?;
     println!("fmu_build: wrote {}", fmu.display());
 

@@ -10,6 +10,8 @@ fi
 # The Python package (python/: the fmpy master and the sweep) with its test extras, editable so
 # the tests run this checkout's code.
 "$VENV/bin/pip" install --quiet --disable-pip-version-check -e "./python[test]"
+# fmu_build packs documentation/licenses/ with cargo-about (into target/tools, once).
+[ -x "${CARGO_TARGET_DIR:-target}/tools/bin/cargo-about" ] || bash tests/licenses.sh
 cargo run --release -p fmu_build
 # test_land.py compares the fmpy master with `touchdown land`.
 cargo build --release --bin touchdown
