@@ -365,6 +365,9 @@ fn simulate_with_an_input_csv_reproduces_the_in_process_run() {
         .iter()
         .map(|n| imp.md.variable_index_by_name(n).unwrap())
         .collect();
+    // fmi-rs's `simulate` takes its recorder (a RefCell inside, so not Sync) as an Arc; the
+    // run stays on this thread.
+    #[allow(clippy::arc_with_non_send_sync)]
     let recorder = Arc::new(Recorder::new(Trajectories::new(imp.md.clone(), indices)));
     let settings = SimulationSettings {
         unzipdir: imp.dir.clone(),
