@@ -34,9 +34,11 @@ pub struct CalibrateArgs {
     /// Secant steps, at most (it stops once the mean misfit is under 1%).
     #[arg(long, default_value_t = 8)]
     iterations: usize,
-    /// Ductile bonds (plastic hinges at the foil's flow stress), as `compress --ductile`.
+    /// Brittle bonds (they break past their strength), as `compress --brittle`; the default
+    /// fits the ductile foil (plastic hinges at the foil's flow stress), whose crush has a
+    /// plateau as a real core's.
     #[arg(long)]
-    ductile: bool,
+    brittle: bool,
     /// Where to write the calibrated material (TOML).
     #[arg(long, default_value = "results/calibrate/al5052-calibrated.toml")]
     out: PathBuf,
@@ -79,7 +81,7 @@ pub(super) fn run(a: CalibrateArgs) -> Result<(), String> {
         max_strain: a.strain,
         imperfection: a.imperfection,
         base: FoilMaterial {
-            ductile: a.ductile,
+            ductile: !a.brittle,
             ..FoilMaterial::al5052()
         },
         iterations: a.iterations,

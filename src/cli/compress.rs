@@ -19,6 +19,7 @@ use touchdown::output::{csv, vtk};
 use touchdown::scene::cobweb::{Die, WebDie};
 use touchdown::scene::compress::{CompressSpec, CompressTest, Direction, Outcome};
 use touchdown::scene::core::Core;
+use touchdown::scene::foils;
 use touchdown::scene::honeycomb::{FoilMaterial, HoneycombSpec};
 use touchdown::world::World;
 
@@ -78,9 +79,15 @@ pub struct CompressArgs {
     #[arg(long)]
     single_walls: bool,
     /// Foil material file (TOML, as `touchdown calibrate` writes), or a built-in one:
-    /// `al5052` (5052-H39, the default) or `al5052-lander` (the cobweb lander's time-scaled foil).
-    #[arg(long)]
+    /// `al5052-ductile` (the default: 5052 that folds, calibrated at 2, 3 and 4 particles per
+    /// side), `al5052-brittle` (uncalibrated 5052 whose bonds shatter) or `al5052-lander`
+    /// (the built-in scenes' time-scaled brittle foil).
+    #[arg(long, conflicts_with = "brittle")]
     material: Option<PathBuf>,
+    /// The brittle foil (`al5052-brittle`): bonds that break past their strength, so the
+    /// block peaks and shatters instead of folding at a plateau.
+    #[arg(long, conflicts_with = "ductile")]
+    brittle: bool,
     /// Bond tensile strength as a foil stress, MPa (overrides the material).
     #[arg(long)]
     tensile_mpa: Option<f64>,
@@ -91,7 +98,7 @@ pub struct CompressArgs {
     #[arg(long)]
     radius_scale: Option<f64>,
     /// Ductile bonds: plastic hinges at the foil's plastic moment, breaking only by tension
-    /// or shear (overrides the material).
+    /// or shear (overrides a brittle material file's bonds; the default foil is ductile).
     #[arg(long)]
     ductile: bool,
     /// Random offset of the particles normal to their walls, fraction of r (a perfect
@@ -175,22 +182,36 @@ pub(crate) fn core_of(
     }
 }
 
-/// The foil material of `--material` with the strength overrides.
+/// The foil of `--material` (or `--brittle`, or the default ductile foil at the lattice's
+/// `per_side`) with the strength overrides.
 pub(crate) fn material_of(
     file: &Option<PathBuf>,
+    brittle: bool,
+    per_side: usize,
     tensile_mpa: Option<f64>,
     shear_mpa: Option<f64>,
 ) -> Result<FoilMaterial, String> {
+    let name = match file {
+        Some(p) => p.to_string_lossy().into_owned(),
+        None if brittle => "al5052-brittle".into(),
+        None => foils::DEFAULT.into(),
+    };
     let mut m = match file {
-        // The built-in materials by name, unless a file of that name is there.
-        Some(p) if !p.exists() && p.as_os_str() == "al5052" => FoilMaterial::al5052(),
-        Some(p) if !p.exists() && p.as_os_str() == "al5052-lander" => {
-            touchdown::scene::cobweb_lander::lander_foil()
-        }
-        Some(p) => FoilMaterial::from_toml(
+        // A file of a built-in foil's name wins over the built-in one.
+        Some(p) if p.exists() => FoilMaterial::from_toml(
             &std::fs::read_to_string(p).map_err(|e| format!("material {}: {e}", p.display()))?,
-        )?,
-        None => FoilMaterial::al5052(),
+        )
+        .map_err(|e| format!("material {}: {e}", p.display()))?,
+        _ => match foils::builtin(&name, per_side) {
+            Some(m) => m?,
+            None => {
+                return Err(format!(
+                    "material '{name}' is neither a readable material file nor a built-in \
+                     foil ({})",
+                    foils::NAMES
+                ))
+            }
+        },
     };
     if let Some(t) = tensile_mpa {
         if !(t.is_finite() && t > 0.0) {
@@ -286,6 +307,8 @@ pub(crate) fn outcome_json(o: &Outcome, spec: &CompressSpec, core: &Core) -> ser
         "foil_m": core.foil,
         "direction": spec.direction.to_string(),
         "resolution": spec.honeycomb.per_side,
+        "material": spec.honeycomb.material.name,
+        "ductile": spec.honeycomb.material.ductile,
         "bonded_faces": spec.bonded_faces && spec.direction == Direction::T,
         "speed_m_s": spec.speed,
         "particles": o.info.particles,
@@ -345,7 +368,13 @@ fn spec_of(a: &CompressArgs) -> Result<(CompressSpec, Core), String> {
         HoneycombSpec::new(core.clone(), a.height_mm * 1e-3, fp, a.resolution)
     };
     hs.double_walls = !a.single_walls;
-    hs.material = material_of(&a.material, a.tensile_mpa, a.shear_mpa)?;
+    hs.material = material_of(
+        &a.material,
+        a.brittle,
+        a.resolution,
+        a.tensile_mpa,
+        a.shear_mpa,
+    )?;
     if let Some(k) = a.radius_scale {
         if !(k.is_finite() && k > 0.0) {
             return Err(format!("radius-scale must be positive, got {k}"));
@@ -471,8 +500,9 @@ pub(super) fn run(a: CompressArgs) -> Result<(), String> {
     plot::two_axes(
         &a.out.join("curve.png"),
         &format!(
-            "{} core, {} compression at {} m/s ({} per side)",
+            "{} core, {}, {} compression at {} m/s ({} per side)",
             core.name(),
+            spec.honeycomb.material.name,
             spec.direction,
             spec.speed,
             spec.honeycomb.per_side

@@ -56,6 +56,25 @@ pub struct CalibrateSpec {
     pub iterations: usize,
 }
 
+impl CalibrateSpec {
+    /// The calibration's standard test, as `touchdown calibrate` runs it by default and as
+    /// the calibrated foils in assets/materials were fitted: 10 mm cores (the measured
+    /// ones), blocks 3 cells square, crushed at 2 m/s to 50% strain, walls offset by 5% of
+    /// a particle radius.
+    pub fn standard(per_side: usize, base: FoilMaterial) -> Self {
+        Self {
+            per_side,
+            height: 10e-3,
+            cells: 3.0,
+            speed: 2.0,
+            max_strain: 0.5,
+            imperfection: 0.05,
+            base,
+            iterations: 8,
+        }
+    }
+}
+
 /// One core's simulated against measured figures.
 #[derive(Clone, Debug, Serialize)]
 pub struct CoreResult {
@@ -117,6 +136,16 @@ fn crush(spec: &CalibrateSpec, core: &Core, mat: &FoilMaterial) -> Result<(f64, 
         o.summary.plateau_stress_pa.unwrap_or(0.0),
         o.summary.peak_stress_pa,
     ))
+}
+
+/// One core crushed as the calibration crushes its cores, against its measured figures: the
+/// check of a calibrated foil on a core it was not fitted to.
+pub fn predict(
+    spec: &CalibrateSpec,
+    m: &Measured,
+    mat: &FoilMaterial,
+) -> Result<CoreResult, EngineError> {
+    Ok(result(m, crush(spec, &m.core, mat)?))
 }
 
 fn result(m: &Measured, sim: (f64, f64)) -> CoreResult {

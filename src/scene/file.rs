@@ -463,7 +463,7 @@ fn buffer(b: RawBuffer, dir: &Path) -> Result<Buffer, String> {
         }
     };
     let height = length("buffer.height_m", b.height_m)?;
-    let mut material = material(&b.material, dir)?;
+    let mut material = material(&b.material, b.particles_per_side, dir)?;
     if let Some(k) = b.time_scale {
         // As the built-in foil is scaled (src/scene/cobweb_lander.rs): the bonds' step
         // grows by k, the strengths that set the crush stresses are kept.
@@ -592,17 +592,16 @@ fn die(d: RawDie, dir: &Path) -> Result<Die, String> {
 }
 
 /// Built-in foils by name, else a material file relative to the scene's folder.
-fn material(name: &str, dir: &Path) -> Result<FoilMaterial, String> {
-    match name {
-        "al5052" => return Ok(FoilMaterial::al5052()),
-        "al5052-lander" => return Ok(super::cobweb_lander::lander_foil()),
-        _ => {}
+fn material(name: &str, per_side: usize, dir: &Path) -> Result<FoilMaterial, String> {
+    if let Some(m) = super::foils::builtin(name, per_side) {
+        return m.map_err(|e| format!("buffer.material: {e}"));
     }
     let path = dir.join(name);
     let text = std::fs::read_to_string(&path).map_err(|e| {
         format!(
-            "buffer.material '{name}' is neither a built-in foil (al5052, al5052-lander) nor a \
-             readable material file ({}: {e})",
+            "buffer.material '{name}' is neither a built-in foil ({}) nor a readable \
+             material file ({}: {e})",
+            super::foils::NAMES,
             path.display()
         )
     })?;

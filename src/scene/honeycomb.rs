@@ -100,11 +100,12 @@ fn one() -> f64 {
 }
 
 impl FoilMaterial {
-    /// Aluminium 5052-H39 foil: E 70 GPa, nu 0.33, 2680 kg/m3, bonds at the flow stress
-    /// 240 MPa in tension and 240/sqrt(3) MPa in shear (uncalibrated).
+    /// Aluminium 5052-H39 foil, brittle (`al5052-brittle`): E 70 GPa, nu 0.33, 2680 kg/m3,
+    /// bonds breaking at the flow stress 240 MPa in tension and 240/sqrt(3) MPa in shear
+    /// (uncalibrated). The base the calibrated and time-scaled foils start from.
     pub fn al5052() -> Self {
         Self {
-            name: "al5052".into(),
+            name: "al5052-brittle".into(),
             young: 70e9,
             poisson: 0.33,
             density: 2680.0,

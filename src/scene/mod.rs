@@ -12,6 +12,7 @@ pub mod compress;
 pub mod core;
 pub mod custom_bed;
 pub mod file;
+pub mod foils;
 pub mod footpad;
 pub mod four_leg;
 pub mod graded;

@@ -270,8 +270,8 @@ def test_shipped_materials_are_the_scenes_foils(tmp_path):
         pytest.skip("target/release/touchdown not built")
     with zipfile.ZipFile(FMU) as z:
         names = [n for n in z.namelist() if n.startswith("resources/materials/")]
-        assert sorted(names) == ["resources/materials/al5052-lander.toml",
-                                 "resources/materials/al5052.toml"], names
+        assert sorted(names) == ["resources/materials/al5052-brittle.toml",
+                                 "resources/materials/al5052-lander.toml"], names
         (tmp_path / "lander.toml").write_bytes(z.read("resources/materials/al5052-lander.toml"))
     runs = {}
     for label, material in (("file", tmp_path / "lander.toml"), ("builtin", "al5052-lander")):
