@@ -310,6 +310,11 @@ pub struct BedGeometry {
     pub moving_grains: usize,
     /// Grains in the bed.
     pub grains: usize,
+    /// Solid fraction of the settled bed in its core (see [`BedGeometry::of`]): grain
+    /// volume over bulk volume.
+    pub solid_fraction: f64,
+    /// Bulk density of the bed's core, kg/m3: the solid fraction times the grains' density.
+    pub bulk_density_kg_m3: f64,
 }
 
 /// Container radius, in footprint radii, beyond which the footpad landing's peak overload
@@ -329,6 +334,12 @@ impl BedGeometry {
     /// The bed of a DEM world: the container cylinder and the grains of the regolith
     /// material (none: no bed). A lander on legs has a container under each foot, and its
     /// footprint is one foot's share of the bearing area.
+    ///
+    /// The solid fraction is measured in the bed's core, away from what packs it
+    /// differently: within 0.8 of the container's radius of the axis, above a tenth of the
+    /// depth, and two of the largest grains' radii below the highest grain's top. A grain
+    /// counts whole where its centre lies inside, which is unbiased for a region many grains
+    /// across (as many straddle the boundary from outside as from inside).
     pub fn of(w: &World, spec: &LanderSpec) -> Option<Self> {
         use crate::engine::body::Shape;
         let containers: Vec<f64> = w
@@ -354,6 +365,19 @@ impl BedGeometry {
         let moving_grains = grains()
             .filter(|&k| crate::scene::footpad::is_moving(ps.vel[k]))
             .count();
+        let largest = grains().map(|k| ps.radius[k]).fold(0.0, f64::max);
+        let (rho, z_lo, z_hi) = (0.8 * radius_m, 0.1 * depth_m, depth_m - 2.0 * largest);
+        let inside = |k: &usize| {
+            let p = ps.pos[*k];
+            p[0].hypot(p[1]) < rho && p[2] > z_lo && p[2] < z_hi
+        };
+        let solid: f64 = grains()
+            .filter(inside)
+            .map(|k| 4.0 / 3.0 * std::f64::consts::PI * ps.radius[k].powi(3))
+            .sum();
+        let mass: f64 = grains().filter(inside).map(|k| ps.mass[k]).sum();
+        let bulk = std::f64::consts::PI * rho * rho * (z_hi - z_lo).max(0.0);
+        let solid_fraction = if bulk > 0.0 { solid / bulk } else { 0.0 };
         depth_m.is_finite().then(|| Self {
             pad_radius_m: (spec.bearing_area / (std::f64::consts::PI * containers.len() as f64))
                 .sqrt(),
@@ -362,6 +386,8 @@ impl BedGeometry {
             fastest_grain_mps,
             moving_grains,
             grains: grains().count(),
+            solid_fraction,
+            bulk_density_kg_m3: if bulk > 0.0 { mass / bulk } else { 0.0 },
         })
     }
 

@@ -166,6 +166,18 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
         bed.depth_m > solid / 0.66 && bed.depth_m < solid / 0.5 + 2.0 * largest,
         "{bed:?}, solid height {solid}"
     );
+    // The core's solid fraction (spheres' volume over bulk volume), between random loose
+    // (0.5) and random close (0.66) packing of frictional spheres, and its bulk density
+    // that fraction of the grains' 3,100 kg/m3.
+    assert!(
+        (0.5..0.66).contains(&bed.solid_fraction),
+        "solid fraction {}",
+        bed.solid_fraction
+    );
+    assert!(
+        (bed.bulk_density_kg_m3 / (3100.0 * bed.solid_fraction) - 1.0).abs() < 1e-9,
+        "{bed:?}"
+    );
     // 2.5 radii wide and 3.1 deep: past the measured bounds, no caution.
     assert_eq!(bed.caution(), None);
     // The scenes' named tiny bed (300 grains 5 cm deep in a 0.045 m container) is too small.
@@ -176,6 +188,8 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
         fastest_grain_mps: 0.0,
         moving_grains: 0,
         grains: 300,
+        solid_fraction: 0.6,
+        bulk_density_kg_m3: 1860.0,
     };
     let c = small.caution().expect("the named tiny bed is too small");
     assert!(c.contains("1.50 footprint radii out"), "{c}");
@@ -188,6 +202,8 @@ fn the_landing_measures_its_bed_and_says_when_it_is_too_small() {
         fastest_grain_mps: 0.0,
         moving_grains: 0,
         grains: 300,
+        solid_fraction: 0.6,
+        bulk_density_kg_m3: 1860.0,
     };
     assert_eq!(big.caution(), None);
     let shallow = BedGeometry {

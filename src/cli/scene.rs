@@ -103,8 +103,12 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             s.pad_radius(),
             s.container_radius(),
             geometry.map_or(String::new(), |g| format!(
-                ", settled {:.3} m deep ({} grains moving faster than {} m/s, the fastest at {:.3})",
+                ", settled {:.3} m deep at a solid fraction of {:.3} ({:.2} g/cm3; the \
+                 Lunar Sourcebook's regolith 1.50-1.90) ({} grains moving faster than {} m/s, \
+                 the fastest at {:.3})",
                 g.depth_m,
+                g.solid_fraction,
+                g.bulk_density_kg_m3 / 1000.0,
                 g.moving_grains,
                 touchdown::scene::footpad::BED_MOVING_SPEED,
                 g.fastest_grain_mps
@@ -163,6 +167,8 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "dem_dt_s": dt,
                 "bearing_area_m2": spec.bearing_area,
                 "bed_depth_m": geometry.map(|g| g.depth_m),
+                "bed_solid_fraction": geometry.map(|g| g.solid_fraction),
+                "bed_bulk_density_kg_m3": geometry.map(|g| g.bulk_density_kg_m3),
                 "bed_fastest_grain_mps": geometry.map(|g| g.fastest_grain_mps),
                 "bed_moving_grains": geometry.map(|g| g.moving_grains),
                 "default_mass_kg": mass,
