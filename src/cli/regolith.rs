@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use touchdown::engine::material::{RollingArm, RollingModel};
-use touchdown::scene::penetrate::{self, PenetrateSpec};
+use touchdown::scene::penetrate::{self, PenetrateSpec, LUNAR_BEKKER};
 use touchdown::scene::regolith::{regolith_material, BedSpec};
 use touchdown::scene::repose::{self, ReposeSpec};
 
@@ -268,6 +268,7 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             .map(|(s, p)| format!("{s},{p}")),
     )?;
     let last = res.pressure_pa.last().copied().unwrap_or(0.0);
+    let lunar_k = LUNAR_BEKKER.1 / a.pad_radius + LUNAR_BEKKER.2;
     if a.json {
         super::print_json(&json!({
             "sinkage_m": res.sinkage_m,
@@ -275,6 +276,9 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             "terzaghi_surface_pa": res.terzaghi_pa.0,
             "terzaghi_at_max_sinkage_pa": res.terzaghi_pa.1,
             "bulk_density_kg_m3": res.bulk_density,
+            "bekker": res.bekker,
+            "lunar_bekker": {"n": LUNAR_BEKKER.0, "k_c": LUNAR_BEKKER.1, "k_phi": LUNAR_BEKKER.2,
+                             "k_for_this_pad": lunar_k},
             "grains": res.grains,
             "wall_s": wall,
             "curve_csv": csv,
@@ -295,6 +299,14 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             res.terzaghi_pa.0 / 1e3,
             res.terzaghi_pa.1 / 1e3
         );
+        match res.bekker {
+            Some(b) => println!(
+                "  Bekker fit p = K z^n: n {:.2}, K {:.3e} Pa/m^n (r2 {:.3}, {} points); lunar \
+                 soil (n 1, k_c 1.4 kN/m2, k_phi 820 kN/m3): K {:.3e} Pa/m for this pad",
+                b.n, b.k, b.r2, b.points, lunar_k
+            ),
+            None => println!("  Bekker fit: too few points past the first grain's sinkage"),
+        }
         println!("  curve: {}; {wall:.1} s wall time", csv.display());
     }
     Ok(())

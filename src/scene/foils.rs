@@ -12,9 +12,18 @@ pub const NAMES: &str = "al5052-ductile, al5052-brittle, al5052-lander";
 /// cell side): `touchdown calibrate --resolution N` wrote them, fitted on 1/8-.001 and
 /// 3/16-.001 only.
 const DUCTILE: [(usize, &str); 3] = [
-    (2, include_str!("../../assets/materials/al5052-ductile-r2.toml")),
-    (3, include_str!("../../assets/materials/al5052-ductile-r3.toml")),
-    (4, include_str!("../../assets/materials/al5052-ductile-r4.toml")),
+    (
+        2,
+        include_str!("../../assets/materials/al5052-ductile-r2.toml"),
+    ),
+    (
+        3,
+        include_str!("../../assets/materials/al5052-ductile-r3.toml"),
+    ),
+    (
+        4,
+        include_str!("../../assets/materials/al5052-ductile-r4.toml"),
+    ),
 ];
 
 /// The resolutions a calibrated ductile foil exists for.

@@ -36,6 +36,9 @@ pub struct PenetrateResult {
     pub bulk_density: f64,
     /// Grains in the bed.
     pub grains: usize,
+    /// Bekker's law fitted beyond the first grain diameter of sinkage (None: too few
+    /// points).
+    pub bekker: Option<BekkerFit>,
 }
 
 /// Terzaghi-Vesic bearing capacity of a circular footing of diameter `b` (m) on soil of
@@ -50,6 +53,75 @@ pub fn terzaghi(b: f64, phi_deg: f64, gamma: f64, depth: f64) -> f64 {
             .powi(2);
     let ng = 2.0 * (nq + 1.0) * t;
     gamma * depth * nq + 0.3 * gamma * b * ng
+}
+
+/// Bekker's pressure-sinkage law p = (k_c / b + k_phi) z^n fitted to one plate: the
+/// exponent and the plate's modulus K = k_c / b + k_phi (two plates of different widths b
+/// separate k_c from k_phi: [`bekker_moduli`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BekkerFit {
+    /// Exponent n.
+    pub n: f64,
+    /// Modulus K, Pa / m^n.
+    pub k: f64,
+    /// Coefficient of determination of the log-log fit.
+    pub r2: f64,
+    /// Points fitted.
+    pub points: usize,
+}
+
+/// The Lunar Roving Vehicle soil's Bekker parameters (Lunar Sourcebook, physics.md
+/// section 3): n = 1, k_c = 1.4 kN/m^2, k_phi = 820 kN/m^3.
+pub const LUNAR_BEKKER: (f64, f64, f64) = (1.0, 1.4e3, 820e3);
+
+/// Least squares of ln p against ln z over the points with sinkage of at least `from` (m)
+/// and positive pressure: the first grain's worth of sinkage is the pad finding its seat,
+/// not the soil's law. None with fewer than three such points or no spread in z.
+pub fn bekker_fit(sinkage: &[f64], pressure: &[f64], from: f64) -> Option<BekkerFit> {
+    let pts: Vec<(f64, f64)> = sinkage
+        .iter()
+        .zip(pressure)
+        .filter(|&(&z, &p)| z >= from && z > 0.0 && p > 0.0)
+        .map(|(&z, &p)| (z.ln(), p.ln()))
+        .collect();
+    let m = pts.len() as f64;
+    if pts.len() < 3 {
+        return None;
+    }
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / m,
+        pts.iter().map(|p| p.1).sum::<f64>() / m,
+    );
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let syy: f64 = pts.iter().map(|p| (p.1 - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let n = sxy / sxx;
+    let r2 = if syy > 0.0 {
+        sxy * sxy / (sxx * syy)
+    } else {
+        1.0
+    };
+    Some(BekkerFit {
+        n,
+        k: (my - n * mx).exp(),
+        r2,
+        points: pts.len(),
+    })
+}
+
+/// k_c (Pa / m^(n-1)) and k_phi (Pa / m^n) from the moduli K1, K2 of two plates of widths
+/// b1, b2 (m; for a circular plate its radius, as Bekker took it) fitted at one exponent:
+/// K = k_c / b + k_phi is linear in 1 / b.
+pub fn bekker_moduli(b1: f64, k1: f64, b2: f64, k2: f64) -> Option<(f64, f64)> {
+    let d = 1.0 / b1 - 1.0 / b2;
+    if !(d.abs() > 0.0 && d.is_finite()) {
+        return None;
+    }
+    let kc = (k1 - k2) / d;
+    Some((kc, k1 - kc / b1))
 }
 
 /// Runs the test. `progress(stage, t)` reports the stage ("settle", "push") and time.
@@ -123,6 +195,7 @@ pub fn run(
     }
     let gamma = bulk * spec.gravity;
     let b = 2.0 * spec.pad_radius;
+    let bekker = bekker_fit(&s, &q, 2.0 * spec.bed.fine_radius);
     Ok(PenetrateResult {
         sinkage_m: s,
         pressure_pa: q,
@@ -132,6 +205,7 @@ pub fn run(
         ),
         bulk_density: bulk,
         grains: w.particles().len(),
+        bekker,
     })
 }
 
@@ -150,5 +224,41 @@ mod tests {
         assert!((nq - 18.40).abs() < 0.01);
         assert!((2.0 * (nq + 1.0) * t - 22.40).abs() < 0.01);
         assert!((terzaghi(1.0, 30.0, 1.0, 0.0) - 0.3 * 22.40).abs() < 0.01);
+    }
+
+    /// A synthetic curve p = K z^n with +-2% multiplicative noise: the fit gives n within
+    /// 0.03 and K within 10% (the noise's spread over 50 points in ln p is 0.003 in n per
+    /// unit spread of ln z; the bounds are ten times that); the seat points are left out.
+    #[test]
+    fn bekker_fit_recovers_a_power_law_and_two_plates_separate_the_moduli() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for (n, k) in [(1.0, 8.2e5), (0.7, 2.0e5), (1.3, 5.0e6)] {
+            let z: Vec<f64> = (1..=60).map(|i| 0.1 * i as f64 / 60.0).collect();
+            let p: Vec<f64> = z
+                .iter()
+                .enumerate()
+                .map(|(i, &z)| {
+                    // The first points: the pad seating, far off the law.
+                    let seat = if i < 10 { 0.1 } else { 1.0 };
+                    seat * k * z.powf(n) * (1.0 + rng.gen_range(-0.02..0.02))
+                })
+                .collect();
+            let f = bekker_fit(&z, &p, z[10]).unwrap();
+            assert_eq!(f.points, 50);
+            assert!((f.n - n).abs() < 0.03, "n {} for {n}", f.n);
+            assert!((f.k / k - 1.0).abs() < 0.1, "K {} for {k}", f.k);
+            assert!(f.r2 > 0.99, "r2 {}", f.r2);
+        }
+        assert_eq!(bekker_fit(&[0.01, 0.02], &[1.0, 2.0], 0.0), None);
+        // Two plates on the lunar soil: k_c and k_phi back, to rounding.
+        let (_, kc, kphi) = LUNAR_BEKKER;
+        let (b1, b2) = (0.05, 0.1);
+        let (c, f) = bekker_moduli(b1, kc / b1 + kphi, b2, kc / b2 + kphi).unwrap();
+        assert!(
+            (c / kc - 1.0).abs() < 1e-9 && (f / kphi - 1.0).abs() < 1e-9,
+            "{c} {f}"
+        );
+        assert_eq!(bekker_moduli(0.1, 1.0, 0.1, 2.0), None);
     }
 }
