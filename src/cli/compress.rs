@@ -525,8 +525,11 @@ pub(super) fn run(a: CompressArgs) -> Result<(), String> {
     } else {
         let s = &outcome.summary;
         let mpa = |p: f64| p * 1e-6;
+        // Both onsets: a ductile core's folds stack into a second, stiffer stage that the
+        // efficiency criterion still counts as crushing.
         println!(
-            "  peak {:.3} MPa at strain {:.3}; plateau {}; densification at strain {:.3}{}",
+            "  peak {:.3} MPa at strain {:.3}; plateau {}; densification at strain {:.3} by the \
+             efficiency criterion{}; the stress back above the peak {}",
             mpa(s.peak_stress_pa),
             s.peak_strain,
             s.plateau_stress_pa
@@ -537,7 +540,10 @@ pub(super) fn run(a: CompressArgs) -> Result<(), String> {
                 ""
             } else {
                 " (not reached)"
-            }
+            },
+            s.densification_strain_peak_rise
+                .map(|e| format!("at strain {e:.3}"))
+                .unwrap_or_else(|| "nowhere".into()),
         );
         println!(
             "  absorbed {:.4} J (ledger work {:.4} J, residual {:.2e} J); {} bonds broken; {} steps in {:.1} s",
