@@ -13,7 +13,13 @@
 //! footpad scenes), so the coupling's torque about that origin is the torque about the
 //! centre of mass.
 
+pub mod findings;
+pub mod frames;
 pub mod master;
+pub mod peaks;
+pub mod section;
+pub mod study;
+pub mod tilt;
 
 use std::path::Path;
 
@@ -237,6 +243,9 @@ pub struct Sample {
     pub overload_g: f64,
     /// Magnitude of the angular acceleration over the step, rad/s2.
     pub angular_acc: f64,
+    /// The angular acceleration over the step, world frame, rad/s2: the change of the
+    /// angular velocity over h ([`tilt::signed_about`] reads it about a slope's tilt axis).
+    pub alpha: V3,
     /// Kinetic energy, J.
     pub kinetic: f64,
     /// Gravitational energy relative to the start, J.
@@ -292,6 +301,8 @@ pub struct Landing {
     /// Time spent in the DEM engine's stages, s (the rest of the wall time is the coupling,
     /// the master and the outputs).
     pub engine_s: f64,
+    /// Height of the tallest buffer, m (0 without one): what the stroke is read against.
+    pub buffer_height_m: f64,
 }
 
 /// How big a scene's regolith bed is against its footprint.
@@ -557,6 +568,37 @@ pub fn land_on(
     c: &mut Model,
     mut progress: impl FnMut(&Sample),
 ) -> Result<Landing, String> {
+    land_watching(cfg, c, |s, _| {
+        progress(s);
+        Ok(())
+    })
+}
+
+/// Height of the tallest buffer of a model's lander, m (0 without one): the DEM scene's
+/// buffer specs, the analytic level's crush law.
+pub fn buffer_height(c: &Model) -> f64 {
+    match c {
+        Model::Analytic { legs, .. } => legs
+            .iter()
+            .filter_map(|l| l.params().buffer.as_ref().map(|b| b.height))
+            .fold(0.0, f64::max),
+        Model::Dem(d, _) => d
+            .spec()
+            .buffers
+            .iter()
+            .map(|b| b.height)
+            .fold(0.0, f64::max),
+    }
+}
+
+/// [`land_on`] with a watcher that sees the model after each step as well as the sample
+/// (to write frames of its particles, or keep a section of the bed); an error it returns
+/// stops the landing with that error.
+pub fn land_watching(
+    cfg: &LandingConfig,
+    c: &mut Model,
+    mut watch: impl FnMut(&Sample, &Model) -> Result<(), String>,
+) -> Result<Landing, String> {
     cfg.validate()?;
     let spec = c.spec().clone();
     // Measured before the landing throws grains up.
@@ -598,16 +640,18 @@ pub fn land_on(
             .map_err(|e| format!("step at t = {t} s: {e}"))?;
         let w0 = body.omega;
         body.step(cfg.h, out.force, out.torque, g);
+        let alpha = scale(sub(body.omega, w0), 1.0 / cfg.h);
         let s = Sample {
             t: (k + 1) as f64 * cfg.h,
             body,
             out,
             overload_g: norm(out.force) / weight,
-            angular_acc: norm(sub(body.omega, w0)) / cfg.h,
+            angular_acc: norm(alpha),
+            alpha,
             kinetic: body.kinetic_energy(),
             potential: mass * cfg.gravity * (body.pos[2] - z0),
         };
-        progress(&s);
+        watch(&s, c)?;
         samples.push(s);
         let free = norm(out.force) <= 1e-9 * weight;
         touched |= !free;
@@ -647,6 +691,7 @@ pub fn land_on(
         strokes: c.strokes(),
         shares: counters.map(|k| k.shares()),
         engine_s: counters.map_or(0.0, |k| k.total().as_secs_f64()),
+        buffer_height_m: buffer_height(c),
     })
 }
 

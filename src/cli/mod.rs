@@ -8,6 +8,7 @@ mod plot;
 mod regolith;
 mod scaling;
 mod scene;
+mod study;
 mod sweep;
 mod tradeoff;
 
@@ -39,6 +40,9 @@ enum Command {
     Scene(scene::SceneArgs),
     /// Cost against bed size: one landing on three beds, wall time and memory, growth rates.
     Scaling(scaling::ScalingArgs),
+    /// The study's slope series: landings on 0-15 deg slopes read as its Figure 23 (peaks,
+    /// energy split, findings).
+    Study(Box<study::StudyArgs>),
     /// Landing-envelope sweep through the packed FMU on Dask (runs python/touchdown_tools).
     Sweep(sweep::SweepArgs),
     /// The fidelity ladder's trade: the same landings at every level, errors and wall times.
@@ -58,6 +62,7 @@ pub fn main() -> i32 {
         Command::Land(a) => land::run(*a),
         Command::Scaling(a) => scaling::run(a),
         Command::Scene(a) => scene::run(a),
+        Command::Study(a) => study::run(*a),
         Command::Sweep(a) => sweep::run(a),
         Command::Tradeoff(a) => tradeoff::run(*a),
     };

@@ -160,3 +160,153 @@ pub fn scatter_log_x(
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+const COLOURS: [RGBColor; 6] = [BLACK, RED, BLUE, GREEN, MAGENTA, CYAN];
+
+/// Named curves (one colour each) against a shared x axis, overlaid into a PNG of
+/// 1000 x 650 pixels: the study's four slopes on one figure.
+pub fn overlaid(
+    path: &Path,
+    title: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    x_label: &str,
+    y_label: &str,
+) -> Result<(), String> {
+    register();
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let xs: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.0))
+        .collect();
+    let ys: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.1))
+        .collect();
+    let (x0, x1) = range(&xs);
+    // A signed curve keeps its negative side: the range of its values, not from zero.
+    let lo = ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    let (y0, y1) = range(&ys);
+    let y0 = if lo.is_finite() && lo < 0.0 {
+        lo - 0.05 * (y1 - lo)
+    } else {
+        y0
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (k, (name, p)) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(p.iter().cloned(), c.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// A vertical section of particles into a PNG of 1000 x 650 pixels: grains (brown) and the
+/// buffer's particles (blue) as discs to scale, each moving grain's velocity as a red
+/// segment, the fastest a footprint radius long (the scale said in the title), the
+/// lander's origin a black cross.
+pub fn section(
+    path: &Path,
+    title: &str,
+    s: &touchdown::landing::section::Section,
+) -> Result<(), String> {
+    use touchdown::output::vtk::ParticleKind;
+    register();
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let r = s.pad_radius_m.max(1e-6);
+    let reach = touchdown::landing::section::SECTION_HALF_LENGTH * r;
+    let (x0, x1) = (s.lander_xz[0] - reach, s.lander_xz[0] + reach);
+    let zs: Vec<f64> = s.particles.iter().map(|p| p.xz[1]).collect();
+    let z_lo = zs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let z_hi = zs
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
+        .max(s.lander_xz[1]);
+    let (z_lo, z_hi) = if z_lo.is_finite() && z_hi > z_lo {
+        (z_lo - 0.05 * r, z_hi + 0.3 * r)
+    } else {
+        (-r, r)
+    };
+    let fastest = s.fastest_grain_mps();
+    let per = if fastest > 0.0 { r / fastest } else { 0.0 };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{title}; arrows {per:.3} m per m/s (fastest grain {fastest:.2} m/s)"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x0..x1, z_lo..z_hi)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("x, down the slope (m)")
+        .y_desc("z (m)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let px_per_m = 870.0 / (x1 - x0);
+    let brown = RGBColor(170, 130, 80);
+    chart
+        .draw_series(s.particles.iter().map(|p| {
+            let c = match p.kind {
+                ParticleKind::Grain => brown,
+                ParticleKind::Buffer => BLUE,
+            };
+            let px = (p.radius * px_per_m).round().max(1.0) as i32;
+            Circle::new((p.xz[0], p.xz[1]), px, c.mix(0.6).filled())
+        }))
+        .map_err(|e| err(&e))?;
+    chart
+        .draw_series(
+            s.particles
+                .iter()
+                .filter(|p| {
+                    p.kind == ParticleKind::Grain && p.vel_xz[0].hypot(p.vel_xz[1]) > 0.05 * fastest
+                })
+                .map(|p| {
+                    let tip = (p.xz[0] + per * p.vel_xz[0], p.xz[1] + per * p.vel_xz[1]);
+                    PathElement::new(vec![(p.xz[0], p.xz[1]), tip], RED.stroke_width(1))
+                }),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .draw_series(std::iter::once(Cross::new(
+            (s.lander_xz[0], s.lander_xz[1]),
+            8,
+            BLACK.stroke_width(2),
+        )))
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -1,7 +1,7 @@
 //! VTK XML PolyData (.vtp) of particles and bonds, and the .pvd series that lists them.
 //!
 //! Particles are vertices with point data `radius` (m), `velocity` (m/s), `material` (id),
-//! `broken_bonds` (how many of the particle's bonds have broken) and `id` (stable). Bonds
+//! `kind` (0 a regolith grain, 1 the buffer's: [`ParticleKind`]), `broken_bonds` (how many of the particle's bonds have broken) and `id` (stable). Bonds
 //! are lines between their particles' centres with cell data `intact` (1 or 0). Files are
 //! ASCII, which ParaView and meshio read.
 
@@ -9,7 +9,39 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
+use serde::Serialize;
+
 use crate::world::World;
+
+/// What a particle is, for colouring a frame or a section.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ParticleKind {
+    /// A regolith grain (material `regolith`).
+    Grain,
+    /// Any other particle: the buffer's foil (the bed's grains are the only regolith).
+    Buffer,
+}
+
+impl ParticleKind {
+    /// The value the `kind` point array holds.
+    pub fn code(self) -> i32 {
+        match self {
+            ParticleKind::Grain => 0,
+            ParticleKind::Buffer => 1,
+        }
+    }
+}
+
+/// The kind of particle `k` (current index) of `world`.
+pub fn particle_kind(world: &World, k: usize) -> ParticleKind {
+    let m = world.particles().material[k];
+    if world.materials().get(m).name == "regolith" {
+        ParticleKind::Grain
+    } else {
+        ParticleKind::Buffer
+    }
+}
 
 fn header(out: &mut String) {
     out.push_str("<?xml version=\"1.0\"?>\n");
@@ -82,6 +114,10 @@ pub fn write_particles(path: &Path, world: &World) -> std::io::Result<()> {
     out.push_str("</DataArray>\n<DataArray type=\"Int32\" Name=\"material\" format=\"ascii\">\n");
     for m in &ps.material {
         let _ = writeln!(out, "{m}");
+    }
+    out.push_str("</DataArray>\n<DataArray type=\"Int32\" Name=\"kind\" format=\"ascii\">\n");
+    for k in 0..n {
+        let _ = writeln!(out, "{}", particle_kind(world, k).code());
     }
     out.push_str(
         "</DataArray>\n<DataArray type=\"Int32\" Name=\"broken_bonds\" format=\"ascii\">\n",

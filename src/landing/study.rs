@@ -1,0 +1,239 @@
+//! The study's slope series read off landings: the landing of [`super::land_watching`] on
+//! each slope, its overload and signed angular acceleration filtered at a J211 channel
+//! class, their peaks ([`super::peaks`]), the energy split and the stroke against the
+//! buffer's height; the findings of [`super::findings`] over the set.
+
+use serde::Serialize;
+
+use super::findings::SlopePeaks;
+use super::peaks::{cfc_filter, find_peaks, Peak, PeakRule};
+use super::tilt::{signed_about, tilt_axis};
+use super::{Ending, Landing};
+use crate::engine::vec3::*;
+use crate::scene::catalog;
+
+/// The scene a study lands on unless told: the study lander once it is built in (one
+/// constant to switch).
+pub const STUDY_SCENE: &str = catalog::DEFAULT_SCENE;
+/// The study's slopes, deg.
+pub const STUDY_SLOPES: [f64; 4] = [0.0, 5.0, 10.0, 15.0];
+/// The channel class the peaks are read at: CFC 60, J211's class for whole-body
+/// accelerations (F_H = 100 Hz), which keeps a 10-50 ms landing pulse and drops the DEM's
+/// contact rattle.
+pub const STUDY_CFC: f64 = 60.0;
+
+/// Checks a study's own flags (the landing's are [`super::LandingConfig::validate`]'s):
+/// each slope in [0, 30] deg, no slope twice, a bed scale of at least 1 that the scene can
+/// take.
+pub fn validate(slopes: &[f64], bed_scale: f64) -> Result<(), String> {
+    if slopes.is_empty() {
+        return Err("--slopes: give at least one slope".into());
+    }
+    for &s in slopes {
+        if !(s.is_finite() && (0.0..=30.0).contains(&s)) {
+            return Err(format!(
+                "--slopes: each slope must lie in [0, 30] deg, got {s}"
+            ));
+        }
+    }
+    for (k, s) in slopes.iter().enumerate() {
+        if slopes[..k].contains(s) {
+            return Err(format!("--slopes: slope {s} deg is given twice"));
+        }
+    }
+    if !(bed_scale.is_finite() && bed_scale >= 1.0) {
+        return Err(format!(
+            "--bed-scale must be at least 1 (the bed enlarged in depth and radius), got {bed_scale}"
+        ));
+    }
+    if bed_scale != 1.0 {
+        return Err(format!(
+            "--bed-scale {bed_scale}: no scene takes a bed scale yet (the beds are laid out \
+             at their own size); only 1 is accepted"
+        ));
+    }
+    Ok(())
+}
+
+/// One slope's landing as the study reads it.
+#[derive(Clone, Debug, Serialize)]
+pub struct StudySlope {
+    /// Slope, deg.
+    pub slope_deg: f64,
+    /// First contact (the first step with a contact force), s.
+    pub contact_t_s: Option<f64>,
+    /// How the landing ended.
+    pub ending: Ending,
+    /// The filtered overload's peaks.
+    pub overload_peaks: Vec<Peak>,
+    /// The filtered signed angular acceleration's peaks (about the tilt axis; positive
+    /// pitches the lander down the slope).
+    pub angular_acc_peaks: Vec<Peak>,
+    /// Interval between the first two overload peaks, s.
+    pub overload_interval_s: Option<f64>,
+    /// Interval between the first two angular acceleration peaks, s.
+    pub angular_acc_interval_s: Option<f64>,
+    /// Largest raw overload, g.
+    pub peak_overload_g: f64,
+    /// Largest filtered overload, g.
+    pub peak_overload_cfc_g: f64,
+    /// Largest magnitude of the filtered signed angular acceleration, rad/s2.
+    pub peak_angular_acc_cfc_radps2: f64,
+    /// Kinetic energy at the start, J.
+    pub impact_energy_j: f64,
+    /// Work of gravity on the lander over the landing, J.
+    pub gravity_work_j: f64,
+    /// Energy the buffer took, J.
+    pub buffer_energy_j: f64,
+    /// Energy the soil took, J.
+    pub soil_energy_j: f64,
+    /// Kinetic energy left at the end (what the lander rebounds with), J.
+    pub rebound_energy_j: f64,
+    /// Buffer stroke at the end, m.
+    pub stroke_m: f64,
+    /// Height of the buffer, m (0 without one).
+    pub buffer_height_m: f64,
+    /// Stroke over buffer height (`None` without a buffer).
+    pub stroke_share: Option<f64>,
+    /// Sinkage at the end, m.
+    pub sinkage_m: f64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// The per-step series, in [`StudySlope::HEADER`]'s order after the slope.
+    #[serde(skip)]
+    pub series: Vec<[f64; 9]>,
+}
+
+impl StudySlope {
+    /// Columns of `series.csv`: the slope, then [`StudySlope::series`]' columns.
+    pub const HEADER: &'static [&'static str] = &[
+        "slope_deg",
+        "t_s",
+        "overload_g",
+        "overload_cfc_g",
+        "angular_acc_radps2",
+        "angular_acc_cfc_radps2",
+        "stroke_m",
+        "sinkage_m",
+        "buffer_energy_j",
+        "soil_energy_j",
+    ];
+
+    /// The study's reading of `l`, its curves filtered at channel class `cfc`.
+    pub fn of(l: &Landing, cfc: f64) -> Result<Self, String> {
+        let ss = &l.samples;
+        let axis = tilt_axis(surface_normal(l.config.slope_deg));
+        let t: Vec<f64> = ss.iter().map(|s| s.t).collect();
+        let g: Vec<f64> = ss.iter().map(|s| s.overload_g).collect();
+        let a: Vec<f64> = ss.iter().map(|s| signed_about(s.alpha, axis)).collect();
+        let gf = cfc_filter(&g, l.config.h, cfc)?;
+        let af = cfc_filter(&a, l.config.h, cfc)?;
+        let overload_peaks = find_peaks(&t, &gf, PeakRule::OVERLOAD);
+        let angular_acc_peaks = find_peaks(&t, &af, PeakRule::ANGULAR);
+        let interval = |p: &[Peak]| (p.len() >= 2).then(|| p[1].t_s - p[0].t_s);
+        let series = ss
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                [
+                    s.t,
+                    g[k],
+                    gf[k],
+                    a[k],
+                    af[k],
+                    s.out.stroke,
+                    s.out.sinkage,
+                    s.out.buffer_energy,
+                    s.out.soil_energy,
+                ]
+            })
+            .collect();
+        let last = ss.last();
+        let stroke_m = last.map_or(0.0, |s| s.out.stroke);
+        let end = last.map_or(l.start, |s| s.body);
+        Ok(Self {
+            slope_deg: l.config.slope_deg,
+            contact_t_s: ss
+                .iter()
+                .find(|s| s.overload_g > 0.0)
+                .map(|s| s.t - l.config.h),
+            ending: l.ending,
+            overload_interval_s: interval(&overload_peaks),
+            angular_acc_interval_s: interval(&angular_acc_peaks),
+            overload_peaks,
+            angular_acc_peaks,
+            peak_overload_g: g.iter().cloned().fold(0.0, f64::max),
+            peak_overload_cfc_g: gf.iter().cloned().fold(0.0, f64::max),
+            peak_angular_acc_cfc_radps2: af.iter().map(|v| v.abs()).fold(0.0, f64::max),
+            impact_energy_j: l.start.kinetic_energy(),
+            gravity_work_j: l.mass * l.config.gravity * (l.start.pos[2] - end.pos[2]),
+            buffer_energy_j: last.map_or(0.0, |s| s.out.buffer_energy),
+            soil_energy_j: last.map_or(0.0, |s| s.out.soil_energy),
+            rebound_energy_j: end.kinetic_energy(),
+            stroke_m,
+            buffer_height_m: l.buffer_height_m,
+            stroke_share: (l.buffer_height_m > 0.0).then(|| stroke_m / l.buffer_height_m),
+            sinkage_m: last.map_or(0.0, |s| s.out.sinkage),
+            time_s: last.map_or(0.0, |s| s.t),
+            series,
+        })
+    }
+
+    /// `series.csv`'s rows of this slope.
+    pub fn rows(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
+        self.series.iter().map(|r| {
+            let mut v = Vec::with_capacity(10);
+            v.push(self.slope_deg);
+            v.extend_from_slice(r);
+            v
+        })
+    }
+
+    /// What the findings read.
+    pub fn peaks(&self) -> SlopePeaks {
+        SlopePeaks {
+            slope_deg: self.slope_deg,
+            overload: self.overload_peaks.clone(),
+            angular: self.angular_acc_peaks.clone(),
+            overload_max: self.peak_overload_cfc_g,
+            angular_max: self.peak_angular_acc_cfc_radps2,
+        }
+    }
+
+    /// One column of the series by [`StudySlope::HEADER`] name (after the slope).
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let k = Self::HEADER[1..]
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no series column '{name}'"));
+        self.series.iter().map(|r| r[k]).collect()
+    }
+}
+
+/// The scenes' ground normal on a slope: x points down it.
+fn surface_normal(slope_deg: f64) -> V3 {
+    let s = slope_deg.to_radians();
+    [s.sin(), 0.0, s.cos()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_study_flags_are_refused_by_name() {
+        assert!(validate(&STUDY_SLOPES, 1.0).is_ok());
+        let e = validate(&[0.0, 31.0], 1.0).unwrap_err();
+        assert!(e.contains("--slopes") && e.contains("31"), "{e}");
+        assert!(validate(&[-5.0], 1.0).unwrap_err().contains("--slopes"));
+        assert!(validate(&[5.0, 5.0], 1.0).unwrap_err().contains("twice"));
+        assert!(validate(&[], 1.0).unwrap_err().contains("--slopes"));
+        let e = validate(&[0.0], 0.5).unwrap_err();
+        assert!(e.contains("--bed-scale must be at least 1"), "{e}");
+        let e = validate(&[0.0], 1.5).unwrap_err();
+        assert!(
+            e.contains("--bed-scale 1.5") && e.contains("no scene"),
+            "{e}"
+        );
+    }
+}
