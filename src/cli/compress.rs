@@ -117,7 +117,7 @@ pub struct CompressArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Output folder.
-    #[arg(long, default_value = "compress-out")]
+    #[arg(long, default_value = "results/compress")]
     out: PathBuf,
     /// Print one JSON object.
     #[arg(long)]

@@ -10,7 +10,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use touchdown::fidelity::Level;
+use touchdown::fidelity::{Level, Model};
+use touchdown::landing::frames::Frames;
+use touchdown::landing::section::PeakSection;
 use touchdown::landing::{self, LandingConfig};
 
 /// Arguments of `touchdown land`.
@@ -72,6 +74,10 @@ pub struct LandArgs {
     /// Folder of settled beds (the packager's cache); new beds are kept there.
     #[arg(long, default_value = "target/fmu/beds")]
     beds: PathBuf,
+    /// Write VTK frames of every particle (position, velocity, radius, kind) every MS ms of
+    /// simulated time into frames/ of the output folder, for ParaView (DEM levels).
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    vtk_every: Option<f64>,
     /// Output folder (default: results/land-<scene>-<slope>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -110,7 +116,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         })
     });
     let t0 = Instant::now();
-    let c = landing::model(&cfg)?;
+    let mut c = landing::model(&cfg)?;
     let setup = t0.elapsed().as_secs_f64();
     let n = (cfg.duration / cfg.h).round().max(1.0) as u64;
     let pb = if a.json {
@@ -127,12 +133,39 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         pb.set_message("landing");
         pb
     };
+    let mut frames = match a.vtk_every {
+        Some(ms) => Some(Frames::new(&out.join("frames"), ms, &c)?),
+        None => None,
+    };
+    let mut peak = PeakSection::default();
     let t1 = Instant::now();
-    let l = landing::land(&cfg, c, |_| pb.inc(1))?;
+    let l = landing::land_watching(&cfg, &mut c, |s, m| {
+        pb.inc(1);
+        if let Model::Dem(d, _) = m {
+            peak.see(s.overload_g, d.world(), d.spec(), s.t, s.body.pos);
+        }
+        frames.as_mut().map_or(Ok(()), |f| f.see(s, m))
+    })?;
     let wall = t1.elapsed().as_secs_f64();
     pb.finish_and_clear();
     l.write(&out)?;
     plot_landing(&l, &out.join("landing.png"))?;
+    let pvd = frames.as_ref().map(|f| f.finish()).transpose()?;
+    let section = match &peak.section {
+        Some(sec) => {
+            let p = out.join("section.png");
+            super::plot::section(
+                &p,
+                &format!(
+                    "{} deg at the peak overload, t = {:.4} s",
+                    cfg.slope_deg, sec.t_s
+                ),
+                sec,
+            )?;
+            Some(p)
+        }
+        None => None,
+    };
     let s = l.summary();
     if a.json {
         let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
@@ -157,6 +190,9 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["books_caution"] = json!(s.books_caution());
         v["csv"] = json!(out.join("landing.csv").display().to_string());
         v["plot"] = json!(out.join("landing.png").display().to_string());
+        v["section_png"] = json!(section.as_ref().map(|p| p.display().to_string()));
+        v["vtk_pvd"] = json!(pvd.as_ref().map(|p| p.display().to_string()));
+        v["vtk_frames"] = json!(frames.as_ref().map(|f| f.count()));
         super::print_json(&v);
     } else {
         println!(
@@ -212,6 +248,12 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
             setup,
             out.display()
         );
+        if let Some(p) = &section {
+            println!("  section at the peak overload: {}", p.display());
+        }
+        if let (Some(p), Some(f)) = (&pvd, &frames) {
+            println!("  {} VTK frames: {}", f.count(), p.display());
+        }
         if let Some(sh) = l.shares {
             println!(
                 "  engine {:.2} s of it: contacts {:.0}%, bonds {:.0}%, bodies {:.0}%, \

@@ -338,12 +338,11 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
             )?),
             None => None,
         };
-        let pad = landing::pad_radius(model.spec());
         let mut peak = PeakSection::default();
         let l = landing::land_watching(cfg, &mut model, |s, m| {
             pb.inc(1);
             if let touchdown::fidelity::Model::Dem(c, _) = m {
-                peak.see(s.overload_g, c.world(), s.t, s.body.pos, pad);
+                peak.see(s.overload_g, c.world(), c.spec(), s.t, s.body.pos);
             }
             frames.as_mut().map_or(Ok(()), |f| f.see(s, m))
         })?;

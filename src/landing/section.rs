@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use crate::engine::vec3::*;
 use crate::output::vtk::{particle_kind, ParticleKind};
+use crate::scene::lander::LanderSpec;
 use crate::world::World;
 
 /// Half-thickness of the slab, in footprint radii: thin enough to read as a plane, thick
@@ -41,21 +42,31 @@ pub struct Section {
 }
 
 impl Section {
-    /// The slab of `world` through `lander` (the lander's origin) at time `t`, for a
-    /// footprint of radius `pad_radius`.
-    pub fn of(world: &World, t: f64, lander: V3, pad_radius: f64) -> Self {
+    /// The slab of `world` (the engine frame of `spec`) through `lander` (the lander's
+    /// origin, world frame) at time `t`, in the world frame: z up, x down the slope.
+    pub fn of(world: &World, spec: &LanderSpec, t: f64, lander: V3) -> Self {
+        let pad_radius = super::pad_radius(spec);
         let ps = world.particles();
         let half = SLAB_HALF_WIDTH * pad_radius;
         let reach = SECTION_HALF_LENGTH * pad_radius;
+        let to_world = |p: V3| -> V3 {
+            add(
+                (spec.frame_rot * nalgebra::Vector3::from(p)).into(),
+                spec.frame_pos,
+            )
+        };
         let particles = (0..ps.len())
-            .filter(|&k| {
-                (ps.pos[k][1] - lander[1]).abs() < half && (ps.pos[k][0] - lander[0]).abs() < reach
-            })
-            .map(|k| SectionParticle {
-                xz: [ps.pos[k][0], ps.pos[k][2]],
-                vel_xz: [ps.vel[k][0], ps.vel[k][2]],
-                radius: ps.radius[k],
-                kind: particle_kind(world, k),
+            .filter_map(|k| {
+                let x = to_world(ps.pos[k]);
+                ((x[1] - lander[1]).abs() < half && (x[0] - lander[0]).abs() < reach).then(|| {
+                    let v: V3 = (spec.frame_rot * nalgebra::Vector3::from(ps.vel[k])).into();
+                    SectionParticle {
+                        xz: [x[0], x[2]],
+                        vel_xz: [v[0], v[2]],
+                        radius: ps.radius[k],
+                        kind: particle_kind(world, k),
+                    }
+                })
             })
             .collect();
         Self {
@@ -87,10 +98,10 @@ pub struct PeakSection {
 
 impl PeakSection {
     /// Takes the section when `overload_g` beats the peak so far.
-    pub fn see(&mut self, overload_g: f64, world: &World, t: f64, lander: V3, pad_radius: f64) {
+    pub fn see(&mut self, overload_g: f64, world: &World, spec: &LanderSpec, t: f64, lander: V3) {
         if overload_g > self.best_g {
             self.best_g = overload_g;
-            self.section = Some(Section::of(world, t, lander, pad_radius));
+            self.section = Some(Section::of(world, spec, t, lander));
         }
     }
 }
