@@ -96,9 +96,9 @@ pub fn cfc_filter(x: &[f64], dt: f64, cfc: f64) -> Result<Vec<f64>, String> {
         return Ok(Vec::new());
     };
     let mut padded = Vec::with_capacity(x.len() + 2 * pad);
-    padded.extend(std::iter::repeat(first).take(pad));
+    padded.extend(std::iter::repeat_n(first, pad));
     padded.extend_from_slice(x);
-    padded.extend(std::iter::repeat(last).take(pad));
+    padded.extend(std::iter::repeat_n(last, pad));
     let mut y = pass(&padded, a, b);
     y.reverse();
     let mut z = pass(&y, a, b);
