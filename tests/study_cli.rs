@@ -56,6 +56,13 @@ fn a_study_at_the_analytic_level_writes_its_files_and_json() {
         // The soil takes the 3.6 m/s landing: a real impact, energy accounted for.
         assert!(s["impact_energy_j"].as_f64().unwrap() > 1.0);
         assert!(s["peak_overload_g"].as_f64().unwrap() > 1.0);
+        // The split closes: what came in (the impact and gravity's work) is what the buffer
+        // and the soil took and the lander kept, within the 2% every landing's books close
+        // to (tests/analytic.rs, tests/landing.rs).
+        let e = |k: &str| s[k].as_f64().unwrap();
+        let came = e("impact_energy_j") + e("gravity_work_j");
+        let went = e("buffer_energy_j") + e("soil_energy_j") + e("rebound_energy_j");
+        assert!((came - went).abs() < 0.02 * came, "{came} J in, {went} J out: {s}");
     }
     // Flat ground does not turn the lander; the 10 deg slope does, with its peaks signed.
     assert!(slopes[0]["angular_acc_peaks"]
