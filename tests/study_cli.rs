@@ -62,7 +62,10 @@ fn a_study_at_the_analytic_level_writes_its_files_and_json() {
         let e = |k: &str| s[k].as_f64().unwrap();
         let came = e("impact_energy_j") + e("gravity_work_j");
         let went = e("buffer_energy_j") + e("soil_energy_j") + e("rebound_energy_j");
-        assert!((came - went).abs() < 0.02 * came, "{came} J in, {went} J out: {s}");
+        assert!(
+            (came - went).abs() < 0.02 * came,
+            "{came} J in, {went} J out: {s}"
+        );
     }
     // Flat ground does not turn the lander; the 10 deg slope does, with its peaks signed.
     assert!(slopes[0]["angular_acc_peaks"]

@@ -1,9 +1,10 @@
 //! VTK XML PolyData (.vtp) of particles and bonds, and the .pvd series that lists them.
 //!
 //! Particles are vertices with point data `radius` (m), `velocity` (m/s), `material` (id),
-//! `kind` (0 a regolith grain, 1 the buffer's: [`ParticleKind`]), `broken_bonds` (how many of the particle's bonds have broken) and `id` (stable). Bonds
-//! are lines between their particles' centres with cell data `intact` (1 or 0). Files are
-//! ASCII, which ParaView and meshio read.
+//! `kind` (0 a regolith grain, 1 the buffer's: [`ParticleKind`]), `broken_bonds` (how many
+//! of the particle's bonds have broken) and `id` (stable). Bonds are lines between their
+//! particles' centres with cell data `intact` (1 or 0). Files are ASCII, which ParaView and
+//! meshio read.
 
 use std::fmt::Write as _;
 use std::io::Write;
