@@ -108,6 +108,9 @@ fn cli_writes_files_and_names_bad_fields() {
         "compress",
         "--core",
         "1/8-.001",
+        // One particle per side keeps this cheap; the default ductile foil has no
+        // calibration there, so the brittle one.
+        "--brittle",
         "--resolution",
         "1",
         "--footprint-mm",
@@ -170,6 +173,12 @@ fn cli_writes_files_and_names_bad_fields() {
         ),
         (vec!["--core", "1/8-.001", "--speed", "-1"], "speed"),
         (vec!["--core", "1/8-.001", "--direction", "Q"], "direction"),
+        // The default foil at a resolution it was not calibrated at.
+        (vec!["--core", "1/8-.001", "--resolution", "1"], "calibrated at 2, 3 and 4"),
+        (
+            vec!["--core", "1/8-.001", "--material", "al5052"],
+            "al5052-brittle",
+        ),
     ] {
         let mut a = vec!["compress", "--out", d, "--json"];
         a.extend(args);
