@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{6baffb1b-2006-56b2-8c74-fc8eec2d4d7d}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{3af75ee7-7e8a-78d7-3b69-0466fc8c1c24}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -175,6 +175,10 @@
     <!-- index 33 -->
     <ScalarVariable name="threads" valueReference="306" description="Worker threads of this instance (start 2, so that instances side by side share the cores; 0: all cores); results do not depend on it" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="256" start="2"/>
+    </ScalarVariable>
+    <!-- index 34 -->
+    <ScalarVariable name="beds" valueReference="307" description="Folder of the bed cache: settled regolith beds the FMU does not ship (another slope, seed, gravity or scene file) are settled once and kept there for every later instance and process. Empty: the environment variable TOUCHDOWN_BEDS, else $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds (Windows: the local application data folder&apos;s touchdown/beds)" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

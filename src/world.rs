@@ -17,7 +17,9 @@ use crate::engine::EngineError;
 
 /// Magic and version that open every saved world.
 const SNAPSHOT_MAGIC: &[u8; 8] = b"TDWORLD\0";
-const SNAPSHOT_VERSION: u32 = 4;
+/// The snapshot layout's version (a settled-bed file's key names it: a bed saved in another
+/// layout is settled again, not read).
+pub const SNAPSHOT_VERSION: u32 = 4;
 
 /// Settings a world is built with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

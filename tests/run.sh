@@ -8,6 +8,11 @@ cd "$(dirname "$0")/.."
 bash tests/setup.sh
 # cargo-about into target/tools, and every linked crate's licence accepted (about.toml).
 bash tests/licenses.sh
+# The tests' settled beds go with the packer's, under target/, not into the user's cache
+# folder (~/.cache/touchdown/beds): the CLI and the FMU read and keep them there.
+TARGET="${CARGO_TARGET_DIR:-target}"
+case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
+export TOUCHDOWN_BEDS="${TOUCHDOWN_BEDS:-$TARGET/fmu/beds}"
 cargo test --workspace
 bash tests/fmpy/run.sh
 if [ -f docs/check.sh ]; then

@@ -9,7 +9,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-use touchdown::scene::footpad::{self, BedSize, FootpadParams};
+use touchdown::scene::bed_cache;
+use touchdown::scene::footpad::{BedSize, FootpadParams};
 use touchdown_fmu::variables::{self as vars, Causality, Kind, Start, DESCRIPTION, VARIABLES};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
@@ -238,17 +239,12 @@ fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
             ..Default::default()
         };
         let name = p.file_name();
-        let path = cache.join(&name);
-        let bytes = match fs::read(&path) {
-            Ok(b) if footpad::load_bed(&b, &p).is_ok() => b,
-            _ => {
-                println!("fmu_build: settling {name} ...");
-                let (w, spec) = footpad::build(&p).map_err(|e| format!("{name}: {e}"))?;
-                let b = footpad::save_bed(&p, &w, &spec);
-                fs::write(&path, &b).map_err(|e| format!("{}: {e}", path.display()))?;
-                b
-            }
-        };
+        if !cache.join(&name).exists() {
+            println!("fmu_build: settling {name} ...");
+        }
+        // Read, or settled and written whole (a temporary file renamed), or settled again
+        // where the file there does not load as this bed.
+        let bytes = bed_cache::kept_bytes(&p, cache).map_err(|e| format!("{name}: {e}"))?;
         out.push((name, bytes));
     }
     Ok(out)

@@ -69,9 +69,10 @@ pub struct LandArgs {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Folder of settled beds (the packager's cache); new beds are kept there.
-    #[arg(long, default_value = "target/fmu/beds")]
-    beds: PathBuf,
+    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
+    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// Output folder (default: results/land-<scene>-<slope>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -97,7 +98,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         seed: a.seed,
         threads: a.threads,
         until_rest: a.until_rest,
-        beds: Some(a.beds.clone()),
+        beds: super::beds_folder(&a.beds),
         sleep: a.sleep.then(|| Sleep::at(a.sleep_speed, a.sleep_steps)),
     };
     cfg.validate()?;

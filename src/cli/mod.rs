@@ -88,6 +88,15 @@ fn init_logger() {
 }
 
 /// Prints a JSON value on stdout as one line.
+/// The bed cache's folder of a command: `--beds` where given, else the FMU's default
+/// ([`touchdown::scene::bed_folder::cache_folder`]: $TOUCHDOWN_BEDS, else the user's cache
+/// folder).
+pub(crate) fn beds_folder(given: &Option<std::path::PathBuf>) -> Option<std::path::PathBuf> {
+    given
+        .clone()
+        .or_else(|| touchdown::scene::bed_folder::cache_folder(None))
+}
+
 pub(crate) fn print_json(v: &serde_json::Value) {
     println!("{}", serde_json::to_string(v).expect("JSON serializes"));
 }

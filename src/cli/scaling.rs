@@ -19,8 +19,8 @@ use serde_json::json;
 use touchdown::coupling::Coupling;
 use touchdown::landing::{self, LandingConfig};
 use touchdown::scene::bed::{BedSize, FootpadParams};
+use touchdown::scene::bed_cache::{self, BedFolders};
 use touchdown::scene::cobweb_lander;
-use touchdown::scene::{bed_cache, bed_file};
 use touchdown::world::World;
 
 /// Arguments of `touchdown scaling`.
@@ -35,10 +35,11 @@ pub struct ScalingArgs {
     /// Worker threads of each landing (0: all cores).
     #[arg(long, default_value_t = 1)]
     threads: usize,
-    /// Folder of settled beds (built on first use: 2-5 minutes each for the deep, zoned and
-    /// stiff ones; select with --beds-only).
-    #[arg(long, default_value = "target/fmu/beds")]
-    beds: PathBuf,
+    /// Folder of settled beds, read and kept (built on first use: 2-5 minutes each for the
+    /// deep, zoned and stiff ones; select with --beds-only; default as `land --beds`: the
+    /// bed cache).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// The lander: `footpad` (the 0.1 m rigid pad of footpad-regolith) or `cobweb` (the
     /// cobweb-buffered lander of cobweb-lander, the study's), on every bed.
     #[arg(long, default_value = "footpad", value_parser = ["footpad", "cobweb"])]
@@ -116,6 +117,7 @@ fn peak_rss_mib() -> f64 {
 }
 
 fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
+    let beds = super::beds_folder(&a.beds);
     let size = SIZES
         .iter()
         .find(|(n, _, _)| *n == name)
@@ -138,17 +140,12 @@ fn one(a: &ScalingArgs, name: &str) -> Result<Row, String> {
     let (w, spec) = pool
         .install(|| {
             if let Some(b) = &buffer {
-                cobweb_lander::build(&p, Some(&a.beds), b)
+                cobweb_lander::build(&p, BedFolders::cache(beds.as_deref()), b)
             } else {
-                bed_cache::cached(&p, Some(&a.beds))
+                bed_cache::cached(&p, beds.as_deref())
             }
         })
         .map_err(|e| format!("the {name} bed: {e}"))?;
-    let path = a.beds.join(p.file_name());
-    if !path.exists() && std::fs::create_dir_all(&a.beds).is_ok() {
-        // Kept for the next run: the large bed takes minutes to settle.
-        let _ = std::fs::write(&path, bed_file::save_bed(&p, &w, &spec));
-    }
     let setup_s = t0.elapsed().as_secs_f64();
     let grains = w.particles().len();
     let container_radius_m = size.container_radius();
@@ -264,9 +261,10 @@ pub(super) fn run(a: ScalingArgs) -> Result<(), String> {
             .arg("--h")
             .arg(a.h.to_string())
             .arg("--threads")
-            .arg(a.threads.to_string())
-            .arg("--beds")
-            .arg(&a.beds);
+            .arg(a.threads.to_string());
+            if let Some(b) = super::beds_folder(&a.beds) {
+                cmd.arg("--beds").arg(b);
+            }
             if sleep {
                 cmd.arg("--sleep");
             }

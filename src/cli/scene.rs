@@ -26,9 +26,10 @@ pub struct SceneArgs {
     /// (the study's graded bed); the analytic level builds no particles.
     #[arg(long, default_value = "coarse")]
     fidelity: String,
-    /// Folder of settled beds; a bed settled here is kept.
-    #[arg(long, default_value = "target/fmu/beds")]
-    beds: PathBuf,
+    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
+    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -73,8 +74,13 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
         ..Default::default()
     };
     let t0 = Instant::now();
-    let (world, spec) = catalog::build_keeping(&name, &p, Some(&a.beds), level.bed())
-        .map_err(|e| format!("scene '{name}': {e}"))?;
+    let (world, spec) = catalog::build_keeping(
+        &name,
+        &p,
+        super::beds_folder(&a.beds).as_deref(),
+        level.bed(),
+    )
+    .map_err(|e| format!("scene '{name}': {e}"))?;
     let setup = t0.elapsed().as_secs_f64();
     let ps = world.particles();
     let grains = world

@@ -47,9 +47,10 @@ pub struct TradeoffArgs {
     /// Worker threads of the DEM (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Folder of settled beds (the packager's cache); new beds are kept there.
-    #[arg(long, default_value = "target/fmu/beds")]
-    beds: PathBuf,
+    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
+    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// Output folder (default: results/tradeoff-<scene>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -329,7 +330,7 @@ pub(super) fn run(a: TradeoffArgs) -> Result<(), String> {
                     h: a.h,
                     duration: a.duration,
                     threads: a.threads,
-                    beds: Some(a.beds.clone()),
+                    beds: super::beds_folder(&a.beds),
                     ..Default::default()
                 };
                 cfg.validate()?;

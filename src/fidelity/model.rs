@@ -11,6 +11,7 @@ use super::level::Level;
 use super::scenes::analytic_scene;
 use crate::coupling::{Coupling, Outputs, Pose, Twist, TwistRate};
 use crate::engine::EngineError;
+use crate::scene::bed_folder::BedFolders;
 use crate::scene::catalog::{self, SceneParams};
 use crate::scene::lander::LanderSpec;
 
@@ -61,14 +62,26 @@ impl Model {
         }
     }
 
-    /// Scene `name` at `level`: the DEM scene (settled or read from `beds`, its loops on
-    /// `pool`) or its analytic counterpart; `fine` is the DEM scene on the study's graded
-    /// bed ([`catalog::build_at`]).
+    /// Scene `name` at `level`: the DEM scene (its bed read from the cache folder `beds` or
+    /// settled and kept there, its loops on `pool`) or its analytic counterpart; `fine` is
+    /// the DEM scene on the study's graded bed ([`catalog::build_at`]).
     pub fn build(
         level: Level,
         name: &str,
         p: &SceneParams,
         beds: Option<&Path>,
+        pool: Option<Arc<rayon::ThreadPool>>,
+    ) -> Result<Self, EngineError> {
+        Self::build_in(level, name, p, BedFolders::cache(beds), pool)
+    }
+
+    /// [`Model::build`] with the bed looked for in the shipped beds, then the cache
+    /// ([`crate::scene::bed_cache::lookup`]).
+    pub fn build_in(
+        level: Level,
+        name: &str,
+        p: &SceneParams,
+        beds: BedFolders,
         pool: Option<Arc<rayon::ThreadPool>>,
     ) -> Result<Self, EngineError> {
         match level {
@@ -81,7 +94,7 @@ impl Model {
                 Ok(Model::analytic_legs(legs, spec))
             }
             Level::Coarse | Level::Fine => {
-                let build = || catalog::build_at(name, p, beds, level.bed());
+                let build = || catalog::build_in(name, p, beds, level.bed());
                 let (world, spec) = match &pool {
                     Some(pl) => pl.install(build)?,
                     None => build()?,

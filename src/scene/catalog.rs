@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use super::bed::{BedSize, FootpadParams};
+use super::bed_cache::{self, BedFolders};
 use super::lander::LanderSpec;
 use super::spec::{Ground, Scene};
-use super::{bed_cache, bed_file};
 use super::{cobweb_lander, four_leg, hex_block};
 use crate::engine::EngineError;
 use crate::world::World;
@@ -212,17 +212,31 @@ pub fn build(
     build_at(name, p, beds, BedLevel::Named)
 }
 
-/// Builds scene `name` on its bed at `level` ([`bed_at`]).
+/// Builds scene `name` on its bed at `level` ([`bed_at`]), its bed read from the cache
+/// folder `beds` or settled and kept there.
 pub fn build_at(
     name: &str,
     p: &SceneParams,
     beds: Option<&Path>,
     level: BedLevel,
 ) -> Result<(World, LanderSpec), EngineError> {
+    build_in(name, p, BedFolders::cache(beds), level)
+}
+
+/// Builds scene `name` on its bed at `level`, the bed looked for in `beds` (the shipped
+/// beds, then the cache: [`bed_cache::lookup`]).
+pub fn build_in(
+    name: &str,
+    p: &SceneParams,
+    beds: BedFolders,
+    level: BedLevel,
+) -> Result<(World, LanderSpec), EngineError> {
     let bed = bed_at(name, p, level)?;
     let sc = scene(name)?;
     match (sc.kind(), &sc.buffer, &sc.legs) {
-        (SceneKind::Footpad(_), _, _) => bed_cache::cached(&bed.expect("footpad has a bed"), beds),
+        (SceneKind::Footpad(_), _, _) => {
+            bed_cache::cached_in(&bed.expect("footpad has a bed"), beds)
+        }
         (SceneKind::Cobweb(_), Some(b), _) => {
             cobweb_lander::build(&bed.expect("cobweb has a bed"), beds, b)
         }
@@ -237,23 +251,13 @@ pub fn build_at(
     }
 }
 
-/// [`build_at`], keeping a bed it had to settle in `beds` (a folder) for the next process.
+/// [`build_at`]: a bed it had to settle is kept in `beds` (a folder) for the next process,
+/// as every lookup of the bed cache keeps it ([`bed_cache::lookup`]).
 pub fn build_keeping(
     name: &str,
     p: &SceneParams,
     beds: Option<&Path>,
     level: BedLevel,
 ) -> Result<(World, LanderSpec), EngineError> {
-    if let (Some(d), Some(bp)) = (beds, bed_at(name, p, level)?) {
-        let path = d.join(bp.file_name());
-        // A file that no longer loads as this bed (one an older build wrote in another
-        // layout) is replaced, or every run would settle the bed again.
-        let kept = std::fs::read(&path).is_ok_and(|b| bed_file::load_bed(&b, &bp).is_ok());
-        if !kept && std::fs::create_dir_all(d).is_ok() {
-            let (w, s) = bed_cache::cached(&bp, beds)?;
-            // A bed that cannot be kept is settled again next time: not an error.
-            let _ = std::fs::write(&path, bed_file::save_bed(&bp, &w, &s));
-        }
-    }
     build_at(name, p, beds, level)
 }

@@ -79,10 +79,10 @@ fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
 /// Builds the scene: the cached bed, `buffer` placed above it, ready to land.
 pub fn build(
     p: &FootpadParams,
-    beds: Option<&std::path::Path>,
+    beds: bed_cache::BedFolders,
     buffer: &Buffer,
 ) -> Result<(World, LanderSpec), EngineError> {
-    let (mut world, mut spec) = bed_cache::cached(p, beds)?;
+    let (mut world, mut spec) = bed_cache::cached_in(p, beds)?;
     let foot = Foot {
         plate: 0,
         at: [0.0, 0.0],

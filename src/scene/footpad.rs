@@ -2,6 +2,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
+use serde::Serialize;
 
 use super::bed::regolith;
 use super::lander::{surface_point, LanderBody, LanderSpec};
@@ -58,6 +59,17 @@ fn rotate(q: &UnitQuaternion<f64>, v: V3) -> V3 {
 /// The terrain is placed in the world so that the highest grain under the pad at the start
 /// pose is [`START_CLEARANCE`] below the pad's face.
 pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
+    let (w, spec, warning) = build_noting(p)?;
+    if let Some(m) = warning {
+        log::warn!("{m}");
+    }
+    Ok((w, spec))
+}
+
+/// [`build`], returning the warning of a pour that ran out of settling time instead of
+/// logging it, so that the bed cache keeps it with the bed and says it again whenever the
+/// bed is read.
+pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<String>), EngineError> {
     p.validate()?;
     let (pad_r, cont_r, n) = p.size.dims();
     let r = GRAIN_RADIUS;
@@ -68,14 +80,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     let mut mats = MaterialTable::new();
     let grain_mat = p.size.grain_material();
     let grain = mats.add(grain_mat.clone())?;
-    let pad_mat = mats.add(Material {
-        name: "pad".into(),
-        density: 2700.0,
-        restitution: 0.7,
-        friction: 0.44,
-        rolling_friction: 0.2,
-        ..grain_mat
-    })?;
+    let pad_mat = mats.add(pad_material(grain_mat))?;
 
     let mut ps = ParticleSet::new();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(p.seed);
@@ -132,11 +137,12 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
     };
     let mut w = World::new(mats.clone(), ps, BondSet::new(), bodies.clone(), settings)?;
     let pour = settle(&mut w, p.size.settle_s(), 2e-3);
+    let mut warning = None;
     if !pour.converged {
         // The top of the pour falls at the damping's terminal speed g / c: a deep bed's
         // grains may still be in the air when the time runs out.
         let fall = poured / (norm(g) / POUR_DAMPING);
-        log::warn!(
+        warning = Some(format!(
             "bed {}: the pour had not settled after {:.1} s simulated ({} of {} grains still \
              faster than {BED_MOVING_SPEED} m/s, the fastest at {:.3} m/s); the landing meets a \
              bed still moving. A scene file's bed can settle longer: [bed] settle_s = {:.0} \
@@ -148,7 +154,7 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
             w.particles().len(),
             pour.fastest,
             (2.0 * fall).ceil().min(super::custom_bed::MAX_SETTLE_S),
-        );
+        ));
     }
 
     // Start again without damping, from rest; the pad joins out of reach of the grains.
@@ -208,7 +214,69 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
         buffers: Vec::new(),
         bearing_area: std::f64::consts::PI * pad_r * pad_r,
     };
-    Ok((w, spec))
+    Ok((w, spec, warning))
+}
+
+/// The footpad's (and floor's and container's) material over a bed of `grain` grains.
+fn pad_material(grain: Material) -> Material {
+    Material {
+        name: "pad".into(),
+        density: 2700.0,
+        restitution: 0.7,
+        friction: 0.44,
+        rolling_friction: 0.2,
+        ..grain
+    }
+}
+
+/// Everything [`build`] makes a bed of `size` from besides the parameters a bed file names
+/// (seed, slope, gravity, size): the grains' and the pad's materials, the grain radius,
+/// container and zones, the settling's time, damping and speeds, the world's default
+/// settings and snapshot layout. A settled-bed file carries these bytes and its name their
+/// checksum, so a build whose recipe differs (a material retuned, a zone moved) settles its
+/// own bed instead of reading another build's. Changes to the engine's code, which no
+/// number here shows, still need the file version bumped by hand.
+pub fn recipe(size: BedSize) -> Vec<u8> {
+    #[derive(Serialize)]
+    struct Recipe {
+        grain: Material,
+        pad: Material,
+        regolith: Material,
+        grain_radius: f64,
+        dims: (f64, f64, usize),
+        zones: Option<(Vec<[f64; 3]>, f64)>,
+        raised: Option<[f64; 2]>,
+        settle_s: f64,
+        pour_damping: f64,
+        impact_speed: f64,
+        pad_half_height: f64,
+        start_clearance: f64,
+        settings: WorldSettings,
+        snapshot: u32,
+    }
+    let grain = size.grain_material();
+    let r = Recipe {
+        pad: pad_material(grain.clone()),
+        grain,
+        regolith: regolith(),
+        grain_radius: GRAIN_RADIUS,
+        dims: size.dims(),
+        zones: size.graded().map(|(z, depth)| {
+            (
+                z.iter().map(|z| [z.radius, z.rho, z.depth]).collect(),
+                depth,
+            )
+        }),
+        raised: size.raised().map(|r| [r.radius, r.height]),
+        settle_s: size.settle_s(),
+        pour_damping: POUR_DAMPING,
+        impact_speed: IMPACT_SPEED,
+        pad_half_height: PAD_HALF_HEIGHT,
+        start_clearance: START_CLEARANCE,
+        settings: WorldSettings::default(),
+        snapshot: crate::world::SNAPSHOT_VERSION,
+    };
+    postcard::to_allocvec(&r).expect("recipe serializes")
 }
 
 /// Viscous damping of the pour's settling, 1/s (grains fall through it at g / c at most).

@@ -60,13 +60,13 @@ pub fn check_span(size: BedSize, half_span: f64) -> Result<(), String> {
 /// it if one is given ([`cobweb_lander::mount`]).
 pub fn build(
     p: &FootpadParams,
-    beds: Option<&std::path::Path>,
+    beds: bed_cache::BedFolders,
     half_span: f64,
     buffer: Option<&Buffer>,
 ) -> Result<(World, LanderSpec), EngineError> {
     check_span(p.size, half_span).map_err(EngineError::InvalidParameter)?;
     let pad_radius = p.size.pad_radius();
-    let (w0, spec0) = bed_cache::cached(p, beds)?;
+    let (w0, spec0) = bed_cache::cached_in(p, beds)?;
     let frame_rot = spec0.frame_rot;
     let cos = p.slope_deg.to_radians().cos();
     // Where each bed's axis goes in the engine (terrain) frame: the point of the terrain

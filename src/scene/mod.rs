@@ -3,6 +3,7 @@
 pub mod bed;
 pub mod bed_cache;
 pub mod bed_file;
+pub mod bed_folder;
 pub mod bench;
 pub mod calibrate;
 pub mod catalog;

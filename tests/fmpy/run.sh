@@ -18,6 +18,8 @@ cargo build --release --bin touchdown
 TARGET="${CARGO_TARGET_DIR:-target}"
 case "$TARGET" in /*) ;; *) TARGET="$PWD/$TARGET" ;; esac
 export TOUCHDOWN_FMU="$TARGET/fmu/Touchdown.fmu"
+# Beds the tests settle go with the packer's, not into the user's cache folder.
+export TOUCHDOWN_BEDS="${TOUCHDOWN_BEDS:-$TARGET/fmu/beds}"
 # The shell step the issue asks for; the pytest suite checks its output again.
 "$VENV/bin/fmutool" -input "$TOUCHDOWN_FMU" -check
 if [ "$#" -gt 0 ]; then

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use touchdown::coupling::{Outputs, Pose, Twist, TwistRate};
 use touchdown::engine::EngineError;
 use touchdown::fidelity::{Level, Model};
+use touchdown::scene::bed_folder::{self, BedFolders};
 use touchdown::scene::catalog::{self, SceneParams};
 
 use crate::pool::JoinedPool;
@@ -37,6 +38,8 @@ pub struct Params {
     pub seed: i32,
     /// Worker threads (0: all cores; the start value is 2).
     pub threads: i32,
+    /// The bed cache's folder (empty: the default, [`touchdown::scene::bed_folder::cache_folder`]).
+    pub beds: String,
 }
 
 impl Default for Params {
@@ -48,6 +51,7 @@ impl Default for Params {
             gravity: 0.0,
             seed: 0,
             threads: 0,
+            beds: String::new(),
         };
         // The start values come from the one table, so they cannot drift from the XML.
         for v in vars::VARIABLES {
@@ -58,6 +62,7 @@ impl Default for Params {
                 (Slot::Gravity, Start::Real(x)) => p.gravity = x,
                 (Slot::Seed, Start::Integer(i)) => p.seed = i,
                 (Slot::Threads, Start::Integer(i)) => p.threads = i,
+                (Slot::Beds, Start::String(s)) => p.beds = s.into(),
                 _ => {}
             }
         }
@@ -91,6 +96,7 @@ struct Saved {
 pub struct Touchdown {
     p: Params,
     scene_c: CString,
+    beds_c: CString,
     inputs: [f64; 13],
     rates: [f64; 13],
     model: Option<Model>,
@@ -149,22 +155,36 @@ impl Touchdown {
             self.pool = Some(JoinedPool::new(threads, ctx.log_id).map_err(Fail::error)?);
         }
         let pool = self.pool.as_ref().unwrap().arc();
-        let dir = ctx.resources().map(|r| r.join("beds"));
+        // The beds the FMU ships first (read only), then the bed cache, where a bed settled
+        // for want of one is kept for every later instance and process.
+        let shipped = ctx.resources().map(|r| r.join("beds"));
+        let cache = bed_folder::cache_folder(Some(&self.p.beds));
+        if cache.is_none() {
+            log::warn!(
+                "no folder for the bed cache (the `beds` parameter and {} are empty, and there \
+                 is no home folder): a bed the FMU does not ship is settled again by every \
+                 instance; set `beds` to a writable folder",
+                bed_folder::ENV_VAR
+            );
+        }
         let t0 = Instant::now();
         if level == Level::Fine {
             ctx.event(&format!(
                 "scene '{}' at fidelity 'fine': the study's graded bed is settled once per \
                  process, tens of minutes for the 0.1 m footprint, unless resources/beds \
-                 holds it (a bed file `touchdown land --fidelity fine` writes)",
-                self.p.scene
+                 or the bed cache ({}) holds it (a bed file `touchdown land --fidelity fine` \
+                 writes)",
+                self.p.scene,
+                folder_text(cache.as_deref())
             ));
         }
         if level != Level::Fine && level != Level::Analytic && catalog::is_file(&self.p.scene) {
             ctx.event(&format!(
                 "scene file '{}': the FMU ships the built-in scenes' beds only, so a bed this \
-                 file names or lays out is settled once per process (seconds for the tiny \
-                 beds, minutes for large ones) unless resources/beds holds it",
-                self.p.scene
+                 file names or lays out is settled once (seconds for the tiny beds, minutes \
+                 for large ones) and kept in the bed cache ({})",
+                self.p.scene,
+                folder_text(cache.as_deref())
             ));
         }
         // Settling runs rayon loops: inside our pool, never rayon's global one, whose threads
@@ -175,7 +195,11 @@ impl Touchdown {
         let what = format!("building scene '{scene}' at fidelity '{level}'");
         let m = ctx
             .run_reporting(func, &what, PROGRESS_EVERY, || {
-                Model::build(level, &scene, &params, dir.as_deref(), Some(pool))
+                let beds = BedFolders {
+                    shipped: shipped.as_deref(),
+                    cache: cache.as_deref(),
+                };
+                Model::build_in(level, &scene, &params, beds, Some(pool))
             })
             .map_err(|e| Fail::error(format!("scene '{}' ({level}): {e}", self.p.scene)))?;
         ctx.event(&format!(
@@ -223,8 +247,9 @@ impl fmi2_export::Model for Touchdown {
 
     const STATE_MAGIC: &'static [u8; 8] = b"TDFMUST\0";
     /// 2: the model's bytes carry its fidelity level. 4: a coupling books each of its
-    /// buffers. 5: the framework's envelope (state and clock in the header).
-    const STATE_VERSION: u32 = 5;
+    /// buffers. 5: the framework's envelope (state and clock in the header). 6: the
+    /// parameters hold `beds`.
+    const STATE_VERSION: u32 = 6;
     const USES_RESOURCES: bool = true;
 
     fn accepts_guid(guid: &str) -> bool {
@@ -235,6 +260,7 @@ impl fmi2_export::Model for Touchdown {
         let p = Self::start_params(ctx.resources())?;
         Ok(Self {
             scene_c: CString::new(p.scene.clone()).unwrap(),
+            beds_c: CString::new(p.beds.clone()).unwrap(),
             p,
             inputs: start_inputs(),
             rates: [0.0; 13],
@@ -256,6 +282,7 @@ impl fmi2_export::Model for Touchdown {
         self.model = None;
         self.built_for = None;
         self.scene_c = CString::new(p.scene.clone()).unwrap();
+        self.beds_c = CString::new(p.beds.clone()).unwrap();
         self.p = p;
         self.inputs = start_inputs();
         self.rates = [0.0; 13];
@@ -306,6 +333,7 @@ impl fmi2_export::Model for Touchdown {
         for (k, v) in vars.iter().enumerate() {
             out[k] = match v.slot {
                 Slot::Scene => self.scene_c.as_ptr(),
+                Slot::Beds => self.beds_c.as_ptr(),
                 _ => unreachable!("the table gives String slots only to Strings"),
             };
         }
@@ -343,13 +371,24 @@ impl fmi2_export::Model for Touchdown {
                 // A scene file is read (and checked) now, so a bad one fails at the call
                 // that names it; it is read again when the scene is built.
                 catalog::scene(x).map_err(|e| Fail::error(scene_error(x, e)))?;
-                let c = CString::new(x.clone()).map_err(|_| Fail::error("scene contains NUL"))?;
-                todo.push((c, x.clone()));
             }
+            let c = CString::new(x.clone())
+                .map_err(|_| Fail::error(format!("{} contains NUL", v.name)))?;
+            todo.push((v.slot, c, x.clone()));
         }
-        for (c, x) in todo {
-            self.scene_c = c;
-            self.p.scene = x;
+        // All or nothing: a refused value leaves every variable of the call as it was.
+        for (slot, c, x) in todo {
+            match slot {
+                Slot::Scene => {
+                    self.scene_c = c;
+                    self.p.scene = x;
+                }
+                Slot::Beds => {
+                    self.beds_c = c;
+                    self.p.beds = x;
+                }
+                _ => unreachable!("the table gives String slots only to Strings"),
+            }
         }
         Ok(())
     }
@@ -476,6 +515,8 @@ impl fmi2_export::Model for Touchdown {
         }
         self.scene_c =
             CString::new(s.params.scene.clone()).map_err(|_| Fail::error("scene contains NUL"))?;
+        self.beds_c =
+            CString::new(s.params.beds.clone()).map_err(|_| Fail::error("beds contains NUL"))?;
         self.model = model;
         self.p = s.params;
         self.built_for = s.built_for;
@@ -483,6 +524,10 @@ impl fmi2_export::Model for Touchdown {
         self.rates = s.rates;
         Ok(())
     }
+}
+
+fn folder_text(f: Option<&std::path::Path>) -> String {
+    f.map_or_else(|| "none".into(), |d| d.display().to_string())
 }
 
 fn scene_error(name: &str, e: touchdown::engine::EngineError) -> String {

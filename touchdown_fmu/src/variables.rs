@@ -88,6 +88,8 @@ pub enum Slot {
     Seed,
     /// The `threads` parameter.
     Threads,
+    /// The `beds` parameter.
+    Beds,
 }
 
 /// One variable of the FMU.
@@ -129,6 +131,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::parameter("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity).range(Some(0.0), Some(30.0)),
     Variable::parameter("seed", 305, Kind::Integer, None, Start::Integer(1), "Random seed of the regolith bed", Slot::Seed).range(Some(0.0), None),
     Variable::parameter("threads", 306, Kind::Integer, None, Start::Integer(2), "Worker threads of this instance (start 2, so that instances side by side share the cores; 0: all cores); results do not depend on it", Slot::Threads).range(Some(0.0), Some(256.0)),
+    Variable::parameter("beds", 307, Kind::String, None, Start::String(""), "Folder of the bed cache: settled regolith beds the FMU does not ship (another slope, seed, gravity or scene file) are settled once and kept there for every later instance and process. Empty: the environment variable TOUCHDOWN_BEDS, else $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds (Windows: the local application data folder's touchdown/beds)", Slot::Beds),
 ];
 
 /// Names of the Real outputs, in [`Slot::RealOutput`] order.

@@ -919,3 +919,58 @@ fn the_engines_warnings_reach_the_importers_logger() {
     assert!(w.2.starts_with("fmi2ExitInitializationMode: "), "{}", w.2);
     assert!(w.2.contains("settle_s"), "{}", w.2);
 }
+
+/// The bed cache through the `beds` parameter, on a slope the FMU does not ship: the first
+/// instance settles the bed and keeps it in the folder `beds` names (one whole file), the
+/// next instance reads it instead of settling and lands bit for bit as the first; and no bed
+/// outlives its instances in the library's memory: with the file gone, a third instance
+/// settles again.
+#[test]
+fn beds_names_the_bed_cache_and_no_bed_outlives_its_instance() {
+    let dir = std::env::temp_dir().join(format!("touchdown-fmi2-beds-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let folder = dir.to_str().unwrap();
+    let run = || {
+        let f = Fmu::instantiate();
+        unsafe {
+            assert_eq!(
+                fmi2SetDebugLogging(f.c, fmi2True, 0, std::ptr::null()),
+                fmi2OK
+            );
+        }
+        assert_eq!(f.set_string("beds", folder), fmi2OK);
+        assert_eq!(f.set_real("slope", 7.5), fmi2OK);
+        f.init(1);
+        let mut s: fmi2String = std::ptr::null();
+        assert_eq!(
+            unsafe { fmi2GetString(f.c, &vr("beds"), 1, &mut s) },
+            fmi2OK
+        );
+        assert_eq!(unsafe { CStr::from_ptr(s) }.to_str().unwrap(), folder);
+        let out = f.descend(0.0, 3, 1e-3);
+        let settled = f.logged("settling bed ");
+        let read = f.logged(&format!("settled bed read from {folder}"));
+        (out, settled, read, f.messages())
+    };
+    let (first, settled, read, log) = run();
+    assert!(settled && !read, "{log:?}");
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(
+        files.len() == 1 && files[0].extension().is_some_and(|x| x == "bed"),
+        "{files:?}"
+    );
+    assert!(log
+        .iter()
+        .any(|m| m.contains(&format!("settled bed kept in {}", files[0].display()))));
+    let (second, settled, read, log) = run();
+    assert!(!settled && read, "{log:?}");
+    assert_eq!(second, first);
+    std::fs::remove_file(&files[0]).unwrap();
+    let (third, settled, _, log) = run();
+    assert!(settled, "a bed was kept in memory: {log:?}");
+    assert_eq!(third, first);
+    let _ = std::fs::remove_dir_all(&dir);
+}
