@@ -350,7 +350,13 @@ a few hundred grains, for tests. <code>four-leg-lander</code> stands on four rig
 <code>cobweb-lander-tiny</code>'s buffer under each of those feet (four crushable pads:
 <code>buffer.stroke</code> is then the deepest-crushed one's, <code>buffer.energy</code> their
 sum). The beds for the default parameters ship under <code>resources/beds</code>; other
-seeds, slopes or gravities settle a new bed at initialization. In every scene the lander
+seeds, slopes, gravities or scene files settle a new bed at their first initialization and
+keep it in the bed cache, which every later instance and process reads: the folder the
+<code>beds</code> parameter names, else the environment variable <code>TOUCHDOWN_BEDS</code>,
+else <code>$XDG_CACHE_HOME/touchdown/beds</code>, else <code>~/.cache/touchdown/beds</code>
+(Windows: the local application data folder). Files there are written whole (a temporary
+file renamed) and named by all the bed is made of; a damaged or foreign one is ignored with
+a warning and replaced. In every scene the lander
 frame's origin lies on its axis 10 mm above its lowest point, and the input start values
 place the lander at rest with that point 0.5 mm above the highest grain under the footprint,
 for every slope. <code>buffer.stroke</code> is the deepest crush so far: how far the median of
@@ -370,8 +376,8 @@ its errors);
 <code>fine</code> (3) is the DEM scene on the study's graded bed (90,176 grains, 2.5 mm
 under the footprint, five footprint radii across and 3.5 deep; the buffer's lattice is the
 coarse level's), tens of minutes per landing; the FMU ships no fine bed, so the first
-initialisation in a process settles it (tens of minutes: a bed file written by
-<code>touchdown land --fidelity fine</code> in <code>resources/beds</code> skips that); a scene
+initialisation settles it into the bed cache (tens of minutes, once: a bed file written by
+<code>touchdown land --fidelity fine</code> in the bed cache skips that); a scene
 without a bed (<code>hex-block</code>) has no fine level and is refused. An FMU state carries its
 level: one of another level than the instance's <code>fidelity</code> is refused.</p>
 

@@ -87,8 +87,11 @@ fn read_file(path: &Path, params: &FootpadParams) -> Read {
 
 fn take(b: Bed, path: &Path) -> (World, LanderSpec) {
     log::info!("settled bed read from {}", path.display());
+    // Said as a note, not a warning: the settle warned once, and the named beds, which use
+    // their whole settling time by design (docs/src/guide/beds.md), would make every read
+    // a warning.
     if let Some(w) = b.warning {
-        log::warn!("{w} (as this bed was settled: {})", path.display());
+        log::info!("when this bed was settled: {w}");
     }
     (b.world, b.spec)
 }
@@ -201,10 +204,14 @@ pub fn kept_bytes(params: &FootpadParams, dir: &Path) -> Result<Vec<u8>, EngineE
 /// `name`, so a reader sees the old file or the new one, never part of one. Creates `dir`.
 pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
+    let prefix = format!(".{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(".tmp");
+    // Readable by all, as a plain file would be (a temporary file is the owner's alone): a
+    // cache folder may be shared, and the packager zips these files.
+    #[cfg(unix)]
+    b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
+    let mut tmp = b.tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     let path = dir.join(name);
@@ -379,6 +386,12 @@ mod tests {
         assert_eq!(p, sub.join("x.bed"));
         write_atomic(&sub, "x.bed", b"second, longer").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"second, longer");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode();
+            assert_eq!(mode & 0o444, 0o444, "readable by all: {mode:o}");
+        }
         assert_eq!(files(&sub), vec!["x.bed".to_string()]);
     }
 

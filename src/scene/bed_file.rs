@@ -39,7 +39,7 @@ impl FootpadParams {
 struct BedFile {
     params: FootpadParams,
     recipe: Vec<u8>,
-    /// What the pour said when it ran out of settling time, said again on every read.
+    /// What the pour said when it ran out of settling time, noted again on every read.
     warning: Option<String>,
     spec: LanderSpec,
     world: Vec<u8>,

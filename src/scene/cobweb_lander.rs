@@ -418,7 +418,7 @@ mod tests {
     fn tiny_buffer_hangs_clear_of_the_bed() {
         let (w, spec) = build(
             &FootpadParams::tiny(2),
-            None,
+            Default::default(),
             crate::scene::catalog::scene("cobweb-lander-tiny")
                 .unwrap()
                 .buffer

@@ -67,8 +67,8 @@ pub fn build(p: &FootpadParams) -> Result<(World, LanderSpec), EngineError> {
 }
 
 /// [`build`], returning the warning of a pour that ran out of settling time instead of
-/// logging it, so that the bed cache keeps it with the bed and says it again whenever the
-/// bed is read.
+/// logging it, so that the bed cache keeps it with the bed and notes it whenever the bed is
+/// read.
 pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<String>), EngineError> {
     p.validate()?;
     let (pad_r, cont_r, n) = p.size.dims();

@@ -201,7 +201,7 @@ mod tests {
 
     #[test]
     fn feet_whose_beds_overlap_are_refused() {
-        let e = build(&FootpadParams::tiny(1), None, 0.04, None)
+        let e = build(&FootpadParams::tiny(1), Default::default(), 0.04, None)
             .err()
             .expect("refused");
         assert!(e.to_string().contains("legs.half_span_m 0.04"), "{e}");
@@ -214,7 +214,7 @@ mod tests {
                 slope_deg: slope,
                 ..FootpadParams::tiny(1)
             };
-            let (w, spec) = build(&p, None, HALF_SPAN, None).unwrap();
+            let (w, spec) = build(&p, Default::default(), HALF_SPAN, None).unwrap();
             let pad_radius = p.size.pad_radius();
             assert_eq!(spec.bodies.len(), 4);
             let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);

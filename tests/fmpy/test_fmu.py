@@ -347,7 +347,9 @@ def test_engine_warnings_reach_fmpys_logger(md, tmp_path):
     inp = descent_input(md, stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
-        start_values={"scene": str(scene)}, debug_logging=True, logger=logger,
+        # A fresh bed cache: the warning comes with the settle (a read only notes it).
+        start_values={"scene": str(scene), "beds": str(tmp_path / "beds")},
+        debug_logging=True, logger=logger,
     )
     assert abs(res["time"][-1] - stop) < 1e-9, "the run goes on"
     warned = [m for m in logs if "had not settled" in m[2]]

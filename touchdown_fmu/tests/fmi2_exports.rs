@@ -892,6 +892,10 @@ fn the_engines_warnings_reach_the_importers_logger() {
         );
         assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!(f.set_string("scene", scene.to_str().unwrap()), fmi2OK);
+        // A fresh bed cache: the warning comes with the settle (a read only notes it).
+        let beds = dir.join(format!("beds-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&beds);
+        assert_eq!(f.set_string("beds", beds.to_str().unwrap()), fmi2OK);
         assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
         assert_eq!(
             fmi2ExitInitializationMode(f.c),
