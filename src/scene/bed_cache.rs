@@ -71,7 +71,7 @@ pub fn cached_in(
 enum Read {
     Missing,
     Bad(String),
-    Good(Bed),
+    Good(Box<Bed>),
 }
 
 fn read_file(path: &Path, params: &FootpadParams) -> Read {
@@ -79,13 +79,13 @@ fn read_file(path: &Path, params: &FootpadParams) -> Read {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Read::Missing,
         Err(e) => Read::Bad(format!("unreadable: {e}")),
         Ok(bytes) => match read_bed(&bytes, params) {
-            Ok(b) => Read::Good(b),
+            Ok(b) => Read::Good(Box::new(b)),
             Err(e) => Read::Bad(e.to_string()),
         },
     }
 }
 
-fn take(b: Bed, path: &Path) -> (World, LanderSpec) {
+fn take(b: Box<Bed>, path: &Path) -> (World, LanderSpec) {
     log::info!("settled bed read from {}", path.display());
     // Said as a note, not a warning: the settle warned once, and the named beds, which use
     // their whole settling time by design (docs/src/guide/beds.md), would make every read

@@ -55,18 +55,20 @@ pub fn xdg_cache_dir(xdg_cache_home: Option<&OsStr>, home: Option<&Path>) -> Opt
 
 /// The user's cache folder on this platform: the XDG rule ([`xdg_cache_dir`]) on Linux and
 /// the other Unixes, the platform's own elsewhere (Windows: the local application data
-/// folder, `dirs::cache_dir`).
+/// folder, `%LOCALAPPDATA%`; macOS: `~/Library/Caches`), read from the environment: the
+/// `dirs` crate's answer for these, without its tree of platform crates in the FMU.
 pub fn platform_cache_dir() -> Option<PathBuf> {
-    #[cfg(all(unix, not(target_os = "macos")))]
-    {
+    if cfg!(windows) {
+        std::env::var_os("LOCALAPPDATA")
+            .map(PathBuf::from)
+            .filter(|p| p.is_absolute())
+    } else if cfg!(target_os = "macos") {
+        std::env::home_dir().map(|h| h.join("Library").join("Caches"))
+    } else {
         xdg_cache_dir(
             std::env::var_os("XDG_CACHE_HOME").as_deref(),
             std::env::home_dir().as_deref(),
         )
-    }
-    #[cfg(not(all(unix, not(target_os = "macos"))))]
-    {
-        dirs::cache_dir()
     }
 }
 
