@@ -31,7 +31,8 @@ pub fn model_png(beds: &[(String, Vec<u8>)], dir: &Path) -> Res<Vec<u8>> {
         .find(|(n, _)| *n == name)
         .map(|(_, b)| b)
         .ok_or_else(|| format!("model.png: no bed {name} among the packed beds"))?;
-    let (world, _) = footpad::load_bed(bytes, &p).map_err(|e| format!("model.png: {name}: {e}"))?;
+    let (world, _) = touchdown::scene::bed_file::load_bed(bytes, &p)
+        .map_err(|e| format!("model.png: {name}: {e}"))?;
     let ps = world.particles();
     // The slice |y| < 2 grain radii, seen from -y: x to the right, z up.
     let grains: Vec<(f64, f64, f64)> = (0..ps.len())

@@ -15,10 +15,9 @@ use crate::engine::EngineError;
 use crate::world::{World, WorldSettings};
 
 use super::graded;
-// The scene's parameters and the file its settled beds are kept in, named here too: the
-// FMU's builder (fmu_build) reads them under this module.
+// The scene's parameters, named here too: the FMU's builder (fmu_build) reads them under
+// this module. (The settled-bed file is `bed_file`'s, which reads this module's recipe.)
 pub use super::bed::{BedSize, FootpadParams, GRAIN_RADIUS};
-pub use super::bed_file::{load_bed, save_bed};
 
 /// Half height of the footpad, m. The lander frame's origin is the pad's centre, so its
 /// lowest face lies this far below the origin.
