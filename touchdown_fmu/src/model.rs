@@ -170,10 +170,10 @@ impl Touchdown {
         let t0 = Instant::now();
         if level == Level::Fine {
             ctx.event(&format!(
-                "scene '{}' at fidelity 'fine': the study's graded bed is settled once per \
-                 process, tens of minutes for the 0.1 m footprint, unless resources/beds \
-                 or the bed cache ({}) holds it (a bed file `touchdown land --fidelity fine` \
-                 writes)",
+                "scene '{}' at fidelity 'fine': the study's graded bed is settled once, tens \
+                 of minutes for the 0.1 m footprint, and kept in the bed cache ({}), unless \
+                 resources/beds or the cache holds it (a bed file `touchdown land --fidelity \
+                 fine` writes)",
                 self.p.scene,
                 folder_text(cache.as_deref())
             ));
