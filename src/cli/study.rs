@@ -67,9 +67,10 @@ pub struct StudyArgs {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Folder of settled beds; new beds are kept there.
-    #[arg(long, default_value = "target/fmu/beds")]
-    beds: PathBuf,
+    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
+    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// Write VTK frames of every particle every MS ms of simulated time (DEM levels), into
     /// frames-<slope>/ of the output folder.
     #[arg(long, value_name = "MS", allow_negative_numbers = true)]
@@ -95,7 +96,7 @@ fn config(a: &StudyArgs, fidelity: Level, slope: f64) -> LandingConfig {
         gravity: a.gravity,
         seed: a.seed,
         threads: a.threads,
-        beds: Some(a.beds.clone()),
+        beds: super::beds_folder(&a.beds),
         sleep: a.sleep.then(|| Sleep::at(1e-3, 20)),
         ..LandingConfig::default()
     }

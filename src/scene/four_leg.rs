@@ -60,13 +60,13 @@ pub fn check_span(size: BedSize, half_span: f64) -> Result<(), String> {
 /// it if one is given ([`cobweb_lander::mount`]).
 pub fn build(
     p: &FootpadParams,
-    beds: Option<&std::path::Path>,
+    beds: bed_cache::BedFolders,
     half_span: f64,
     buffer: Option<&Buffer>,
 ) -> Result<(World, LanderSpec), EngineError> {
     check_span(p.size, half_span).map_err(EngineError::InvalidParameter)?;
     let pad_radius = p.size.pad_radius();
-    let (w0, spec0) = bed_cache::cached(p, beds)?;
+    let (w0, spec0) = bed_cache::cached_in(p, beds)?;
     let frame_rot = spec0.frame_rot;
     let cos = p.slope_deg.to_radians().cos();
     // Where each bed's axis goes in the engine (terrain) frame: the point of the terrain
@@ -201,7 +201,7 @@ mod tests {
 
     #[test]
     fn feet_whose_beds_overlap_are_refused() {
-        let e = build(&FootpadParams::tiny(1), None, 0.04, None)
+        let e = build(&FootpadParams::tiny(1), Default::default(), 0.04, None)
             .err()
             .expect("refused");
         assert!(e.to_string().contains("legs.half_span_m 0.04"), "{e}");
@@ -214,7 +214,7 @@ mod tests {
                 slope_deg: slope,
                 ..FootpadParams::tiny(1)
             };
-            let (w, spec) = build(&p, None, HALF_SPAN, None).unwrap();
+            let (w, spec) = build(&p, Default::default(), HALF_SPAN, None).unwrap();
             let pad_radius = p.size.pad_radius();
             assert_eq!(spec.bodies.len(), 4);
             let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
