@@ -64,7 +64,7 @@ fn fingerprint(w: &World) -> (Vec<u64>, usize) {
 
 /// The error building the scene file `path` gives; panics, naming `what`, if it builds.
 fn build_error(path: &str, what: &str) -> String {
-    catalog::build(path, &SceneParams::default(), None)
+    catalog::build(path, &SceneParams::default(), beds().as_deref())
         .err()
         .unwrap_or_else(|| panic!("{what}: built"))
         .to_string()
@@ -127,8 +127,8 @@ fn a_copied_scene_file_builds_the_built_in_world_bit_for_bit() {
             slope_deg: 5.0,
             ..Default::default()
         };
-        let (a, sa) = catalog::build(name, &p, None).unwrap();
-        let (b, sb) = catalog::build(&path, &p, None).unwrap();
+        let (a, sa) = catalog::build(name, &p, beds().as_deref()).unwrap();
+        let (b, sb) = catalog::build(&path, &p, beds().as_deref()).unwrap();
         assert_eq!(fingerprint(&a), fingerprint(&b), "{name}");
         assert_eq!(sa, sb, "{name}: the lander spec");
     }
@@ -154,9 +154,13 @@ fn scene_files_of_other_buffers_build_and_land() {
         "[bed]\nsize = \"tiny\"\n[buffer]\ncell_mm = 9.525\nfoil_mm = 0.0508\nheight_m = 0.03\n\
          material = \"al5052-lander\"\nimperfection = 0.05\nblock_m = [0.04, 0.04]\n",
     );
-    let six = catalog::build("cobweb-lander-tiny", &SceneParams::default(), None)
-        .unwrap()
-        .0;
+    let six = catalog::build(
+        "cobweb-lander-tiny",
+        &SceneParams::default(),
+        beds().as_deref(),
+    )
+    .unwrap()
+    .0;
     let foil_count = |w: &World| {
         let foil = w.materials().id("al5052-lander").unwrap();
         w.particles()
@@ -166,7 +170,7 @@ fn scene_files_of_other_buffers_build_and_land() {
             .count()
     };
     for path in [&four, &block] {
-        let (w, spec) = catalog::build(path, &SceneParams::default(), None).unwrap();
+        let (w, spec) = catalog::build(path, &SceneParams::default(), beds().as_deref()).unwrap();
         let n = foil_count(&w);
         if path == &four {
             assert!(
@@ -925,7 +929,7 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
     std::fs::write(d.join("narrow.stl"), cup_stl(25.0, 15.0, 64)).unwrap();
     let with = |h: &str| format!("{tiny}\n[buffer.housing]\n{h}\n");
     let cup = write(&d, "cup.toml", &with("mesh = \"cup.stl\"\nscale = 0.001"));
-    let (w, spec) = catalog::build(&cup, &SceneParams::default(), None).unwrap();
+    let (w, spec) = catalog::build(&cup, &SceneParams::default(), beds().as_deref()).unwrap();
     let housing = w
         .bodies()
         .bodies
@@ -1004,7 +1008,7 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         "plate.toml",
         &with("thickness_m = 0.004\nmass_kg = 0.3\nradius_m = 0.03"),
     );
-    let (w, spec) = catalog::build(&path, &SceneParams::default(), None).unwrap();
+    let (w, spec) = catalog::build(&path, &SceneParams::default(), beds().as_deref()).unwrap();
     let plate = w
         .bodies()
         .bodies
@@ -1131,4 +1135,10 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         let e = build_error(&write(&d, &format!("{what}.toml"), &with(f)), what);
         assert!(e.contains(want), "{what}: {e}");
     }
+}
+
+/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
+/// once for the whole suite instead of once per build.
+fn beds() -> Option<std::path::PathBuf> {
+    touchdown::scene::bed_folder::cache_folder(None)
 }
