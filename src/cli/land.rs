@@ -155,14 +155,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
     let section = match &peak.section {
         Some(sec) => {
             let p = out.join("section.png");
-            super::plot::section(
-                &p,
-                &format!(
-                    "{} deg at the peak overload, t = {:.4} s",
-                    cfg.slope_deg, sec.t_s
-                ),
-                sec,
-            )?;
+            super::plot::section_at_peak(&p, cfg.slope_deg, sec)?;
             Some(p)
         }
         None => None,

@@ -227,6 +227,19 @@ pub fn overlaid(
     Ok(())
 }
 
+/// [`section`] titled with the slope and the time of the peak overload it was taken at.
+pub fn section_at_peak(
+    path: &Path,
+    slope_deg: f64,
+    s: &touchdown::landing::section::Section,
+) -> Result<(), String> {
+    section(
+        path,
+        &format!("{slope_deg} deg at the peak overload, t = {:.4} s", s.t_s),
+        s,
+    )
+}
+
 /// A vertical section of particles into a PNG of 1000 x 650 pixels: grains (brown) and the
 /// buffer's particles (blue) as discs to scale, each moving grain's velocity as a red
 /// segment, the fastest a footprint radius long (the scale said in the title), the

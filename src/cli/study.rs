@@ -352,14 +352,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         }
         if let Some(sec) = &peak.section {
             let p = dir.join(format!("section-{}.png", cfg.slope_deg));
-            super::plot::section(
-                &p,
-                &format!(
-                    "{} deg at the peak overload, t = {:.4} s",
-                    cfg.slope_deg, sec.t_s
-                ),
-                sec,
-            )?;
+            super::plot::section_at_peak(&p, cfg.slope_deg, sec)?;
             sections.push(json!({"slope_deg": cfg.slope_deg, "png": p.display().to_string(), "t_s": sec.t_s, "particles": sec.particles.len()}));
         }
         let s = StudySlope::of(&l, a.cfc)?;
