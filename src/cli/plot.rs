@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -15,6 +16,53 @@ fn register() {
         // The bytes are a valid TrueType font checked in with the crate.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
+}
+
+/// The error text of a failed plot of `path`.
+fn failed(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> String + '_ {
+    move |e| format!("plot {}: {e}", path.display())
+}
+
+/// A white canvas of 1000 x 650 pixels for `path`, the font registered.
+fn canvas(path: &Path) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, String> {
+    register();
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| failed(path)(&e))?;
+    Ok(root)
+}
+
+/// The chart builder every plot starts from: its title and the label areas.
+fn chart_builder<'a, 'b, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: impl Into<String>,
+    title_size: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut b = ChartBuilder::on(root);
+    b.caption(title.into(), ("sans-serif", title_size))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(75);
+    b
+}
+
+/// The legend box of the series drawn with labels, at `position`.
+fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    err: &dyn Fn(&dyn std::fmt::Display) -> String,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))
 }
 
 fn range(v: &[f64]) -> (f64, f64) {
@@ -41,18 +89,12 @@ pub fn two_axes(
     right: &[f64],
     right_label: &str,
 ) -> Result<(), String> {
-    register();
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let err = failed(path);
+    let root = canvas(path)?;
     let (x0, x1) = range(x);
     let (l0, l1) = range(left);
     let (r0, r1) = range(right);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(75)
+    let mut chart = chart_builder(&root, title, 24)
         .right_y_label_area_size(75)
         .build_cartesian_2d(x0..x1, l0..l1)
         .map_err(|e| err(&e))?
@@ -86,14 +128,7 @@ pub fn two_axes(
         .map_err(|e| err(&e))?
         .label(right_label)
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, &err)?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -107,10 +142,8 @@ pub fn scatter_log_x(
     x_label: &str,
     y_label: &str,
 ) -> Result<(), String> {
-    register();
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let err = failed(path);
+    let root = canvas(path)?;
     let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().cloned()).collect();
     let xs: Vec<f64> = pts.iter().map(|p| p.0).filter(|x| *x > 0.0).collect();
     let x0 = xs.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -122,11 +155,7 @@ pub fn scatter_log_x(
     };
     let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
     let (y0, y1) = range(&ys);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(75)
+    let mut chart = chart_builder(&root, title, 24)
         .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
         .map_err(|e| err(&e))?;
     chart
@@ -149,14 +178,7 @@ pub fn scatter_log_x(
             .label(name.as_str())
             .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight, &err)?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -172,10 +194,8 @@ pub fn overlaid(
     x_label: &str,
     y_label: &str,
 ) -> Result<(), String> {
-    register();
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let err = failed(path);
+    let root = canvas(path)?;
     let xs: Vec<f64> = series
         .iter()
         .flat_map(|s| s.1.iter().map(|p| p.0))
@@ -193,11 +213,7 @@ pub fn overlaid(
     } else {
         y0
     };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(75)
+    let mut chart = chart_builder(&root, title, 24)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(&e))?;
     chart
@@ -215,14 +231,7 @@ pub fn overlaid(
             .label(name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight, &err)?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -250,10 +259,8 @@ pub fn section(
     s: &touchdown::landing::section::Section,
 ) -> Result<(), String> {
     use touchdown::output::vtk::ParticleKind;
-    register();
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let err = failed(path);
+    let root = canvas(path)?;
     let r = s.pad_radius_m.max(1e-6);
     let reach = touchdown::landing::section::SECTION_HALF_LENGTH * r;
     let (x0, x1) = (s.lander_xz[0] - reach, s.lander_xz[0] + reach);
@@ -271,16 +278,13 @@ pub fn section(
     };
     let fastest = s.fastest_grain_mps();
     let per = if fastest > 0.0 { r / fastest } else { 0.0 };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{title}; arrows {per:.3} m per m/s (fastest grain {fastest:.2} m/s)"),
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(75)
-        .build_cartesian_2d(x0..x1, z_lo..z_hi)
-        .map_err(|e| err(&e))?;
+    let mut chart = chart_builder(
+        &root,
+        format!("{title}; arrows {per:.3} m per m/s (fastest grain {fastest:.2} m/s)"),
+        20,
+    )
+    .build_cartesian_2d(x0..x1, z_lo..z_hi)
+    .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .x_desc("x, down the slope (m)")
