@@ -10,6 +10,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use super::landing_args::LandingArgs;
 use touchdown::fidelity::{Level, Model};
 use touchdown::landing::frames::Frames;
 use touchdown::landing::section::PeakSection;
@@ -21,30 +22,15 @@ pub struct LandArgs {
     /// Terrain slope, deg, in [0, 30].
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     slope: f64,
-    /// Vertical touchdown speed, m/s (downwards).
-    #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
-    speed: f64,
     /// Horizontal velocity at touchdown, world x and y, m/s (x points down a slope).
     #[arg(long, num_args = 2, value_names = ["VX", "VY"], allow_negative_numbers = true)]
     vh: Option<Vec<f64>>,
-    /// Gravity, m/s2 (0: none; only scenes without a settled bed run without it).
-    #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
-    gravity: f64,
     /// Scene: a built-in scene (cobweb-lander, the default; cobweb-lander-tiny,
     /// footpad-regolith, footpad-regolith-tiny, hex-block, four-leg-lander,
     /// four-leg-cobweb-lander) or a scene file
     /// (a path ending in .toml; the built-in scenes' files are in scenes/).
     #[arg(long, default_value = touchdown::scene::catalog::DEFAULT_SCENE)]
     scene: String,
-    /// Lander mass, kg (default: the mass that bears 4 kPa on the pad under lunar gravity).
-    #[arg(long, allow_negative_numbers = true)]
-    mass: Option<f64>,
-    /// Communication step, s.
-    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
-    h: f64,
-    /// Longest simulated time, s (the landing stops earlier on a rebound or at rest).
-    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
-    duration: f64,
     /// Fidelity level: analytic (calibrated laws), coarse (the DEM scene on the
     /// coarse-grained bed: minutes per landing) or fine (the DEM scene on the study's graded
     /// bed: tens of minutes per landing, and about as long to settle its bed once; kept in
@@ -54,27 +40,8 @@ pub struct LandArgs {
     /// Go on through rebounds until the lander rests (or the duration ends).
     #[arg(long)]
     until_rest: bool,
-    /// Let still grains of the bed sleep (not computed until something moving reaches
-    /// them): faster on large beds; docs/src/measured.md, "Sleeping grains", says what it changes.
-    #[arg(long)]
-    sleep: bool,
-    /// With --sleep: the speed below which a grain counts as still, m/s (it wakes when a
-    /// touching grain or body moves at twice this).
-    #[arg(long, default_value_t = 1e-3)]
-    sleep_speed: f64,
-    /// With --sleep: steps in a row still before a grain sleeps.
-    #[arg(long, default_value_t = 20)]
-    sleep_steps: u16,
-    /// Seed of the bed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
-    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
-    #[arg(long)]
-    beds: Option<PathBuf>,
+    #[command(flatten)]
+    landing: LandingArgs,
     /// Write VTK frames of every particle (position, velocity, radius, kind) every MS ms of
     /// simulated time into frames/ of the output folder, for ParaView (DEM levels).
     #[arg(long, value_name = "MS", allow_negative_numbers = true)]
@@ -87,25 +54,12 @@ pub struct LandArgs {
     json: bool,
 }
 
-use touchdown::engine::pipeline::Sleep;
-
 pub(super) fn run(a: LandArgs) -> Result<(), String> {
     let fidelity = Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))?;
     let cfg = LandingConfig {
-        scene: a.scene.clone(),
-        fidelity,
-        slope_deg: a.slope,
-        speed: a.speed,
         vel_h: a.vh.as_deref().map_or([0.0; 2], |v| [v[0], v[1]]),
-        gravity: a.gravity,
-        mass: a.mass,
-        h: a.h,
-        duration: a.duration,
-        seed: a.seed,
-        threads: a.threads,
         until_rest: a.until_rest,
-        beds: super::beds_folder(&a.beds),
-        sleep: a.sleep.then(|| Sleep::at(a.sleep_speed, a.sleep_steps)),
+        ..a.landing.config(&a.scene, fidelity, a.slope)
     };
     cfg.validate()?;
     // A scene file is named by its stem: results/land-my-lander-0 for my-lander.toml.

@@ -4,6 +4,7 @@ mod bench;
 mod calibrate;
 mod compress;
 mod land;
+mod landing_args;
 mod plot;
 mod regolith;
 mod scaling;

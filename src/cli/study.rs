@@ -14,7 +14,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use touchdown::engine::pipeline::Sleep;
+use super::landing_args::LandingArgs;
 use touchdown::fidelity::{analytic_scene, Level};
 use touchdown::landing::findings::{findings, Finding};
 use touchdown::landing::frames::Frames;
@@ -34,9 +34,6 @@ pub struct StudyArgs {
     /// Slopes, deg, each in [0, 30].
     #[arg(long, num_args = 1.., default_values_t = study::STUDY_SLOPES, allow_negative_numbers = true)]
     slopes: Vec<f64>,
-    /// Vertical touchdown speed, m/s (downwards).
-    #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
-    speed: f64,
     /// Bed enlarged in depth and radius by this factor (>= 1): the convergence check.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     bed_scale: f64,
@@ -46,31 +43,8 @@ pub struct StudyArgs {
     /// SAE J211 channel frequency class the peaks are read at (60: -3 dB at 100 Hz).
     #[arg(long, default_value_t = study::STUDY_CFC, allow_negative_numbers = true)]
     cfc: f64,
-    /// Lander mass, kg (default: the scene's, as `touchdown land`).
-    #[arg(long, allow_negative_numbers = true)]
-    mass: Option<f64>,
-    /// Communication step, s.
-    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
-    h: f64,
-    /// Longest simulated time per slope, s (a landing stops earlier when it rebounds).
-    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
-    duration: f64,
-    /// Gravity, m/s2.
-    #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
-    gravity: f64,
-    /// Let still grains of the bed sleep (as `touchdown land --sleep`).
-    #[arg(long)]
-    sleep: bool,
-    /// Seed of the bed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
-    /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
-    #[arg(long)]
-    beds: Option<PathBuf>,
+    #[command(flatten)]
+    landing: LandingArgs,
     /// Write VTK frames of every particle every MS ms of simulated time (DEM levels), into
     /// frames-<slope>/ of the output folder.
     #[arg(long, value_name = "MS", allow_negative_numbers = true)]
@@ -81,25 +55,6 @@ pub struct StudyArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-}
-
-/// A study's landing configuration on `slope`.
-fn config(a: &StudyArgs, fidelity: Level, slope: f64) -> LandingConfig {
-    LandingConfig {
-        scene: a.scene.clone(),
-        fidelity,
-        slope_deg: slope,
-        speed: a.speed,
-        mass: a.mass,
-        h: a.h,
-        duration: a.duration,
-        gravity: a.gravity,
-        seed: a.seed,
-        threads: a.threads,
-        beds: super::beds_folder(&a.beds),
-        sleep: a.sleep.then(|| Sleep::at(1e-3, 20)),
-        ..LandingConfig::default()
-    }
 }
 
 /// Refuses a level the scene lacks before any landing runs.
@@ -274,7 +229,11 @@ fn peaks_json(p: &[Peak], unit: &str) -> serde_json::Value {
 pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     let fidelity = Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))?;
     study::validate(&a.slopes, a.bed_scale)?;
-    let cfgs: Vec<LandingConfig> = a.slopes.iter().map(|&s| config(&a, fidelity, s)).collect();
+    let cfgs: Vec<LandingConfig> = a
+        .slopes
+        .iter()
+        .map(|&s| a.landing.config(&a.scene, fidelity, s))
+        .collect();
     for c in &cfgs {
         c.validate()?;
     }
@@ -294,7 +253,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         }
     }
     // A CFC the step cannot resolve is refused now, not after the first landing.
-    touchdown::landing::peaks::cfc_filter(&[0.0], a.h, a.cfc)?;
+    touchdown::landing::peaks::cfc_filter(&[0.0], a.landing.h, a.cfc)?;
     let label = catalog::label(&a.scene);
     let dir = a
         .out
@@ -307,7 +266,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     writeln!(series, "{}", StudySlope::HEADER.join(",")).map_err(io(&files.series))?;
     series.flush().map_err(io(&files.series))?;
 
-    let steps = (a.duration / a.h).round().max(1.0) as u64;
+    let steps = (a.landing.duration / a.landing.h).round().max(1.0) as u64;
     let pb = if a.json {
         ProgressBar::hidden()
     } else {
@@ -406,7 +365,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         super::print_json(&json!({
             "scene": a.scene,
             "fidelity": fidelity.name(),
-            "speed_mps": a.speed,
+            "speed_mps": a.landing.speed,
             "bed_scale": a.bed_scale,
             "cfc": a.cfc,
             "cfc_corner_hz": cfc_corner_hz(a.cfc),
@@ -420,7 +379,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     println!(
         "study: {} ({fidelity}) at {} m/s on {} slope(s), peaks after CFC {} (-3 dB at {:.0} Hz); wall {wall:.1} s",
         a.scene,
-        a.speed,
+        a.landing.speed,
         done.len(),
         a.cfc,
         cfc_corner_hz(a.cfc)
