@@ -15,6 +15,9 @@ use touchdown::engine::vec3::*;
 use touchdown::engine::EngineError;
 use touchdown::fidelity::Model;
 use touchdown::landing::{self, Ending, Landing, LandingConfig, Summary};
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, SceneParams};
 
 fn finite(o: &Outputs) -> bool {
@@ -31,7 +34,7 @@ fn finite(o: &Outputs) -> bool {
 }
 
 fn scene(name: &str, p: &SceneParams) -> Coupling {
-    let (w, spec) = catalog::build(name, p, beds().as_deref()).unwrap();
+    let (w, spec) = catalog::build(name, p, cache_folder(None).as_deref()).unwrap();
     Coupling::new(w, spec).unwrap()
 }
 
@@ -365,7 +368,7 @@ fn zero_gravity_refuses_a_bed_and_runs_a_specimen() {
         "cobweb-lander-tiny",
         "four-leg-lander",
     ] {
-        let e = catalog::build(name, &p, beds().as_deref())
+        let e = catalog::build(name, &p, cache_folder(None).as_deref())
             .err()
             .expect("refused")
             .to_string();
@@ -390,7 +393,8 @@ fn zero_gravity_refuses_a_bed_and_runs_a_specimen() {
 #[test]
 fn a_step_past_the_limit_is_refused_naming_it() {
     for name in ["footpad-regolith-tiny", "cobweb-lander-tiny", "hex-block"] {
-        let (mut w, _) = catalog::build(name, &SceneParams::default(), beds().as_deref()).unwrap();
+        let (mut w, _) =
+            catalog::build(name, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
         let (limit, which) = w.limits().min();
         let e = w.set_step(1.01 * limit).unwrap_err();
         assert!(matches!(e, EngineError::Unstable { .. }), "{name}: {e}");
@@ -401,10 +405,4 @@ fn a_step_past_the_limit_is_refused_naming_it() {
         );
         w.set_step(0.99 * limit).unwrap();
     }
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }

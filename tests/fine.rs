@@ -7,6 +7,9 @@ use touchdown::engine::vec3::*;
 use touchdown::fidelity::{Level, Model};
 use touchdown::landing::{self, Landing, LandingConfig, PoseTwist};
 use touchdown::scene::bed::{BedSize, FINE_TINY_ZONES, GRAIN_RADIUS};
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog;
 
 fn config(fidelity: Level) -> LandingConfig {
@@ -66,7 +69,12 @@ fn fine_lands_the_tiny_scene_on_the_graded_bed() {
     // coarse-grained from this one (the coarse level: `coarse_is_the_fine_bed_coarse_grained`).
     let shallow = {
         let cfg = config(Level::Coarse);
-        let (w, spec) = catalog::build(&cfg.scene, &cfg.scene_params(), beds().as_deref()).unwrap();
+        let (w, spec) = catalog::build(
+            &cfg.scene,
+            &cfg.scene_params(),
+            cache_folder(None).as_deref(),
+        )
+        .unwrap();
         let mut m = Model::from(Coupling::new(w, spec).unwrap());
         landing::land_on(&cfg, &mut m, |_| {}).unwrap()
     };
@@ -192,10 +200,4 @@ fn a_fine_state_restores_only_at_fine_and_continues_bit_for_bit() {
         assert_eq!(a.force, b.force);
         assert_eq!(a.torque, b.torque);
     }
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }

@@ -9,6 +9,9 @@ use nalgebra::UnitQuaternion;
 use touchdown::coupling::{Coupling, Pose, Twist};
 use touchdown::fidelity::Level;
 use touchdown::landing::{self, LandingConfig, Summary};
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, SceneParams};
 use touchdown::scene::footpad::START_POS;
 
@@ -161,7 +164,8 @@ fn the_analytic_four_buffered_legs_are_four_one_buffer_models() {
 /// books of every buffer travel with the state.
 #[test]
 fn a_four_buffered_lander_saved_mid_landing_continues_bit_for_bit() {
-    let (w, spec) = catalog::build(FOUR, &SceneParams::default(), beds().as_deref()).unwrap();
+    let (w, spec) =
+        catalog::build(FOUR, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
     assert_eq!(spec.buffers.len(), 4);
     let mut c = Coupling::new(w, spec).unwrap();
     let (v, h) = (3.0, 1e-4);
@@ -192,10 +196,4 @@ fn a_four_buffered_lander_saved_mid_landing_continues_bit_for_bit() {
         strokes.iter().all(|&x| x > 0.0),
         "every buffer crushed: {strokes:?}"
     );
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }

@@ -3,6 +3,9 @@
 
 use touchdown::coupling::{Coupling, Pose, Twist};
 use touchdown::engine::vec3::*;
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, SceneParams};
 use touchdown::scene::compress::{CompressSpec, CompressTest};
 
@@ -12,8 +15,12 @@ const STROKE: f64 = 0.012;
 /// Work done on the block over a stroke of `STROKE` after first contact, J, and the stroke
 /// output at the end, through the coupling.
 fn through_the_coupling() -> (f64, f64, f64) {
-    let (w, spec) =
-        catalog::build("hex-block", &SceneParams::default(), beds().as_deref()).unwrap();
+    let (w, spec) = catalog::build(
+        "hex-block",
+        &SceneParams::default(),
+        cache_folder(None).as_deref(),
+    )
+    .unwrap();
     let mut c = Coupling::new(w, spec.clone()).unwrap();
     let h = 1e-4;
     let gap = touchdown::scene::footpad::START_CLEARANCE;
@@ -84,10 +91,4 @@ fn compression_through_the_fmu_matches_touchdown_compress() {
         (buffer - work).abs() < 0.05 * work,
         "buffer.energy {buffer} J vs platen work {work} J"
     );
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }

@@ -10,6 +10,9 @@ use touchdown::engine::body::Shape;
 use touchdown::engine::vec3::*;
 use touchdown::landing::{self, LandingConfig};
 use touchdown::scene::bed::BedSize;
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, BedLevel, SceneParams};
 use touchdown::scene::footpad::START_CLEARANCE;
 use touchdown::scene::honeycomb::FoilMaterial;
@@ -64,7 +67,7 @@ fn fingerprint(w: &World) -> (Vec<u64>, usize) {
 
 /// The error building the scene file `path` gives; panics, naming `what`, if it builds.
 fn build_error(path: &str, what: &str) -> String {
-    catalog::build(path, &SceneParams::default(), beds().as_deref())
+    catalog::build(path, &SceneParams::default(), cache_folder(None).as_deref())
         .err()
         .unwrap_or_else(|| panic!("{what}: built"))
         .to_string()
@@ -127,8 +130,8 @@ fn a_copied_scene_file_builds_the_built_in_world_bit_for_bit() {
             slope_deg: 5.0,
             ..Default::default()
         };
-        let (a, sa) = catalog::build(name, &p, beds().as_deref()).unwrap();
-        let (b, sb) = catalog::build(&path, &p, beds().as_deref()).unwrap();
+        let (a, sa) = catalog::build(name, &p, cache_folder(None).as_deref()).unwrap();
+        let (b, sb) = catalog::build(&path, &p, cache_folder(None).as_deref()).unwrap();
         assert_eq!(fingerprint(&a), fingerprint(&b), "{name}");
         assert_eq!(sa, sb, "{name}: the lander spec");
     }
@@ -157,7 +160,7 @@ fn scene_files_of_other_buffers_build_and_land() {
     let six = catalog::build(
         "cobweb-lander-tiny",
         &SceneParams::default(),
-        beds().as_deref(),
+        cache_folder(None).as_deref(),
     )
     .unwrap()
     .0;
@@ -170,7 +173,8 @@ fn scene_files_of_other_buffers_build_and_land() {
             .count()
     };
     for path in [&four, &block] {
-        let (w, spec) = catalog::build(path, &SceneParams::default(), beds().as_deref()).unwrap();
+        let (w, spec) =
+            catalog::build(path, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
         let n = foil_count(&w);
         if path == &four {
             assert!(
@@ -929,7 +933,8 @@ fn a_mesh_housing_is_the_lander_s_rigid_housing() {
     std::fs::write(d.join("narrow.stl"), cup_stl(25.0, 15.0, 64)).unwrap();
     let with = |h: &str| format!("{tiny}\n[buffer.housing]\n{h}\n");
     let cup = write(&d, "cup.toml", &with("mesh = \"cup.stl\"\nscale = 0.001"));
-    let (w, spec) = catalog::build(&cup, &SceneParams::default(), beds().as_deref()).unwrap();
+    let (w, spec) =
+        catalog::build(&cup, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
     let housing = w
         .bodies()
         .bodies
@@ -1008,7 +1013,12 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         "plate.toml",
         &with("thickness_m = 0.004\nmass_kg = 0.3\nradius_m = 0.03"),
     );
-    let (w, spec) = catalog::build(&path, &SceneParams::default(), beds().as_deref()).unwrap();
+    let (w, spec) = catalog::build(
+        &path,
+        &SceneParams::default(),
+        cache_folder(None).as_deref(),
+    )
+    .unwrap();
     let plate = w
         .bodies()
         .bodies
@@ -1135,10 +1145,4 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         let e = build_error(&write(&d, &format!("{what}.toml"), &with(f)), what);
         assert!(e.contains(want), "{what}: {e}");
     }
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }

@@ -4,6 +4,9 @@
 
 use touchdown::coupling::{Coupling, Pose, Twist};
 use touchdown::engine::vec3::*;
+// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
+// for the whole suite instead of once per build.
+use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, SceneParams};
 
 /// Moves the lander down from its start pose in steps of 0.1 mm at 0.1 m/s and returns the
@@ -13,7 +16,7 @@ fn first_contact(name: &str, slope: f64) -> f64 {
         slope_deg: slope,
         ..Default::default()
     };
-    let (w, spec) = catalog::build(name, &p, beds().as_deref()).unwrap();
+    let (w, spec) = catalog::build(name, &p, cache_folder(None).as_deref()).unwrap();
     let mut c = Coupling::new(w, spec.clone()).unwrap();
     let (v, h) = (0.1, 1e-3);
     for k in 0..20 {
@@ -73,7 +76,7 @@ fn buffer_clearance(name: &str, slope: f64) -> f64 {
         slope_deg: slope,
         ..Default::default()
     };
-    let (w, spec) = catalog::build(name, &p, beds().as_deref()).unwrap();
+    let (w, spec) = catalog::build(name, &p, cache_folder(None).as_deref()).unwrap();
     let to_world = |x: V3| {
         let v = spec.frame_rot * nalgebra::Vector3::from(x);
         add([v[0], v[1], v[2]], spec.frame_pos)
@@ -103,7 +106,8 @@ fn landing_radius(spec: &touchdown::scene::lander::LanderSpec) -> f64 {
 #[test]
 fn scenes_hold_only_what_they_need() {
     for name in catalog::SCENES {
-        let (w, spec) = catalog::build(name, &SceneParams::default(), beds().as_deref()).unwrap();
+        let (w, spec) =
+            catalog::build(name, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
         let has_grains = w.materials().id("regolith").is_some();
         let has_foil = w.materials().id("al5052-lander").is_some();
         match *name {
@@ -115,10 +119,4 @@ fn scenes_hold_only_what_they_need() {
             _ => assert!(has_grains && has_foil && spec.buffers.len() == 1),
         }
     }
-}
-
-/// The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed is settled
-/// once for the whole suite instead of once per build.
-fn beds() -> Option<std::path::PathBuf> {
-    touchdown::scene::bed_folder::cache_folder(None)
 }
