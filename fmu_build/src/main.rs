@@ -458,16 +458,10 @@ mod crosscheck {
         ("FootpadRegolithTiny", "footpad-regolith-tiny"),
         ("CobwebLanderTiny", "cobweb-lander-tiny"),
     ];
-    /// The outputs `_ref.csv` holds: the cross-check rules allow at most 10 variables, so
-    /// `energy.residual` (the energy ledger's bookkeeping check, no physical output) is left
-    /// out.
-    pub const REF_OUTPUTS: [&str; 10] = [
-        "contact.force.x",
-        "contact.force.y",
-        "contact.force.z",
-        "contact.torque.x",
-        "contact.torque.y",
-        "contact.torque.z",
+    /// The outputs `_ref.csv` holds besides the contact wrench: the cross-check rules allow
+    /// at most 10 variables, so `energy.residual` (the energy ledger's bookkeeping check, no
+    /// physical output) is left out.
+    const REF_BOOKS: [&str; 4] = [
         "buffer.stroke",
         "buffer.energy",
         "soil.energy",
@@ -511,8 +505,9 @@ mod crosscheck {
             .join("fmus/2.0/cs/linux64/Touchdown")
             .join(env!("CARGO_PKG_VERSION"));
         let _ = fs::remove_dir_all(out_dir.join("crosscheck"));
-        let outputs: Vec<_> = REF_OUTPUTS
+        let outputs: Vec<_> = lander_interface::names::WRENCH
             .iter()
+            .chain(&REF_BOOKS)
             .map(|n| {
                 VARIABLES
                     .iter()
