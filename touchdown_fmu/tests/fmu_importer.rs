@@ -165,7 +165,8 @@ fn ok(s: fmi2Status, what: &str) {
     assert_eq!(s, fmi2Status::Ok, "{what}");
 }
 
-fn instantiate(imp: &Import, name: &str) -> Arc<FMU2<CS>> {
+/// fmi2Instantiate of the imported FMU's co-simulation model under its own GUID.
+fn try_instantiate(imp: &Import, name: &str) -> Result<Arc<FMU2<CS>>, String> {
     let cs = imp.md.coSimulation.as_ref().expect("co-simulation");
     FMU2::<CS>::new(
         &imp.dir,
@@ -178,7 +179,11 @@ fn instantiate(imp: &Import, name: &str) -> Arc<FMU2<CS>> {
         Arc::new(DefaultLogger::default()),
         true,
     )
-    .expect("fmi2Instantiate through fmi-rs")
+    .map_err(|e| e.to_string())
+}
+
+fn instantiate(imp: &Import, name: &str) -> Arc<FMU2<CS>> {
+    try_instantiate(imp, name).expect("fmi2Instantiate through fmi-rs")
 }
 
 fn initialized(imp: &Import, name: &str) -> Arc<FMU2<CS>> {
@@ -303,18 +308,8 @@ fn every_packed_model_description_passes_fmi_rs_validation() {
             fmu.display()
         );
         // fmi-rs loads the binary and instantiates it under that GUID.
-        let s = FMU2::<CS>::new(
-            &imp.dir,
-            &cs.modelIdentifier,
-            "validate",
-            &imp.md.guid,
-            false,
-            false,
-            false,
-            Arc::new(DefaultLogger::default()),
-            true,
-        )
-        .unwrap_or_else(|e| panic!("{}: fmi2Instantiate: {e}", fmu.display()));
+        let s = try_instantiate(&imp, "validate")
+            .unwrap_or_else(|e| panic!("{}: fmi2Instantiate: {e}", fmu.display()));
         assert_eq!(s.getVersion(), "2.0");
     }
 }
