@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Installs the system packages the tests need, once; safe to run again.
-# The place for the Debian packages the tests need; today none. (The Rust importer test,
-# touchdown_fmu/tests/fmu_importer.rs, runs on fmi-rs, which builds with the C compiler
-# rustc already needs; the `fmi` crate it replaced ran bindgen, which needed libclang.)
-# Python packages are not installed here: tests/fmpy/run.sh keeps them in .venv; cargo-about
-# goes to target/tools (tests/licenses.sh).
+# Each is asked for only where what it gives is missing, so a machine that has the tool some
+# other way (a pyenv Python, a toolchain's binutils) installs nothing:
+# - python3-venv: tests/fmpy/run.sh and docs/check.sh make .venv with `python3 -m venv`,
+#   which Debian's own python3 cannot do without it;
+# - binutils: fmu_build/tests/glibc_floor.rs reads symbol versions with `objdump -T`.
+# (The Rust importer test runs on fmi-rs, which builds with the C compiler rustc already
+# needs.) Python packages are not installed here: tests/fmpy/run.sh keeps them in .venv;
+# cargo-about goes to target/tools (tests/licenses.sh).
 set -euo pipefail
-PKGS=()
 missing=()
-for p in "${PKGS[@]+"${PKGS[@]}"}"; do
-  dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
-done
+python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=(python3-venv)
+command -v objdump >/dev/null 2>&1 || missing+=(binutils)
 [ "${#missing[@]}" -eq 0 ] && exit 0
 if ! command -v apt-get >/dev/null 2>&1; then
   echo "tests/setup.sh: install ${missing[*]} (Debian names) by hand; this system has no apt-get" >&2
