@@ -93,7 +93,8 @@ pub struct LandingConfig {
     pub speed: f64,
     /// Horizontal velocity at touchdown, world x and y, m/s (x points down a slope).
     pub vel_h: [f64; 2],
-    /// Lander mass, kg; `None`: [`default_mass`] of the scene.
+    /// Lander mass, kg; `None`: the scene's own, or [`default_mass`] of its footprint
+    /// ([`lander_figures`]).
     pub mass: Option<f64>,
     /// Communication step, s.
     pub h: f64,
@@ -228,6 +229,24 @@ pub fn default_inertia(mass: f64, radius: f64) -> V3 {
     let h = 2.0 * radius;
     let ixx = mass * (3.0 * radius * radius + h * h) / 12.0;
     [ixx, ixx, 0.5 * mass * radius * radius]
+}
+
+/// The lander's mass (kg) and principal inertia (kg m2) in the landing `cfg` on a scene
+/// whose lander is `spec`: the scene's own figures where it names them (`[lander]` in its
+/// file), else [`default_mass`] and [`default_inertia`]. A mass given in `cfg` scales the
+/// scene's inertia with it (the same shape, heavier).
+pub fn lander_figures(cfg: &LandingConfig, spec: &LanderSpec) -> (f64, V3) {
+    let own = catalog::scene(&cfg.scene).ok().and_then(|s| s.lander);
+    match own {
+        Some(l) => {
+            let mass = cfg.mass.unwrap_or(l.mass);
+            (mass, l.inertia.map(|i| i * mass / l.mass))
+        }
+        None => {
+            let mass = cfg.mass.unwrap_or_else(|| default_mass(spec, cfg.gravity));
+            (mass, default_inertia(mass, pad_radius(spec)))
+        }
+    }
 }
 
 /// One communication step as the master saw it.
@@ -638,8 +657,7 @@ pub fn land_watching(
     };
     // A model that stepped before (its scene's settling) has counted already.
     let before = counters(c);
-    let mass = cfg.mass.unwrap_or_else(|| default_mass(&spec, cfg.gravity));
-    let inertia = default_inertia(mass, pad_radius(&spec));
+    let (mass, inertia) = lander_figures(cfg, &spec);
     let g = [0.0, 0.0, -cfg.gravity];
     let up = spec.surface_normal;
     let mut body = RigidBody {

@@ -37,6 +37,10 @@ fn write(d: &Path, name: &str, text: &str) -> String {
     p.to_string_lossy().into_owned()
 }
 
+/// A scene's own lander figures, for the malformed-file cases to spoil.
+const LANDER: &str =
+    "\n[lander]\nmass_kg = 18.75\ninertia_kg_m2 = [0.64, 0.65, 0.73]\ncom_height_m = 0.28\n";
+
 /// The tiny cobweb scene's file with `buffer.die` replaced.
 fn web(die: &str) -> String {
     format!(
@@ -581,6 +585,41 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "missing outline file",
             web("outline = \"no-such-outline.txt\""),
             "buffer.die.outline: die outline",
+        ),
+        (
+            "lander without mass",
+            web(ok_die) + "\n[lander]\ninertia_kg_m2 = [1.0, 1.0, 1.0]\ncom_height_m = 0.2\n",
+            "missing field `mass_kg`",
+        ),
+        (
+            "lander of negative mass",
+            web(ok_die) + &LANDER.replace("mass_kg = 18.75", "mass_kg = -1"),
+            "lander.mass_kg must be a positive mass",
+        ),
+        (
+            "lander of impossible inertia",
+            web(ok_die) + &LANDER.replace("[0.64, 0.65, 0.73]", "[0.1, 0.1, 0.73]"),
+            "no body has these principal moments",
+        ),
+        (
+            "lander inertia of NaN",
+            web(ok_die) + &LANDER.replace("0.65", "nan"),
+            "lander.inertia_kg_m2 must be three positive moments",
+        ),
+        (
+            "centre of mass below the ground",
+            web(ok_die) + &LANDER.replace("com_height_m = 0.28", "com_height_m = 0"),
+            "lander.com_height_m must be a positive length",
+        ),
+        (
+            "model larger than full scale",
+            web(ok_die) + "\n[similitude]\nlength_scale = 4\n",
+            "similitude.length_scale must lie in (0, 1]",
+        ),
+        (
+            "study foil at another resolution",
+            web(ok_die).replace("material = \"al5052-lander\"", "material = \"al5052-study\""),
+            "calibrated at 2 particles per cell side",
         ),
     ];
     for (what, text, want) in cases {

@@ -189,3 +189,45 @@ fn land_writes_vtk_frames_and_the_section_at_the_peak() {
     ]);
     assert!(!ok && stderr.contains("--vtk-every"), "{stderr}");
 }
+
+/// The default study lands the study lander, a quarter-scale Froude model, and reports it at
+/// full scale: a 1,200 kg lander at 3.6 m/s brings 7,776 J (the model's 30.4 J times
+/// lambda^-4, to rounding), and at the analytic level the honeycomb does the work the issue
+/// sizes it for on flat ground: at least half the impact energy, a stroke under 80% of its
+/// height, an overload under 8 g (our assumed design limit for a robotic lander's
+/// structure; no limit is published for this class).
+#[test]
+fn the_default_study_is_the_study_lander_at_full_scale() {
+    let out = scratch("study-lander");
+    let (ok, stdout, stderr) = touchdown(&[
+        "study",
+        "--slopes",
+        "0",
+        "15",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(v["scene"], "study-lander");
+    assert_eq!(v["fidelity"], "analytic");
+    assert_eq!(v["similitude"]["length_scale"].as_f64(), Some(0.25));
+    assert_eq!(v["similitude"]["model_speed_mps"].as_f64(), Some(1.8));
+    let flat = &v["slopes"][0];
+    let e = |k: &str| flat[k].as_f64().unwrap();
+    let impact = 0.5 * 1200.0 * 3.6 * 3.6;
+    assert!(
+        (e("impact_energy_j") - impact).abs() < 1e-9 * impact,
+        "{flat}"
+    );
+    assert!(e("buffer_energy_j") >= 0.5 * impact, "{flat}");
+    assert!(e("stroke_m") < 0.8 * e("buffer_height_m"), "{flat}");
+    assert!(e("peak_overload_g") < 8.0, "{flat}");
+    // Full-scale lengths: the model's 57.7 mm gauge is a 0.23 m buffer.
+    assert!((e("buffer_height_m") - 0.231).abs() < 1e-3, "{flat}");
+    // The 15 deg landing turns the lander: its angular acceleration has peaks, at full
+    // scale (a quarter of the model's).
+    let ap = v["slopes"][1]["angular_acc_peaks"].as_array().unwrap();
+    assert!(!ap.is_empty(), "{}", v["slopes"][1]);
+}

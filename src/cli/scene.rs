@@ -154,7 +154,20 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             b.per_side
         )
     });
-    let mass = touchdown::landing::default_mass(&spec, p.gravity);
+    let cfg = touchdown::landing::LandingConfig {
+        scene: name.to_string(),
+        gravity: p.gravity,
+        ..Default::default()
+    };
+    let (mass, inertia) = touchdown::landing::lander_figures(&cfg, &spec);
+    let com = sc.lander.map(|l| l.com_height);
+    let sim = sc.similitude.map(|s| {
+        json!({
+            "length_scale": s.length_scale,
+            "full_scale_mass_kg": s.mass(mass),
+            "full_scale_com_height_m": com.map(|c| s.length(c)),
+        })
+    });
     if a.json {
         println!(
             "{}",
@@ -178,6 +191,9 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "bed_fastest_grain_mps": geometry.map(|g| g.fastest_grain_mps),
                 "bed_moving_grains": geometry.map(|g| g.moving_grains),
                 "default_mass_kg": mass,
+                "inertia_kg_m2": inertia,
+                "com_height_m": com,
+                "similitude": sim,
                 "setup_s": setup,
             })
         );
@@ -201,6 +217,24 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             "  DEM step {:.3e} s; bearing area {:.4} m2, default mass {mass:.2} kg; built in {setup:.2} s",
             dt, spec.bearing_area
         );
+        println!(
+            "  lander: inertia [{:.4}, {:.4}, {:.4}] kg m2{}",
+            inertia[0],
+            inertia[1],
+            inertia[2],
+            com.map_or(
+                " (a cylinder of the pad's radius, the scene names none)".into(),
+                |c| { format!(", centre of mass {c:.4} m above its lowest point") }
+            )
+        );
+        if let Some(s) = sc.similitude {
+            println!(
+                "  a {}-scale Froude model: {:.0} kg at full scale{} (touchdown study reports at full scale)",
+                s.length_scale,
+                s.mass(mass),
+                com.map_or(String::new(), |c| format!(", centre of mass {:.2} m up", s.length(c)))
+            );
+        }
     }
     Ok(())
 }

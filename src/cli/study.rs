@@ -229,14 +229,27 @@ fn peaks_json(p: &[Peak], unit: &str) -> serde_json::Value {
 pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     let fidelity = Level::from_name(&a.fidelity).map_err(|e| format!("--fidelity: {e}"))?;
     study::validate(&a.slopes, a.bed_scale)?;
-    let cfgs: Vec<LandingConfig> = a
+    // A scaled model lands at the model's speed, time and mass for the full-scale flags.
+    let sc = catalog::scene(&a.scene).map_err(|e| format!("--scene: {e}"))?;
+    let sim = sc.similitude;
+    let mut cfgs: Vec<LandingConfig> = a
         .slopes
         .iter()
         .map(|&s| a.landing.config(&a.scene, fidelity, s))
         .collect();
+    // The flags are checked as given (at full scale for a scaled model), then scaled.
     for c in &cfgs {
         c.validate()?;
     }
+    if let Some(m) = &sim {
+        for c in &mut cfgs {
+            c.speed = m.model_speed(c.speed);
+            c.duration = m.model_time(c.duration);
+            c.h = m.model_time(c.h);
+            c.mass = c.mass.map(|x| m.model_mass(x));
+        }
+    }
+    let cfc_model = sim.map_or(a.cfc, |m| study::model_cfc(a.cfc, &m));
     check_level(&cfgs[0])?;
     if let Some(ms) = a.vtk_every {
         if fidelity == Level::Analytic {
@@ -253,6 +266,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         }
     }
     // A CFC the step cannot resolve is refused now, not after the first landing.
+    // (A scaled model's class and step both scale by the time scale: the same verdict.)
     touchdown::landing::peaks::cfc_filter(&[0.0], a.landing.h, a.cfc)?;
     let label = catalog::label(&a.scene);
     let dir = a
@@ -314,7 +328,11 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
             super::plot::section_at_peak(&p, cfg.slope_deg, sec)?;
             sections.push(json!({"slope_deg": cfg.slope_deg, "png": p.display().to_string(), "t_s": sec.t_s, "particles": sec.particles.len()}));
         }
-        let s = StudySlope::of(&l, a.cfc)?;
+        let s = StudySlope::of(&l, cfc_model)?;
+        let s = match &sim {
+            Some(m) => s.to_full_scale(m),
+            None => s,
+        };
         for r in s.rows() {
             // Shortest exact form: a denormal tail of a decaying force stays short.
             let cells: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
@@ -366,6 +384,12 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
             "scene": a.scene,
             "fidelity": fidelity.name(),
             "speed_mps": a.landing.speed,
+            "similitude": sim.map(|m| json!({
+                "length_scale": m.length_scale,
+                "reported_at": "full scale",
+                "model_speed_mps": cfgs[0].speed,
+                "model_mass_kg": cfgs[0].mass.or(sc.lander.map(|l| l.mass)),
+            })),
             "bed_scale": a.bed_scale,
             "cfc": a.cfc,
             "cfc_corner_hz": cfc_corner_hz(a.cfc),
@@ -384,6 +408,21 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         a.cfc,
         cfc_corner_hz(a.cfc)
     );
+    if let Some(m) = &sim {
+        println!(
+            "  at full scale: a {}-scale Froude model landed at {:.3} m/s{} (times x{:.3}, lengths x{:.1}, energies x{:.0}, angular accelerations x{:.2})",
+            m.length_scale,
+            cfgs[0].speed,
+            cfgs[0]
+                .mass
+                .or(sc.lander.map(|l| l.mass))
+                .map_or(String::new(), |x| format!(", {x:.2} kg")),
+            m.time(1.0),
+            m.length(1.0),
+            m.energy(1.0),
+            m.angular_acc(1.0)
+        );
+    }
     let list = |p: &[Peak], unit: &str| {
         p.iter()
             .map(|p| format!("{:.2} {unit} at {:.4} s", p.value, p.t_s))

@@ -97,6 +97,43 @@ const COBWEB_LAW: [f64; 6] = [
     3.710737285402893e7,
 ];
 
+/// Crush law of the study lander's buffer ([`crate::scene::study_lander`]: the
+/// Froude-scaled ductile foil `al5052-study`, 3/8-.0007 core, two particles per cell side),
+/// fitted by [`CrushLaw::fit`] to the DEM compression of the scene's own web (0.1 m radius,
+/// 4 spokes, 1 ring, 15 mm strands, 60 mm core: a 57.7 mm gauge; 1.8 m/s, the model's
+/// touchdown speed, to 70% strain), stress over the web's stamped area. Regenerate (about
+/// thirty seconds), writing the foil as a file with `touchdown compress`'s built-in name:
+///
+/// ```text
+/// touchdown compress --buffer cobweb --core 3/8-.0007 --resolution 2 --web-radius-mm 100 \
+///     --spokes 4 --rings 1 --strand-mm 15 --height-mm 60 --material al5052-study \
+///     --strain 0.7 --frames 0 --speed 1.8 --out comp-study
+/// cargo xtask analytic-fit compress comp-study
+/// ```
+///
+/// The ductile foil folds at a plateau: 63 kPa at first fold, 60 kPa over the stroke (0.25
+/// MPa at full scale), densifying from 49% strain.
+pub fn study_crush_law() -> CrushLaw {
+    CrushLaw::new(
+        STUDY_LAW[0],
+        STUDY_LAW[1],
+        STUDY_LAW[2],
+        STUDY_LAW[3],
+        STUDY_LAW[4],
+        STUDY_LAW[5],
+    )
+    .expect("stored fit is valid")
+}
+/// modulus Pa, peak Pa, plateau Pa, softening, densification, densification modulus Pa.
+const STUDY_LAW: [f64; 6] = [
+    1.8570646475300875e7,
+    6.338601269372442e4,
+    6.012923992773727e4,
+    3.6784308244836783e-3,
+    4.9374736798025814e-1,
+    1.0484095792725191e6,
+];
+
 /// Outer radius of the cobweb lander's buffer, m: the web of
 /// `scene::cobweb::WebDie::lander` at the scene's 0.1 m.
 pub const COBWEB_RADIUS: f64 = 0.1;

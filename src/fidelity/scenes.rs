@@ -22,14 +22,16 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::analytic::AnalyticParams;
-use super::params::cobweb_crush_law;
+use super::crush_law::CrushLaw;
+use super::params::{cobweb_crush_law, study_crush_law};
 use crate::engine::vec3::V3;
 use crate::engine::EngineError;
 use crate::scene::catalog::{self, SceneKind, SceneParams};
+use crate::scene::core::Core;
 use crate::scene::footpad::{PAD_HALF_HEIGHT, START_POS};
 use crate::scene::lander::{surface_point, LanderSpec};
 use crate::scene::spec::{Buffer, Ground, Plan};
-use crate::scene::{cobweb_lander, four_leg, honeycomb};
+use crate::scene::{cobweb_lander, four_leg, honeycomb, study_lander};
 
 /// Probes of a round footprint of radius `r` at the lander's lowest face: its centre and
 /// 32 points of its rim, as the DEM scenes place them.
@@ -77,7 +79,7 @@ pub fn analytic_scene(
             (a, std::f64::consts::PI * pad * pad, round_probes(r))
         }
         (SceneKind::HexBlock, Some(buffer), _) => {
-            check_law(buffer)?;
+            let law = fitted_law(buffer)?;
             let spec = buffer.spec();
             let hc = honeycomb::build(&spec)?;
             let info = &hc.info;
@@ -87,7 +89,7 @@ pub fn analytic_scene(
             let mut a = AnalyticParams::cobweb(slope, 0.5 * side, gauge(info), 1.0)?;
             let b = a.buffer.as_mut().expect("cobweb params have a buffer");
             b.area = area;
-            b.law = cobweb_crush_law();
+            b.law = law;
             a.rigid_ground = true;
             // The platen's centre and corners (hex_block's platen, PLATEN_MARGIN past it).
             let h = 0.5 * side + crate::scene::hex_block::PLATEN_MARGIN;
@@ -104,13 +106,19 @@ pub fn analytic_scene(
     };
     params.surface_point = surface_point(params.pad_radius, slope);
     params.validate()?;
-    let spec = lander(
+    let mut spec = lander(
         slope,
         params.surface_point,
         params.surface_normal,
         probes,
         bearing_area,
     );
+    if let Some(l) = scene.lander {
+        // As the DEM scene raises its origin to the centre of mass: the pad hangs lower.
+        let h = l.com_height - PAD_HALF_HEIGHT;
+        spec.raise_origin(h);
+        params.pad_offset[2] -= h;
+    }
     Ok((vec![params], spec))
 }
 
@@ -142,7 +150,7 @@ fn lander(
 /// area (exact for a web, the footprint's circumscribed disk for an outline or a block),
 /// crushing by the fitted law over the DEM lattice's gauge, on the lander's axis.
 fn buffer_law(slope: f64, buffer: &Buffer) -> Result<AnalyticParams, EngineError> {
-    check_law(buffer)?;
+    let law = fitted_law(buffer)?;
     let hc = honeycomb::build(&buffer.spec())?;
     let r = buffer.plan_radius();
     let area = match &buffer.plan {
@@ -150,38 +158,54 @@ fn buffer_law(slope: f64, buffer: &Buffer) -> Result<AnalyticParams, EngineError
         Plan::Block(f) => f[0] * f[1],
     };
     let fraction = area / (std::f64::consts::PI * r * r);
-    AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)
+    let mut a = AnalyticParams::cobweb(slope, r, gauge(&hc.info), fraction)?;
+    a.buffer.as_mut().expect("cobweb params have a buffer").law = law;
+    Ok(a)
 }
 
-/// The analytic crush law ([`cobweb_crush_law`]) is a fit to one buffer's material and
-/// lattice; a scene whose buffer is of another core, foil or resolution would read wrong
-/// stresses from it, so it is refused rather than answered.
-fn check_law(b: &Buffer) -> Result<(), EngineError> {
-    let core = cobweb_lander::lander_core();
-    let foil = cobweb_lander::lander_foil();
+/// The analytic crush law of `b`: each law is a fit to one buffer's core, foil and lattice
+/// (the cobweb lander's, [`cobweb_crush_law`]; the study lander's, [`study_crush_law`]); a
+/// buffer of another core, foil or resolution would read wrong stresses from it, so it is
+/// refused rather than answered.
+///
+/// A footplate is taken as massless: the model's disk already bears on the whole
+/// footprint, which is what the plate spreads the crush load over.
+fn fitted_law(b: &Buffer) -> Result<CrushLaw, EngineError> {
     // A core named in inches ("3/8-.002") and in mm (9.525, 0.0508) differ in the last bit.
-    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
-    let same_core = near(b.core.cell, core.cell) && near(b.core.foil, core.foil);
-    if !same_core || b.material != foil || b.per_side != 1 {
-        return Err(EngineError::InvalidParameter(format!(
-            "the analytic level's crush law is fitted to the {} core of \
-             foil '{}' at 1 particle per cell side; this buffer is {} of '{}' at {}: run it at \
-             fidelity 'coarse', or fit a law to it (cargo xtask analytic-fit)",
-            core.name(),
-            foil.name,
-            b.core.name(),
-            b.material.name,
-            b.per_side
-        )));
+    let near = |a: f64, c: f64| (a - c).abs() <= 1e-9 * c.abs();
+    let fits = [
+        (
+            cobweb_lander::lander_core(),
+            cobweb_lander::lander_foil(),
+            1,
+            cobweb_crush_law as fn() -> CrushLaw,
+        ),
+        (
+            "3/8-.0007".parse::<Core>().expect("a valid core"),
+            study_lander::study_foil(),
+            2,
+            study_crush_law,
+        ),
+    ];
+    for (core, foil, per_side, law) in &fits {
+        let same_core = near(b.core.cell, core.cell) && near(b.core.foil, core.foil);
+        if same_core && b.material == *foil && b.per_side == *per_side {
+            return Ok(law());
+        }
     }
-    if b.footplate.is_some() {
-        return Err(EngineError::InvalidParameter(
-            "buffer.footplate: the analytic level puts the crush law straight on the bearing \
-             law, with no free plate's mass between them: run it at fidelity 'coarse'"
-                .into(),
-        ));
-    }
-    Ok(())
+    let known: Vec<String> = fits
+        .iter()
+        .map(|(c, f, n, _)| format!("{} of '{}' at {n} per side", c.name(), f.name))
+        .collect();
+    Err(EngineError::InvalidParameter(format!(
+        "the analytic level's crush laws are fitted to the buffers {}; this buffer is {} of \
+         '{}' at {} per side: run it at fidelity 'coarse', or fit a law to it (cargo xtask \
+         analytic-fit)",
+        known.join(" and "),
+        b.core.name(),
+        b.material.name,
+        b.per_side
+    )))
 }
 
 /// The four-leg lander: a model per foot, `half_span` (m) from the axis along x and y,
@@ -239,16 +263,20 @@ mod tests {
                     ..Default::default()
                 };
                 let (legs, spec) = analytic_scene(name, &p).unwrap();
-                assert_eq!(spec.start_pos, START_POS);
+                // The origin is the centre of mass: raised from the default by as much as
+                // the pads hang lower.
+                let raise = spec.start_pos[2] - START_POS[2];
+                assert_eq!(spec.start_pos[..2], START_POS[..2]);
                 // The nearest footprint's rim to the tilted ground.
                 let gap = legs
                     .iter()
                     .map(|a| {
                         let n = a.surface_normal;
+                        assert!((a.pad_offset[2] + PAD_HALF_HEIGHT + raise).abs() < 1e-12);
                         let c = [
                             a.pad_offset[0],
                             a.pad_offset[1],
-                            START_POS[2] - PAD_HALF_HEIGHT,
+                            spec.start_pos[2] + a.pad_offset[2],
                         ];
                         let sin_t = (1.0 - n[2] * n[2]).sqrt();
                         let d =
@@ -263,5 +291,50 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The study lander's origin is its centre of mass, 0.272 m above where the other
+    /// scenes put it: the same landing with the pad hung that much lower from a pose that
+    /// much higher gives the same force, and a torque smaller by the lever of the raise,
+    /// (h n) x F with n the lander's axis. On 10 deg, tilted, pressed 30 mm in and sliding,
+    /// so that force, friction and torque are all there.
+    #[test]
+    fn the_raised_origin_turns_the_torque_about_the_centre_of_mass() {
+        use crate::coupling::{Pose, Twist};
+        use crate::engine::vec3::{add, cross, norm, scale, sub};
+        use crate::fidelity::AnalyticModel;
+        let p = SceneParams {
+            slope_deg: 10.0,
+            ..Default::default()
+        };
+        let (legs, spec) = analytic_scene("study-lander", &p).unwrap();
+        let raised = legs[0];
+        let h = spec.start_pos[2] - START_POS[2];
+        assert!(h > 0.25, "{h}");
+        let mut low = raised;
+        low.pad_offset[2] += h;
+        let rot = UnitQuaternion::from_euler_angles(0.03, -0.05, 0.0);
+        let n: V3 = (rot * Vector3::z()).into();
+        let at = add(START_POS, [0.0, 0.0, -0.03]);
+        // Not turning: within a step the model moves the origin on a straight line and
+        // turns about it, so two origins agree on a turning path only to first order.
+        let twist = Twist {
+            vel: [0.1, 0.0, -1.5],
+            omega: [0.0; 3],
+        };
+        let step = |params, pos, tw: &Twist| {
+            let mut m = AnalyticModel::new(params).unwrap();
+            m.do_step(0.0, 1e-4, &Pose { pos, rot }, tw, None).unwrap()
+        };
+        let a = step(low, at, &twist);
+        let b = step(raised, add(at, scale(n, h)), &twist);
+        assert!(norm(a.force) > 10.0, "{:?}", a.force);
+        assert!(norm(sub(a.force, b.force)) < 1e-9 * norm(a.force));
+        let want = sub(a.torque, cross(scale(n, h), a.force));
+        assert!(
+            norm(sub(b.torque, want)) < 1e-9 * norm(want),
+            "{:?} vs {want:?}",
+            b.torque
+        );
     }
 }

@@ -10,11 +10,11 @@ use super::peaks::{cfc_filter, find_peaks, Peak, PeakRule};
 use super::tilt::{signed_about, tilt_axis};
 use super::{Ending, Landing};
 use crate::engine::vec3::*;
-use crate::scene::catalog;
+use crate::scene::similitude::Similitude;
 
-/// The scene a study lands on unless told: the study lander once it is built in (one
-/// constant to switch).
-pub const STUDY_SCENE: &str = catalog::DEFAULT_SCENE;
+/// The scene a study lands on unless told: the study lander, a Froude-scaled model read at
+/// full scale ([`crate::scene::study_lander`]).
+pub const STUDY_SCENE: &str = "study-lander";
 /// The study's slopes, deg.
 pub const STUDY_SLOPES: [f64; 4] = [0.0, 5.0, 10.0, 15.0];
 /// The channel class the peaks are read at: CFC 60, J211's class for whole-body
@@ -179,6 +179,61 @@ impl StudySlope {
         })
     }
 
+    /// This reading of a scaled model's landing at full scale ([`Similitude`]): times,
+    /// lengths, energies and angular accelerations scaled up, overloads as they are, the
+    /// peaks found again on the scaled curves. Read the model at the full-scale channel
+    /// class over the time scale ([`model_cfc`]) so that the filtered curves scale as the
+    /// raw ones.
+    pub fn to_full_scale(mut self, sim: &Similitude) -> Self {
+        let t = |v: &mut f64| *v = sim.time(*v);
+        let len = |v: &mut f64| *v = sim.length(*v);
+        let e = |v: &mut f64| *v = sim.energy(*v);
+        let alpha = |v: &mut f64| *v = sim.angular_acc(*v);
+        if let Some(c) = self.contact_t_s.as_mut() {
+            t(c)
+        }
+        alpha(&mut self.peak_angular_acc_cfc_radps2);
+        for v in [
+            &mut self.impact_energy_j,
+            &mut self.gravity_work_j,
+            &mut self.buffer_energy_j,
+            &mut self.soil_energy_j,
+            &mut self.rebound_energy_j,
+        ] {
+            e(v);
+        }
+        for v in [
+            &mut self.stroke_m,
+            &mut self.buffer_height_m,
+            &mut self.sinkage_m,
+        ] {
+            len(v);
+        }
+        t(&mut self.time_s);
+        for r in &mut self.series {
+            t(&mut r[0]);
+            alpha(&mut r[3]);
+            alpha(&mut r[4]);
+            len(&mut r[5]);
+            len(&mut r[6]);
+            e(&mut r[7]);
+            e(&mut r[8]);
+        }
+        // The peaks read again off the scaled curves: the rules' floors are in full-scale
+        // units.
+        let ts: Vec<f64> = self.series.iter().map(|r| r[0]).collect();
+        self.overload_peaks = find_peaks(&ts, &self.column("overload_cfc_g"), PeakRule::OVERLOAD);
+        self.angular_acc_peaks = find_peaks(
+            &ts,
+            &self.column("angular_acc_cfc_radps2"),
+            PeakRule::ANGULAR,
+        );
+        let interval = |p: &[Peak]| (p.len() >= 2).then(|| p[1].t_s - p[0].t_s);
+        self.overload_interval_s = interval(&self.overload_peaks);
+        self.angular_acc_interval_s = interval(&self.angular_acc_peaks);
+        self
+    }
+
     /// `series.csv`'s rows of this slope.
     pub fn rows(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
         self.series.iter().map(|r| {
@@ -208,6 +263,12 @@ impl StudySlope {
             .unwrap_or_else(|| panic!("no series column '{name}'"));
         self.series.iter().map(|r| r[k]).collect()
     }
+}
+
+/// The channel class a scaled model's curves are filtered at for a full-scale class `cfc`:
+/// its times are shorter by the time scale, so its frequencies higher.
+pub fn model_cfc(cfc: f64, sim: &Similitude) -> f64 {
+    cfc / sim.length_scale.sqrt()
 }
 
 /// The scenes' ground normal on a slope: x points down it.

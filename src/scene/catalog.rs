@@ -17,6 +17,7 @@ pub const DEFAULT_SCENE: &str = "cobweb-lander";
 /// Every built-in scene, the default first.
 pub const SCENES: &[&str] = &[
     "cobweb-lander",
+    "study-lander",
     "cobweb-lander-tiny",
     "footpad-regolith",
     "footpad-regolith-tiny",
@@ -31,6 +32,10 @@ const BUILT_IN: &[(&str, &str)] = &[
     (
         "cobweb-lander",
         include_str!("../../scenes/cobweb-lander.toml"),
+    ),
+    (
+        "study-lander",
+        include_str!("../../scenes/study-lander.toml"),
     ),
     (
         "cobweb-lander-tiny",
@@ -233,7 +238,7 @@ pub fn build_in(
 ) -> Result<(World, LanderSpec), EngineError> {
     let bed = bed_at(name, p, level)?;
     let sc = scene(name)?;
-    match (sc.kind(), &sc.buffer, &sc.legs) {
+    let (world, mut spec) = match (sc.kind(), &sc.buffer, &sc.legs) {
         (SceneKind::Footpad(_), _, _) => {
             bed_cache::cached_in(&bed.expect("footpad has a bed"), beds)
         }
@@ -248,7 +253,11 @@ pub fn build_in(
             b.as_ref(),
         ),
         _ => unreachable!("Scene::from_toml refuses what no builder makes"),
+    }?;
+    if let Some(l) = sc.lander {
+        spec.raise_origin(l.com_height - super::footpad::PAD_HALF_HEIGHT);
     }
+    Ok((world, spec))
 }
 
 /// [`build_at`]: a bed it had to settle is kept in `beds` (a folder) for the next process,

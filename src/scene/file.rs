@@ -51,6 +51,13 @@
 //! # radius_m = 0.03         # default: the lander's plate's
 //! # [legs]                  # optional: four feet at (+-a, +-a), each on its own bed,
 //! # half_span_m = 0.12      # each with a copy of the [buffer] if there is one
+//! # [lander]                # optional: the lander's own figures (else the master sizes
+//! # mass_kg = 18.75         # it from the footprint), model scale
+//! # inertia_kg_m2 = [0.64, 0.65, 0.73]   # principal, about the centre of mass
+//! # com_height_m = 0.282    # centre of mass above the lowest point, on the axis
+//! # [similitude]            # optional: the scene is a Froude-scaled model
+//! # length_scale = 0.25     # model length over full-scale length (`touchdown study`
+//! #                         # takes full-scale inputs and reports at full scale)
 //! ```
 //!
 //! Every key is checked: an unknown one, a missing one, a value out of range or a
@@ -66,7 +73,7 @@ use super::cobweb::{Die, WebDie};
 use super::core::Core;
 use super::custom_bed::{CustomBed, MAX_ZONES};
 use super::honeycomb::FoilMaterial;
-use super::spec::{Buffer, Footplate, Ground, Housing, Legs, Plan, Scene};
+use super::spec::{Buffer, Footplate, Ground, Housing, LanderMass, Legs, Plan, Scene, Similitude};
 use crate::engine::EngineError;
 
 /// The scene file's layout; every table refuses keys it does not know.
@@ -78,6 +85,52 @@ struct RawScene {
     floor: Option<RawFloor>,
     buffer: Option<RawBuffer>,
     legs: Option<RawLegs>,
+    lander: Option<RawLander>,
+    similitude: Option<RawSimilitude>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLander {
+    mass_kg: f64,
+    inertia_kg_m2: [f64; 3],
+    com_height_m: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSimilitude {
+    length_scale: f64,
+}
+
+fn lander(l: RawLander) -> Result<LanderMass, String> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !pos(l.mass_kg) {
+        return bad(format!(
+            "lander.mass_kg must be a positive mass in kg, got {}",
+            l.mass_kg
+        ));
+    }
+    if !l.inertia_kg_m2.iter().all(|&i| pos(i)) {
+        return bad(format!(
+            "lander.inertia_kg_m2 must be three positive moments in kg m2, got {:?}",
+            l.inertia_kg_m2
+        ));
+    }
+    let [a, b, c] = l.inertia_kg_m2;
+    // Principal moments of a real body obey the triangle inequality.
+    if a + b < c || b + c < a || a + c < b {
+        return bad(format!(
+            "lander.inertia_kg_m2 {:?}: no body has these principal moments (each must be at \
+             most the sum of the other two)",
+            l.inertia_kg_m2
+        ));
+    }
+    Ok(LanderMass {
+        mass: l.mass_kg,
+        inertia: l.inertia_kg_m2,
+        com_height: length("lander.com_height_m", l.com_height_m)?,
+    })
 }
 
 #[derive(Deserialize)]
@@ -373,6 +426,11 @@ impl Scene {
             ground,
             buffer,
             legs,
+            lander: raw.lander.map(lander).transpose()?,
+            similitude: raw
+                .similitude
+                .map(|s| Similitude::new(s.length_scale))
+                .transpose()?,
         };
         scene.check()?;
         Ok(scene)

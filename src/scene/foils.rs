@@ -1,12 +1,13 @@
 //! The built-in foils by name: the calibrated ductile 5052 (the default for the material
-//! tests), the uncalibrated brittle 5052, and the scenes' time-scaled lander foil.
+//! tests), the uncalibrated brittle 5052, the study lander's Froude-scaled ductile foil and
+//! the small scenes' time-scaled brittle foil.
 
 use super::honeycomb::FoilMaterial;
 
 /// The default foil of `touchdown compress` and `calibrate`.
 pub const DEFAULT: &str = "al5052-ductile";
 /// Every built-in foil's name, for messages.
-pub const NAMES: &str = "al5052-ductile, al5052-brittle, al5052-lander";
+pub const NAMES: &str = "al5052-ductile, al5052-brittle, al5052-study, al5052-lander";
 
 /// The calibrated ductile foils, one per resolution the calibration ran at (particles per
 /// cell side): `touchdown calibrate --resolution N` wrote them, fitted on 1/8-.001 and
@@ -57,6 +58,12 @@ pub fn builtin(name: &str, per_side: usize) -> Option<Result<FoilMaterial, Strin
         "al5052-ductile" => ductile(per_side),
         "al5052-brittle" => Ok(FoilMaterial::al5052()),
         "al5052-lander" => Ok(super::cobweb_lander::lander_foil()),
+        // Its own lattice: two particles per side, as the foil it scales is calibrated at.
+        "al5052-study" if per_side == 2 => Ok(super::study_lander::study_foil()),
+        "al5052-study" => Err(format!(
+            "foil 'al5052-study' is the ductile foil calibrated at 2 particles per cell side \
+             (Froude-scaled), not {per_side}"
+        )),
         "al5052" => Err(format!(
             "foil 'al5052' is now named 'al5052-brittle' (bonds that shatter past their \
              strength); the default is the calibrated '{DEFAULT}'. The built-in foils: {NAMES}"

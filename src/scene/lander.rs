@@ -109,3 +109,91 @@ pub struct BufferSpec {
 pub fn surface_point(reach: f64, slope_deg: f64) -> V3 {
     [0.0, 0.0, -reach * slope_deg.to_radians().tan().abs()]
 }
+
+impl LanderSpec {
+    /// Moves the lander frame's origin `h` m up its axis, leaving every body, particle and
+    /// probe where it is in the world: the scenes build the origin just above the lowest
+    /// point, and a scene whose centre of mass stands higher raises it there, because the
+    /// coupling's torque is about the origin and the master's rigid body turns about its
+    /// centre of mass.
+    pub fn raise_origin(&mut self, h: f64) {
+        let down = |v: &mut V3| v[2] -= h;
+        for b in &mut self.bodies {
+            down(&mut b.offset_pos);
+        }
+        self.probes.iter_mut().for_each(down);
+        for buf in &mut self.buffers {
+            buf.clamped.iter_mut().for_each(|c| down(&mut c.offset));
+            if buf.frame == StrokeFrame::Lander {
+                buf.bottom_z0 -= h;
+            }
+        }
+        let up: V3 = (self.start_rot * nalgebra::Vector3::new(0.0, 0.0, h)).into();
+        for (p, u) in self.start_pos.iter_mut().zip(up) {
+            *p += u;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::vec3::{add, norm, sub};
+
+    fn world_at(spec: &LanderSpec, v: V3) -> V3 {
+        add(
+            spec.start_pos,
+            (spec.start_rot * nalgebra::Vector3::from(v)).into(),
+        )
+    }
+
+    /// Raising the origin moves nothing in the world: every body, glued particle and probe
+    /// starts where it did, on a tilted start pose too; the origin moves `h` up the axis.
+    #[test]
+    fn raising_the_origin_leaves_the_lander_where_it_is() {
+        let rot = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        let spec = LanderSpec {
+            bodies: vec![LanderBody {
+                id: 0,
+                offset_pos: [0.01, 0.02, -0.01],
+                offset_rot: UnitQuaternion::identity(),
+            }],
+            start_pos: [0.1, 0.2, 0.3],
+            start_rot: rot,
+            frame_rot: UnitQuaternion::identity(),
+            frame_pos: [0.0; 3],
+            surface_point: [0.0; 3],
+            surface_normal: [0.0, 0.0, 1.0],
+            probes: vec![[0.0, 0.0, -0.01], [0.1, 0.0, -0.01]],
+            buffers: vec![BufferSpec {
+                clamped: vec![Clamped {
+                    id: 7,
+                    offset: [0.03, -0.01, 0.02],
+                }],
+                bottom: vec![1, 2],
+                bottom_z0: -0.009,
+                frame: StrokeFrame::Lander,
+                material: 1,
+                height: 0.06,
+                footplate: None,
+                probes: 0..2,
+            }],
+            bearing_area: 0.0314,
+        };
+        let h = 0.2721;
+        let mut up = spec.clone();
+        up.raise_origin(h);
+        let same = |a: V3, b: V3| norm(sub(world_at(&spec, a), world_at(&up, b))) < 1e-15;
+        assert!(same(spec.bodies[0].offset_pos, up.bodies[0].offset_pos));
+        for (a, b) in spec.probes.iter().zip(&up.probes) {
+            assert!(same(*a, *b));
+        }
+        let (c0, c1) = (&spec.buffers[0].clamped[0], &up.buffers[0].clamped[0]);
+        assert!(same(c0.offset, c1.offset));
+        // The bottom layer's rest height is read along the axis from the origin.
+        assert!((spec.buffers[0].bottom_z0 - up.buffers[0].bottom_z0 - h).abs() < 1e-15);
+        let axis: V3 = (rot * nalgebra::Vector3::z()).into();
+        let moved = sub(up.start_pos, spec.start_pos);
+        assert!(norm(sub(moved, [axis[0] * h, axis[1] * h, axis[2] * h])) < 1e-15);
+    }
+}

@@ -24,4 +24,6 @@ pub mod pack;
 pub mod penetrate;
 pub mod regolith;
 pub mod repose;
+pub mod similitude;
 pub mod spec;
+pub mod study_lander;

@@ -151,4 +151,24 @@ pub struct Scene {
     pub buffer: Option<Buffer>,
     /// The feet, if the lander stands on legs.
     pub legs: Option<Legs>,
+    /// The lander's own rigid-body figures, if the scene names them (else the master sizes
+    /// the lander from the footprint: [`crate::landing::default_mass`]).
+    pub lander: Option<LanderMass>,
+    /// The similitude of a scaled model, if the scene is one.
+    pub similitude: Option<Similitude>,
 }
+
+/// A lander's rigid-body figures at the scene's (model) scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LanderMass {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia about the centre of mass, body axes (x, y across, z up
+    /// the axis), kg m2.
+    pub inertia: [f64; 3],
+    /// Height of the centre of mass above the lander's lowest point (the buffer's bottom, or
+    /// its footplate's), on the axis, m.
+    pub com_height: f64,
+}
+
+pub use super::similitude::Similitude;
