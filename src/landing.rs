@@ -114,6 +114,9 @@ pub struct LandingConfig {
     /// Let the bed's grains sleep where they are still (DEM levels), with these settings;
     /// `None`: off.
     pub sleep: Option<crate::engine::pipeline::Sleep>,
+    /// The scene's bed enlarged this many times in radius and depth (DEM levels; 1: as the
+    /// scene names it): the bed's convergence check.
+    pub bed_scale: f64,
 }
 
 impl Default for LandingConfig {
@@ -133,6 +136,7 @@ impl Default for LandingConfig {
             until_rest: false,
             beds: None,
             sleep: None,
+            bed_scale: 1.0,
         }
     }
 }
@@ -151,6 +155,19 @@ impl LandingConfig {
             return Err(format!(
                 "--speed must lie in [0, {}] m/s (downwards), got {}",
                 MAX_TOUCHDOWN_SPEED, self.speed
+            ));
+        }
+        if !(self.bed_scale.is_finite() && (1.0..=4.0).contains(&self.bed_scale)) {
+            return Err(format!(
+                "--bed-scale must lie in [1, 4] (the bed enlarged in depth and radius), got {}",
+                self.bed_scale
+            ));
+        }
+        if self.bed_scale != 1.0 && self.fidelity == Level::Analytic {
+            return Err(format!(
+                "--bed-scale {}: the analytic level has no bed to enlarge; run the check at \
+                 fidelity coarse or fine",
+                self.bed_scale
             ));
         }
         if let Some(sl) = &self.sleep {
@@ -196,6 +213,7 @@ impl LandingConfig {
             seed: self.seed,
             slope_deg: self.slope_deg,
             gravity: self.gravity,
+            bed_scale: self.bed_scale,
         }
     }
 }

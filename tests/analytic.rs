@@ -420,6 +420,40 @@ fn bearing_fit_of_a_small_dem_run() {
     assert!(f.rms < 0.25 * pmax);
 }
 
+/// The penetration test on a scene's own bed (the tiny cobweb lander's coarse-grained bed,
+/// 340 grains): the scene's pad is pushed to the depth asked, the sinkage it reports rises
+/// with each sample, the pressure grows with depth (its last tenth above its first tenth: a
+/// bed carries more deeper, by its surcharge), and a fit is made; a push past half the bed's
+/// depth, or on a slope, is refused by name.
+#[test]
+fn the_penetration_test_pushes_a_scenes_pad_into_its_own_bed() {
+    use touchdown::scene::bed_cache::BedFolders;
+    use touchdown::scene::bed_folder::cache_folder;
+    use touchdown::scene::catalog::{self, BedLevel, SceneParams};
+    let p = SceneParams::default();
+    let bed = catalog::bed_at("cobweb-lander-tiny", &p, BedLevel::Coarse)
+        .unwrap()
+        .unwrap();
+    let folder = cache_folder(None);
+    let folders = || BedFolders::cache(folder.as_deref());
+    let r = penetrate::run_on_bed(&bed, folders(), 0.25, 0.02, &mut |_, _| {}).unwrap();
+    let s = &r.sinkage_m;
+    assert!(*s.last().unwrap() >= 0.02 && s.windows(2).all(|w| w[1] > w[0]));
+    let tenth = s.len() / 10;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let q = &r.pressure_pa;
+    assert!(mean(&q[q.len() - tenth..]) > mean(&q[..tenth]), "{:?}", q);
+    assert!(r.bekker.is_some() && r.bulk_density > 1000.0);
+    let e = penetrate::run_on_bed(&bed, folders(), 0.25, 0.5, &mut |_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("half the bed's"), "{e}");
+    let sloped = touchdown::scene::bed::FootpadParams {
+        slope_deg: 5.0,
+        ..bed
+    };
+    let e = penetrate::run_on_bed(&sloped, folders(), 0.25, 0.02, &mut |_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("flat bed"), "{e}");
+}
+
 /// The four-leg lander at the analytic level: on flat ground its four identical feet, each
 /// its own footprint model, carry a quarter of the lander each, so its overload, sinkage
 /// and rebound are those of one tiny footpad carrying a quarter of the mass (by symmetry,

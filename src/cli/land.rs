@@ -25,10 +25,11 @@ pub struct LandArgs {
     /// Horizontal velocity at touchdown, world x and y, m/s (x points down a slope).
     #[arg(long, num_args = 2, value_names = ["VX", "VY"], allow_negative_numbers = true)]
     vh: Option<Vec<f64>>,
-    /// Scene: a built-in scene (cobweb-lander, the default; cobweb-lander-tiny,
-    /// footpad-regolith, footpad-regolith-tiny, hex-block, four-leg-lander,
-    /// four-leg-cobweb-lander) or a scene file
-    /// (a path ending in .toml; the built-in scenes' files are in scenes/).
+    /// Scene: a built-in scene (study-lander, the default: a quarter-scale model of a
+    /// 1,200 kg lander, landed in the model's units and read at full scale too;
+    /// cobweb-lander, cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny,
+    /// hex-block, four-leg-lander, four-leg-cobweb-lander) or a scene file (a path ending
+    /// in .toml; the built-in scenes' files are in scenes/).
     #[arg(long, default_value = touchdown::scene::catalog::DEFAULT_SCENE)]
     scene: String,
     /// Fidelity level: analytic (calibrated laws), coarse (the DEM scene on the
@@ -59,8 +60,11 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
     let cfg = LandingConfig {
         vel_h: a.vh.as_deref().map_or([0.0; 2], |v| [v[0], v[1]]),
         until_rest: a.until_rest,
-        ..a.landing.config(&a.scene, fidelity, a.slope)
+        ..a.landing.model_config(&a.scene, fidelity, a.slope)
     };
+    let sim = touchdown::scene::catalog::scene(&cfg.scene)
+        .ok()
+        .and_then(|s| s.similitude);
     cfg.validate()?;
     // A scene file is named by its stem: results/land-my-lander-0 for my-lander.toml.
     let label = touchdown::scene::catalog::label(&a.scene);
@@ -141,6 +145,7 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["section_png"] = json!(section.as_ref().map(|p| p.display().to_string()));
         v["vtk_pvd"] = json!(pvd.as_ref().map(|p| p.display().to_string()));
         v["vtk_frames"] = json!(frames.as_ref().map(|f| f.count()));
+        v["full_scale"] = json!(sim.map(|m| full_scale(&m, &s, l.mass, cfg.speed)));
         super::print_json(&v);
     } else {
         println!(
@@ -202,6 +207,26 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         if let (Some(p), Some(f)) = (&pvd, &frames) {
             println!("  {} VTK frames: {}", f.count(), p.display());
         }
+        if let Some(m) = &sim {
+            let f = full_scale(m, &s, l.mass, cfg.speed);
+            let g = |k: &str| f[k].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "  at full scale ({}-scale Froude model): {:.0} kg at {:.2} m/s, peak {:.3} g at \
+                 {:.4} s, stroke {:.4} m, sinkage {:.4} m, energy: impact {:.0} J, buffer {:.0} J, \
+                 soil {:.0} J; peak angular acc. {:.3} rad/s2",
+                m.length_scale,
+                g("mass_kg"),
+                g("speed_mps"),
+                g("peak_overload_g"),
+                g("peak_overload_t"),
+                g("stroke_m"),
+                g("sinkage_m"),
+                g("impact_energy_j"),
+                g("buffer_energy_j"),
+                g("soil_energy_j"),
+                g("peak_angular_acc_radps2")
+            );
+        }
         if let Some(sh) = l.shares {
             println!(
                 "  engine {:.2} s of it: contacts {:.0}%, bonds {:.0}%, bodies {:.0}%, \
@@ -223,6 +248,32 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         eprintln!("warning: {c}");
     }
     Ok(())
+}
+
+/// A scaled model's landing read at full scale ([`Similitude`]).
+///
+/// [`Similitude`]: touchdown::scene::similitude::Similitude
+fn full_scale(
+    m: &touchdown::scene::similitude::Similitude,
+    s: &landing::Summary,
+    mass: f64,
+    speed: f64,
+) -> serde_json::Value {
+    json!({
+        "length_scale": m.length_scale,
+        "mass_kg": m.mass(mass),
+        "speed_mps": m.speed(speed),
+        "peak_overload_g": s.peak_overload_g,
+        "peak_overload_t": m.time(s.peak_overload_t),
+        "peak_angular_acc_radps2": m.angular_acc(s.peak_angular_acc_radps2),
+        "stroke_m": m.length(s.stroke_m),
+        "sinkage_m": m.length(s.sinkage_m),
+        "rebound_speed_mps": m.speed(s.rebound_speed_mps),
+        "impact_energy_j": m.energy(s.impact_energy_j),
+        "buffer_energy_j": m.energy(s.buffer_energy_j),
+        "soil_energy_j": m.energy(s.soil_energy_j),
+        "time_s": m.time(s.time_s),
+    })
 }
 
 /// Plots the landing's overload and angular acceleration against time into `path`.

@@ -8,24 +8,32 @@ use clap::Args;
 use touchdown::engine::pipeline::Sleep;
 use touchdown::landing::LandingConfig;
 
+/// Touchdown speed unless told, m/s: Chang'e-3's (physics.md section 4).
+pub const FULL_SCALE_SPEED: f64 = 3.6;
+/// Longest landing unless told, s.
+pub const FULL_SCALE_DURATION: f64 = 0.3;
+
 /// The lander, the step and the bed of a landing (`land` and `study`).
 #[derive(Args, Debug)]
 pub struct LandingArgs {
-    /// Vertical touchdown speed, m/s (downwards).
-    #[arg(long, default_value_t = 3.6, allow_negative_numbers = true)]
-    pub speed: f64,
+    /// Vertical touchdown speed, m/s (downwards) [default: 3.6 at full scale: a scaled
+    /// scene's model lands at its own speed, 1.8 m/s for the quarter-scale study lander].
+    #[arg(long, allow_negative_numbers = true)]
+    pub speed: Option<f64>,
     /// Gravity, m/s2 (0: none; only scenes without a settled bed run without it).
     #[arg(long, default_value_t = 1.62, allow_negative_numbers = true)]
     pub gravity: f64,
-    /// Lander mass, kg (default: the mass that bears 4 kPa on the pad under lunar gravity).
+    /// Lander mass, kg (default: the scene's own, else the mass that bears 4 kPa on the pad
+    /// under lunar gravity).
     #[arg(long, allow_negative_numbers = true)]
     pub mass: Option<f64>,
     /// Communication step, s.
     #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
     pub h: f64,
-    /// Longest simulated time of a landing, s (it stops earlier on a rebound or at rest).
-    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
-    pub duration: f64,
+    /// Longest simulated time of a landing, s (it stops earlier on a rebound or at rest)
+    /// [default: 0.3 at full scale, 0.15 in the quarter-scale study lander's model].
+    #[arg(long, allow_negative_numbers = true)]
+    pub duration: Option<f64>,
     /// Let still grains of the bed sleep (not computed until something moving reaches
     /// them): faster on large beds; docs/src/measured.md, "Sleeping grains", says what it changes.
     #[arg(long)]
@@ -50,8 +58,33 @@ pub struct LandingArgs {
 }
 
 impl LandingArgs {
-    /// These flags in a landing of `scene` at `fidelity` on `slope_deg`; the rest as
-    /// [`LandingConfig::default`].
+    /// These flags in a landing `touchdown land` runs in the scene's own units: a scaled
+    /// scene's model takes the full-scale defaults of speed and duration at its own scale
+    /// (flags given are the model's).
+    pub fn model_config(
+        &self,
+        scene: &str,
+        fidelity: touchdown::fidelity::Level,
+        slope_deg: f64,
+    ) -> LandingConfig {
+        let mut c = self.config(scene, fidelity, slope_deg);
+        let sim = touchdown::scene::catalog::scene(scene)
+            .ok()
+            .and_then(|s| s.similitude);
+        if let Some(m) = sim {
+            if self.speed.is_none() {
+                c.speed = m.model_speed(c.speed);
+            }
+            if self.duration.is_none() {
+                c.duration = m.model_time(c.duration);
+            }
+        }
+        c
+    }
+
+    /// These flags in a landing of `scene` at `fidelity` on `slope_deg`, read as full-scale
+    /// figures (the defaults are; `touchdown study` scales them to a scaled scene's model);
+    /// the rest as [`LandingConfig::default`].
     pub fn config(
         &self,
         scene: &str,
@@ -62,11 +95,11 @@ impl LandingArgs {
             scene: scene.to_string(),
             fidelity,
             slope_deg,
-            speed: self.speed,
+            speed: self.speed.unwrap_or(FULL_SCALE_SPEED),
             gravity: self.gravity,
             mass: self.mass,
             h: self.h,
-            duration: self.duration,
+            duration: self.duration.unwrap_or(FULL_SCALE_DURATION),
             seed: self.seed,
             threads: self.threads,
             beds: super::beds_folder(&self.beds),

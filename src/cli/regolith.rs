@@ -68,24 +68,33 @@ pub struct ReposeArgs {
 /// Arguments of `touchdown penetrate`.
 #[derive(Args, Debug)]
 pub struct PenetrateArgs {
-    /// Fine grain radius, mm.
-    #[arg(long, default_value_t = 2.5)]
-    resolution: f64,
-    /// Footpad radius, m.
-    #[arg(long, default_value_t = 0.03)]
-    pad_radius: f64,
-    /// Bed radius, m.
-    #[arg(long, default_value_t = 0.08)]
-    bed_radius: f64,
-    /// Bed depth, m.
-    #[arg(long, default_value_t = 0.05)]
-    bed_depth: f64,
-    /// Pushing speed, m/s.
-    #[arg(long, default_value_t = 0.05)]
-    speed: f64,
-    /// Deepest sinkage, m.
-    #[arg(long, default_value_t = 0.015)]
-    max_sinkage: f64,
+    /// The scene whose pad is pushed into its own settled bed (the coarse level's, flat):
+    /// the default, with the study lander's. Give --resolution, --pad-radius, --bed-radius
+    /// or --bed-depth instead to pour a uniform layer for the test.
+    #[arg(long)]
+    scene: Option<String>,
+    /// A poured layer's grain radius, mm [default: 2.5].
+    #[arg(long)]
+    resolution: Option<f64>,
+    /// A poured layer's footpad radius, m [default: 0.03].
+    #[arg(long)]
+    pad_radius: Option<f64>,
+    /// A poured layer's radius, m [default: 0.08].
+    #[arg(long)]
+    bed_radius: Option<f64>,
+    /// A poured layer's depth, m [default: 0.05].
+    #[arg(long)]
+    bed_depth: Option<f64>,
+    /// Pushing speed, m/s [default: 0.25 into a scene's bed (its inertial pressure,
+    /// rho v^2, 0.4% of the bearing pressure at 10 cm), 0.05 into a poured layer].
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Deepest sinkage, m [default: 0.1 into a scene's bed, 0.015 into a poured layer].
+    #[arg(long)]
+    max_sinkage: Option<f64>,
+    /// Folder of settled beds, read and kept (the bed cache; as `touchdown land --beds`).
+    #[arg(long)]
+    beds: Option<PathBuf>,
     /// Gravity, m/s2.
     #[arg(long, default_value_t = 1.62)]
     gravity: f64,
@@ -235,27 +244,68 @@ pub(super) fn run_repose(a: ReposeArgs) -> Result<(), String> {
 }
 
 pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
-    let spec = PenetrateSpec {
-        bed: BedSpec {
-            radius: a.bed_radius,
-            depth: a.bed_depth,
-            fine_radius: a.resolution * 1e-3,
-            growth: 1.0,
-            fine_zone: a.bed_radius,
-            seed: a.seed,
-            ..Default::default()
-        },
-        pad_radius: a.pad_radius,
-        speed: a.speed,
-        max_sinkage: a.max_sinkage,
-        gravity: a.gravity,
-    };
+    let layer = a.resolution.is_some()
+        || a.pad_radius.is_some()
+        || a.bed_radius.is_some()
+        || a.bed_depth.is_some();
+    if layer && a.scene.is_some() {
+        return Err(
+            "--scene pushes the scene's own pad into its own bed: give it, or a poured \
+             layer's --resolution, --pad-radius, --bed-radius and --bed-depth, not both"
+                .into(),
+        );
+    }
     let pb = spinner(a.json);
     let t0 = std::time::Instant::now();
-    let res = penetrate::run(&spec, &mut |stage, t| {
-        pb.set_message(format!("{stage}: {t:.3} s simulated"))
-    })
-    .map_err(|e| e.to_string())?;
+    let mut progress = |stage: &str, t: f64| pb.set_message(format!("{stage}: {t:.3} s simulated"));
+    let (res, pad_radius, speed, max_sinkage, what) = if layer {
+        let (pad, speed, max) = (
+            a.pad_radius.unwrap_or(0.03),
+            a.speed.unwrap_or(0.05),
+            a.max_sinkage.unwrap_or(0.015),
+        );
+        let spec = PenetrateSpec {
+            bed: BedSpec {
+                radius: a.bed_radius.unwrap_or(0.08),
+                depth: a.bed_depth.unwrap_or(0.05),
+                fine_radius: a.resolution.unwrap_or(2.5) * 1e-3,
+                growth: 1.0,
+                fine_zone: a.bed_radius.unwrap_or(0.08),
+                seed: a.seed,
+                ..Default::default()
+            },
+            pad_radius: pad,
+            speed,
+            max_sinkage: max,
+            gravity: a.gravity,
+        };
+        let r = penetrate::run(&spec, &mut progress).map_err(|e| e.to_string())?;
+        (r, pad, speed, max, "a poured layer".to_string())
+    } else {
+        let scene = a
+            .scene
+            .clone()
+            .unwrap_or_else(|| touchdown::scene::catalog::DEFAULT_SCENE.into());
+        let p = touchdown::scene::catalog::SceneParams {
+            seed: a.seed,
+            gravity: a.gravity,
+            ..Default::default()
+        };
+        let bed = touchdown::scene::catalog::bed_at(
+            &scene,
+            &p,
+            touchdown::scene::catalog::BedLevel::Coarse,
+        )
+        .map_err(|e| format!("--scene: {e}"))?
+        .ok_or_else(|| format!("--scene {scene}: the scene has no regolith bed"))?;
+        let (speed, max) = (a.speed.unwrap_or(0.25), a.max_sinkage.unwrap_or(0.1));
+        let beds = super::beds_folder(&a.beds);
+        let folders = touchdown::scene::bed_cache::BedFolders::cache(beds.as_deref());
+        let r = penetrate::run_on_bed(&bed, folders, speed, max, &mut progress)
+            .map_err(|e| e.to_string())?;
+        let what = format!("{scene}'s bed '{}'", bed.size.name());
+        (r, bed.size.pad_radius(), speed, max, what)
+    };
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let csv = a.out.join("pressure_sinkage.csv");
@@ -268,7 +318,7 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             .map(|(s, p)| format!("{s},{p}")),
     )?;
     let last = res.pressure_pa.last().copied().unwrap_or(0.0);
-    let lunar_k = LUNAR_BEKKER.1 / a.pad_radius + LUNAR_BEKKER.2;
+    let lunar_k = LUNAR_BEKKER.1 / pad_radius + LUNAR_BEKKER.2;
     if a.json {
         super::print_json(&json!({
             "sinkage_m": res.sinkage_m,
@@ -285,12 +335,11 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
         }));
     } else {
         println!(
-            "penetrate: pad {:.3} m radius into {} grains at {} m/s",
-            a.pad_radius, res.grains, a.speed
+            "penetrate: pad {pad_radius:.3} m radius into {what}, {} grains, at {speed} m/s",
+            res.grains
         );
         println!(
-            "  pressure at {:.4} m sinkage: {:.2} kPa",
-            a.max_sinkage,
+            "  pressure at {max_sinkage:.4} m sinkage: {:.2} kPa",
             last / 1e3
         );
         println!(

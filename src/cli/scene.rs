@@ -26,6 +26,10 @@ pub struct SceneArgs {
     /// (the study's graded bed); the analytic level builds no particles.
     #[arg(long, default_value = "coarse")]
     fidelity: String,
+    /// The bed enlarged this many times in radius and depth (1 to 4): the bed of
+    /// `touchdown study --bed-scale`.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    bed_scale: f64,
     /// Folder of settled beds, read and kept (the bed cache; default: $TOUCHDOWN_BEDS, else
     /// $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds).
     #[arg(long)]
@@ -71,6 +75,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
     };
     let p = SceneParams {
         slope_deg: a.slope,
+        bed_scale: a.bed_scale,
         ..Default::default()
     };
     let t0 = Instant::now();

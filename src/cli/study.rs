@@ -235,7 +235,10 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     let mut cfgs: Vec<LandingConfig> = a
         .slopes
         .iter()
-        .map(|&s| a.landing.config(&a.scene, fidelity, s))
+        .map(|&s| LandingConfig {
+            bed_scale: a.bed_scale,
+            ..a.landing.config(&a.scene, fidelity, s)
+        })
         .collect();
     // The flags are checked as given (at full scale for a scaled model), then scaled.
     for c in &cfgs {
@@ -249,6 +252,11 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
             c.mass = c.mass.map(|x| m.model_mass(x));
         }
     }
+    // As given: at full scale for a scaled model.
+    let speed = a
+        .landing
+        .speed
+        .unwrap_or(super::landing_args::FULL_SCALE_SPEED);
     let cfc_model = sim.map_or(a.cfc, |m| study::model_cfc(a.cfc, &m));
     check_level(&cfgs[0])?;
     if let Some(ms) = a.vtk_every {
@@ -280,7 +288,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     writeln!(series, "{}", StudySlope::HEADER.join(",")).map_err(io(&files.series))?;
     series.flush().map_err(io(&files.series))?;
 
-    let steps = (a.landing.duration / a.landing.h).round().max(1.0) as u64;
+    let steps = (cfgs[0].duration / cfgs[0].h).round().max(1.0) as u64;
     let pb = if a.json {
         ProgressBar::hidden()
     } else {
@@ -383,7 +391,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
         super::print_json(&json!({
             "scene": a.scene,
             "fidelity": fidelity.name(),
-            "speed_mps": a.landing.speed,
+            "speed_mps": speed,
             "similitude": sim.map(|m| json!({
                 "length_scale": m.length_scale,
                 "reported_at": "full scale",
@@ -403,7 +411,7 @@ pub(super) fn run(a: StudyArgs) -> Result<(), String> {
     println!(
         "study: {} ({fidelity}) at {} m/s on {} slope(s), peaks after CFC {} (-3 dB at {:.0} Hz); wall {wall:.1} s",
         a.scene,
-        a.landing.speed,
+        speed,
         done.len(),
         a.cfc,
         cfc_corner_hz(a.cfc)

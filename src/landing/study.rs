@@ -23,8 +23,8 @@ pub const STUDY_SLOPES: [f64; 4] = [0.0, 5.0, 10.0, 15.0];
 pub const STUDY_CFC: f64 = 60.0;
 
 /// Checks a study's own flags (the landing's are [`super::LandingConfig::validate`]'s):
-/// each slope in [0, 30] deg, no slope twice, a bed scale of at least 1 that the scene can
-/// take.
+/// each slope in [0, 30] deg, no slope twice, a bed scale of at least 1 (the landing's
+/// checks say which levels and scenes take one).
 pub fn validate(slopes: &[f64], bed_scale: f64) -> Result<(), String> {
     if slopes.is_empty() {
         return Err("--slopes: give at least one slope".into());
@@ -44,12 +44,6 @@ pub fn validate(slopes: &[f64], bed_scale: f64) -> Result<(), String> {
     if !(bed_scale.is_finite() && bed_scale >= 1.0) {
         return Err(format!(
             "--bed-scale must be at least 1 (the bed enlarged in depth and radius), got {bed_scale}"
-        ));
-    }
-    if bed_scale != 1.0 {
-        return Err(format!(
-            "--bed-scale {bed_scale}: no scene takes a bed scale yet (the beds are laid out \
-             at their own size); only 1 is accepted"
         ));
     }
     Ok(())
@@ -291,10 +285,6 @@ mod tests {
         assert!(validate(&[], 1.0).unwrap_err().contains("--slopes"));
         let e = validate(&[0.0], 0.5).unwrap_err();
         assert!(e.contains("--bed-scale must be at least 1"), "{e}");
-        let e = validate(&[0.0], 1.5).unwrap_err();
-        assert!(
-            e.contains("--bed-scale 1.5") && e.contains("no scene"),
-            "{e}"
-        );
+        assert!(validate(&[0.0], 1.5).is_ok());
     }
 }

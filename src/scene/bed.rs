@@ -243,6 +243,59 @@ impl BedSize {
         }
     }
 
+    /// This graded bed enlarged `scale` times in radius and depth about the same pad, as a
+    /// laid-out bed ([`CustomBed`]): the same zones of grains under the footprint (the last
+    /// fills the larger rest), the same grains and rolling friction, a pour allowed
+    /// `scale` times as long to settle (its top grains fall that much further). What the
+    /// convergence check (`touchdown study --bed-scale`) lands on; a scale of 1 is the bed
+    /// itself.
+    pub fn scaled(self, scale: f64) -> Result<BedSize, String> {
+        if !(scale.is_finite() && (1.0..=4.0).contains(&scale)) {
+            return Err(format!(
+                "bed scale must lie in [1, 4] (the bed enlarged in depth and radius), got {scale}"
+            ));
+        }
+        if scale == 1.0 {
+            return Ok(self);
+        }
+        let (zones, depth) = self.graded().ok_or_else(|| {
+            format!(
+                "bed '{}' is not graded in zones, so it has no enlarged form: a bed scale \
+                 applies to the coarse-grained, fine and laid-out beds",
+                self.name()
+            )
+        })?;
+        if zones.len() > super::custom_bed::MAX_ZONES {
+            return Err(format!(
+                "bed '{}' has too many zones to enlarge",
+                self.name()
+            ));
+        }
+        let (pad, container, _) = self.dims();
+        let mut c = CustomBed {
+            pad_radius: pad,
+            container_radius: container * scale,
+            depth: depth * scale,
+            zones: [[0.0; 3]; super::custom_bed::MAX_ZONES],
+            zone_count: zones.len() as u8,
+            raised: match self {
+                BedSize::Custom(c) => c.raised,
+                _ => [0.0; 2],
+            },
+            rolling_friction: self.grain_rolling_friction(),
+            settle_s: self.settle_s() * scale,
+        };
+        for (k, z) in zones.iter().enumerate() {
+            c.zones[k] = if k + 1 == zones.len() {
+                [z.radius, f64::INFINITY, f64::INFINITY]
+            } else {
+                [z.radius, z.rho, z.depth]
+            };
+        }
+        c.validate()?;
+        Ok(BedSize::Custom(c))
+    }
+
     /// The `fine` level's bed for a scene on this one: the study's graded bed under the
     /// same pad. A scene file's own bed has none: the file already says how fine it is.
     pub fn fine(self) -> Option<BedSize> {
@@ -489,5 +542,38 @@ mod tests {
             (6.0..10.0).contains(&ratio),
             "fine / coarse-grained {ratio}"
         );
+    }
+
+    /// The convergence check's bed: the coarse level's bed 1.5 times as wide and as deep,
+    /// with the same zones of finer grains under the same pad, the coarsest grains filling
+    /// the rest, the pour given 1.5 times as long; 1 is the bed itself, and a bed without
+    /// zones or a scale outside [1, 4] is refused.
+    #[test]
+    fn an_enlarged_bed_keeps_its_zones_under_the_pad() {
+        let b = BedSize::CoarseGrained;
+        let BedSize::Custom(c) = b.scaled(1.5).unwrap() else {
+            panic!("a laid-out bed")
+        };
+        let (zones, depth) = b.graded().unwrap();
+        let (pad, container, _) = b.dims();
+        assert_eq!(c.pad_radius, pad);
+        assert!((c.container_radius - 1.5 * container).abs() < 1e-12);
+        assert!((c.depth - 1.5 * depth).abs() < 1e-12);
+        assert_eq!(c.zones().len(), zones.len());
+        for (k, z) in zones.iter().enumerate() {
+            assert_eq!(c.zones()[k][0], z.radius);
+            if k + 1 < zones.len() {
+                assert_eq!((c.zones()[k][1], c.zones()[k][2]), (z.rho, z.depth));
+            }
+        }
+        assert_eq!(c.rolling_friction, b.grain_rolling_friction());
+        assert!((c.settle_s - 1.5 * b.settle_s()).abs() < 1e-12);
+        assert_eq!(b.scaled(1.0).unwrap(), b);
+        assert!(BedSize::Full
+            .scaled(1.5)
+            .unwrap_err()
+            .contains("not graded"));
+        assert!(b.scaled(0.5).unwrap_err().contains("[1, 4]"));
+        assert!(b.scaled(f64::NAN).is_err());
     }
 }

@@ -11,13 +11,19 @@ use super::{cobweb_lander, four_leg, hex_block};
 use crate::engine::EngineError;
 use crate::world::World;
 
-/// The scene a plain run lands on.
-pub const DEFAULT_SCENE: &str = "cobweb-lander";
+/// The scene a plain `touchdown land` and `touchdown study` land on: the study lander.
+pub const DEFAULT_SCENE: &str = "study-lander";
+
+/// The scene the FMU couples to unless its `scene` parameter says otherwise, and the one the
+/// fidelity ladder (`touchdown tradeoff`) was measured on: the small cobweb lander, in the
+/// master's own units (the study lander is a scaled model, and the FMU's boundary does not
+/// yet scale a full-scale master's inputs to it).
+pub const FMU_DEFAULT_SCENE: &str = "cobweb-lander";
 
 /// Every built-in scene, the default first.
 pub const SCENES: &[&str] = &[
-    "cobweb-lander",
     "study-lander",
+    "cobweb-lander",
     "cobweb-lander-tiny",
     "footpad-regolith",
     "footpad-regolith-tiny",
@@ -30,12 +36,12 @@ pub const SCENES: &[&str] = &[
 /// has ([`super::file`]).
 const BUILT_IN: &[(&str, &str)] = &[
     (
-        "cobweb-lander",
-        include_str!("../../scenes/cobweb-lander.toml"),
-    ),
-    (
         "study-lander",
         include_str!("../../scenes/study-lander.toml"),
+    ),
+    (
+        "cobweb-lander",
+        include_str!("../../scenes/cobweb-lander.toml"),
     ),
     (
         "cobweb-lander-tiny",
@@ -136,6 +142,9 @@ pub struct SceneParams {
     pub slope_deg: f64,
     /// Gravity, m/s2.
     pub gravity: f64,
+    /// The scene's bed enlarged this many times in radius and depth ([`BedSize::scaled`]):
+    /// 1 for the bed as the scene names it.
+    pub bed_scale: f64,
 }
 
 impl Default for SceneParams {
@@ -144,6 +153,7 @@ impl Default for SceneParams {
             seed: 1,
             slope_deg: 0.0,
             gravity: 1.62,
+            bed_scale: 1.0,
         }
     }
 }
@@ -182,6 +192,12 @@ pub fn bed_at(
                  (the buffer's lattice is the coarse level's): run it at fidelity 'coarse'"
             )))
         }
+        SceneKind::HexBlock if p.bed_scale != 1.0 => {
+            return Err(EngineError::InvalidParameter(format!(
+                "scene '{name}' has no regolith bed to enlarge (bed scale {})",
+                p.bed_scale
+            )))
+        }
         SceneKind::HexBlock => return Ok(None),
         SceneKind::FourLeg => match sc.ground {
             Ground::Bed(s) => s,
@@ -199,6 +215,9 @@ pub fn bed_at(
             ))
         })?,
     };
+    let size = size
+        .scaled(p.bed_scale)
+        .map_err(|e| EngineError::InvalidParameter(format!("scene '{name}': {e}")))?;
     Ok(Some(FootpadParams {
         seed: p.seed,
         slope_deg: p.slope_deg,

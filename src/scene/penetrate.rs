@@ -1,10 +1,15 @@
 //! The penetration test: a flat rigid footpad pushed into a settled bed at constant speed,
-//! giving the pressure-sinkage curve, beside the static bearing capacity of a footing.
+//! giving the pressure-sinkage curve, beside the static bearing capacity of a footing and
+//! Bekker's lunar law. On a scene's own bed ([`run_on_bed`]: the landings' bed and pad) or
+//! on a layer poured for the test ([`run`]).
 
 use serde::Serialize;
 
 use crate::engine::body::{Body, Shape};
 use crate::engine::EngineError;
+use crate::scene::bed::FootpadParams;
+use crate::scene::bed_cache::{cached_in, BedFolders};
+use crate::scene::footpad::PAD_HALF_HEIGHT;
 use crate::scene::regolith::{build, BedSpec};
 
 /// A penetration test's set-up.
@@ -122,6 +127,91 @@ pub fn bekker_moduli(b1: f64, k1: f64, b2: f64, k2: f64) -> Option<(f64, f64)> {
     }
     let kc = (k1 - k2) / d;
     Some((kc, k1 - kc / b1))
+}
+
+/// The penetration test on a scene's own settled bed: the scene's rigid pad (the lander's
+/// plate, [`FootpadParams::size`]'s pad radius) pushed straight down from its start pose at
+/// `speed` (m/s) to `max_sinkage` (m) below the undisturbed surface, on the flat bed the
+/// landings stand on (read from, or settled into, the bed cache `folders`). The sinkage is
+/// the pad face's depth below the surface plane the landings measure it from (through the
+/// highest grain under the footprint).
+pub fn run_on_bed(
+    bed: &FootpadParams,
+    folders: BedFolders,
+    speed: f64,
+    max_sinkage: f64,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<PenetrateResult, EngineError> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(speed) || !positive(max_sinkage) {
+        return Err(EngineError::InvalidParameter(
+            "penetrate: speed and max sinkage must be positive".into(),
+        ));
+    }
+    if bed.slope_deg != 0.0 {
+        return Err(EngineError::InvalidParameter(
+            "penetrate: the test pushes into a flat bed".into(),
+        ));
+    }
+    progress("settle", 0.0);
+    let (mut w, spec) = cached_in(bed, folders)?;
+    let geometry = crate::landing::BedGeometry::of(&w, &spec).ok_or_else(|| {
+        EngineError::InvalidParameter("penetrate: the scene's bed holds no grains".into())
+    })?;
+    if max_sinkage > 0.5 * geometry.depth_m {
+        return Err(EngineError::InvalidParameter(format!(
+            "penetrate: {max_sinkage} m is more than half the bed's {:.3} m depth: the floor \
+             would carry the pad",
+            geometry.depth_m
+        )));
+    }
+    let id = spec.bodies[0].id;
+    let pad_radius = bed.size.pad_radius();
+    // The engine frame of a flat bed is the world's, shifted: the surface plane's height.
+    let surface = spec.surface_point[2] - spec.frame_pos[2];
+    let face = |w: &crate::world::World| w.bodies().bodies[id].pos[2] - PAD_HALF_HEIGHT;
+    w.bodies_mut().bodies[id].vel = [0.0, 0.0, -speed];
+    let area = std::f64::consts::PI * pad_radius * pad_radius;
+    let (mut s, mut q) = (Vec::new(), Vec::new());
+    let steps_per_sample = ((max_sinkage / 400.0 / speed / w.dt()) as u64).max(1);
+    let t0 = w.time();
+    loop {
+        w.step_n(steps_per_sample);
+        let sink = surface - face(&w);
+        if sink > 0.0 {
+            s.push(sink);
+            q.push(w.bodies().bodies[id].force[2] / area);
+        }
+        progress("push", w.time() - t0);
+        if sink >= max_sinkage {
+            break;
+        }
+    }
+    let gamma = geometry.bulk_density_kg_m3 * bed.gravity;
+    let b = 2.0 * pad_radius;
+    let largest = {
+        let (ps, mats) = (w.particles(), w.materials());
+        (0..ps.len())
+            .filter(|&k| mats.get(ps.material[k]).name == "regolith")
+            .map(|k| ps.radius[k])
+            .fold(0.0, f64::max)
+    };
+    let finest = bed
+        .size
+        .graded()
+        .and_then(|(z, _)| z.first().map(|z| z.radius))
+        .unwrap_or(largest);
+    Ok(PenetrateResult {
+        bekker: bekker_fit(&s, &q, 2.0 * finest),
+        sinkage_m: s,
+        pressure_pa: q,
+        terzaghi_pa: (
+            terzaghi(b, 37.0, gamma, 0.0),
+            terzaghi(b, 37.0, gamma, max_sinkage),
+        ),
+        bulk_density: geometry.bulk_density_kg_m3,
+        grains: geometry.grains,
+    })
 }
 
 /// Runs the test. `progress(stage, t)` reports the stage ("settle", "push") and time.

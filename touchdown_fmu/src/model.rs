@@ -139,6 +139,7 @@ impl Touchdown {
             seed: self.p.seed as u64,
             slope_deg: self.p.slope,
             gravity: self.p.gravity,
+            bed_scale: 1.0,
         })
     }
 

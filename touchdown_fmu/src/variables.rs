@@ -12,7 +12,7 @@ pub const MODEL_IDENTIFIER: &str = "touchdown";
 /// The model's name.
 pub const MODEL_NAME: &str = "Touchdown";
 /// The scene a fresh instance loads.
-pub const DEFAULT_SCENE: &str = touchdown::scene::catalog::DEFAULT_SCENE;
+pub const DEFAULT_SCENE: &str = touchdown::scene::catalog::FMU_DEFAULT_SCENE;
 /// Scenes this build has built in.
 pub const SCENES: &[&str] = touchdown::scene::catalog::SCENES;
 /// Logging categories, in the order of `LogCategories`.
@@ -125,7 +125,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::discrete_output("bonds.broken", 201, Kind::Integer, "Bonds broken so far", Slot::IntegerOutput(0)),
     Variable::discrete_output("particles.active", 202, Kind::Integer, "Particles the engine integrates (neither fixed nor asleep)", Slot::IntegerOutput(1)),
     Variable::discrete_output("dem.substeps", 203, Kind::Integer, "DEM steps taken in the last communication step", Slot::IntegerOutput(2)),
-    Variable::parameter("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), "Scene: a scene file's path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (the study's cobweb-buffered lander over a regolith bed; default), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny's buffer)", Slot::Scene),
+    Variable::parameter("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), "Scene: a scene file's path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (a cobweb-buffered lander over a regolith bed; default), study-lander (the study's 1,200 kg lander as a quarter-scale Froude model, driven in the model's units: 18.75 kg at 1.8 m/s for 3.6 m/s), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny's buffer)", Slot::Scene),
     Variable::parameter("fidelity", 302, Kind::Enumeration("Fidelity"), None, Start::Integer(2), "Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study's graded bed)", Slot::Fidelity),
     Variable::parameter("slope", 303, Kind::Real, Some("deg"), Start::Real(0.0), "Terrain slope, tilting the terrain about the world y axis", Slot::Slope).range(Some(-30.0), Some(30.0)),
     Variable::parameter("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity).range(Some(0.0), Some(30.0)),
