@@ -289,3 +289,38 @@ fn a_dem_landing_reports_its_bed_and_warns_when_it_is_small() {
     let _ = std::fs::remove_dir_all(out);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A plain `touchdown land` lands the study lander, a quarter-scale Froude model: at the
+/// model's own speed and duration (1.8 m/s and 0.15 s for 3.6 m/s and 0.3 s at full scale),
+/// its own mass, and with the full-scale reading beside the model's: the same overload,
+/// four times the stroke, 256 times the energy (Froude factors, to rounding).
+#[test]
+fn land_defaults_to_the_study_lander_in_its_model_units() {
+    let (v, _, _) = land_json("land-study", &["--fidelity", "analytic"]);
+    assert_eq!(v["scene"], "study-lander");
+    assert_eq!(v["speed_mps"].as_f64(), Some(1.8));
+    assert_eq!(v["mass_kg"].as_f64(), Some(18.75));
+    let f = &v["full_scale"];
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-12);
+    let g = |o: &serde_json::Value, k: &str| o[k].as_f64().unwrap();
+    assert!(
+        near(g(f, "mass_kg"), 1200.0) && near(g(f, "speed_mps"), 3.6),
+        "{f}"
+    );
+    assert_eq!(g(f, "peak_overload_g"), g(&v, "peak_overload_g"));
+    assert!(near(g(f, "stroke_m"), 4.0 * g(&v, "stroke_m")), "{f}");
+    assert!(
+        near(g(f, "impact_energy_j"), 256.0 * g(&v, "impact_energy_j")),
+        "{f}"
+    );
+    assert!(
+        near(g(f, "impact_energy_j"), 0.5 * 1200.0 * 3.6 * 3.6),
+        "{f}"
+    );
+    // A scene without a similitude has no full-scale reading.
+    let (v, _, _) = land_json(
+        "land-tiny-full",
+        &["--fidelity", "analytic", "--scene", "cobweb-lander-tiny"],
+    );
+    assert!(v["full_scale"].is_null() && v["speed_mps"].as_f64() == Some(3.6));
+}

@@ -6,8 +6,10 @@ use touchdown::coupling::{Coupling, Pose, Twist};
 use touchdown::engine::vec3::*;
 // The bed cache folder (tests/run.sh points it at target/fmu/beds): each bed settles once
 // for the whole suite instead of once per build.
+use touchdown::engine::body::Shape;
 use touchdown::scene::bed_folder::cache_folder;
 use touchdown::scene::catalog::{self, SceneParams};
+use touchdown::scene::spec::Ground;
 
 /// Moves the lander down from its start pose in steps of 0.1 mm at 0.1 m/s and returns the
 /// descent at which the first upward force appears, m.
@@ -46,14 +48,15 @@ fn first_contact(name: &str, slope: f64) -> f64 {
 
 /// The start clearance is 0.5 mm: contact must come after the first step and within 1 mm.
 /// A buffer hanging from the lander rings on its bonds and drags on the lander when it
-/// starts to move, so for the cobweb scenes the clearance is checked in geometry instead:
-/// the buffer's lowest point against the highest grain under its disk (the four-leg
-/// lander's: under its reach, the first foot to land).
+/// starts to move, so for the scenes with a buffer on a bed the clearance is checked in
+/// geometry instead: the buffer's lowest point (or its footplate's) against the highest
+/// grain under its disk (the four-leg lander's: under its reach, the first foot to land).
 #[test]
 fn every_scene_starts_just_clear_of_the_ground() {
     for name in catalog::SCENES {
         for slope in [0.0, 10.0] {
-            if name.contains("cobweb") {
+            let sc = catalog::scene(name).unwrap();
+            if sc.buffer.is_some() && matches!(sc.ground, Ground::Bed(_)) {
                 let gap = buffer_clearance(name, slope);
                 assert!(
                     gap > 0.0 && gap <= 1e-3,
@@ -82,9 +85,17 @@ fn buffer_clearance(name: &str, slope: f64) -> f64 {
         add([v[0], v[1], v[2]], spec.frame_pos)
     };
     let ps = w.particles();
-    let foil = w.materials().id("al5052-lander").unwrap();
+    let foil = w.materials().id(&foil_name(name)).unwrap();
     let radius = landing_radius(&spec);
     let mut lowest = f64::INFINITY;
+    for b in &w.bodies().bodies {
+        if let (true, Shape::Cylinder { half_height, .. }) =
+            (b.name.contains("footplate"), &b.shape)
+        {
+            // Upright at the start pose: its lowest point is its face's.
+            lowest = lowest.min(to_world(b.pos)[2] - half_height);
+        }
+    }
     let mut highest = f64::NEG_INFINITY;
     for i in 0..ps.len() {
         let x = to_world(ps.pos[i]);
@@ -95,6 +106,14 @@ fn buffer_clearance(name: &str, slope: f64) -> f64 {
         }
     }
     lowest - highest
+}
+
+/// The name of scene `name`'s buffer foil.
+fn foil_name(name: &str) -> String {
+    catalog::scene(name)
+        .unwrap()
+        .buffer
+        .map_or("al5052-lander".into(), |b| b.material.name)
 }
 
 fn landing_radius(spec: &touchdown::scene::lander::LanderSpec) -> f64 {
@@ -109,7 +128,7 @@ fn scenes_hold_only_what_they_need() {
         let (w, spec) =
             catalog::build(name, &SceneParams::default(), cache_folder(None).as_deref()).unwrap();
         let has_grains = w.materials().id("regolith").is_some();
-        let has_foil = w.materials().id("al5052-lander").is_some();
+        let has_foil = w.materials().id(&foil_name(name)).is_some();
         match *name {
             "hex-block" => assert!(!has_grains && has_foil && !w.bonds().is_empty()),
             n if n.starts_with("footpad") || n == "four-leg-lander" => {

@@ -115,7 +115,25 @@ fn the_study_refuses_bad_flags_by_name() {
         (vec!["--slopes", "0", "31"], "--slopes"),
         (vec!["--slopes", "-5"], "--slopes"),
         (vec!["--bed-scale", "0.5"], "--bed-scale must be at least 1"),
-        (vec!["--bed-scale", "1.5"], "no scene takes a bed scale yet"),
+        (
+            vec!["--bed-scale", "1.5"],
+            "the analytic level has no bed to enlarge",
+        ),
+        (
+            vec!["--bed-scale", "5", "--fidelity", "coarse"],
+            "--bed-scale must lie in [1, 4]",
+        ),
+        (
+            vec![
+                "--bed-scale",
+                "1.5",
+                "--fidelity",
+                "coarse",
+                "--scene",
+                "hex-block",
+            ],
+            "no regolith bed to enlarge",
+        ),
         (
             vec!["--fidelity", "fine", "--scene", "hex-block"],
             "'hex-block' has no regolith bed",

@@ -158,6 +158,7 @@ fn pack(
     for m in [
         touchdown::scene::honeycomb::FoilMaterial::al5052(),
         touchdown::scene::cobweb_lander::lander_foil(),
+        touchdown::scene::study_lander::study_foil(),
     ] {
         add(
             &format!("resources/materials/{}.toml", m.name),
@@ -334,7 +335,7 @@ such files, shipped under <code>resources/scenes</code>: copy one and change wha
 web's spokes and rings, the core, the foil material, the bed's size or its graded zones).
 A malformed or impossible file is refused at <code>fmi2SetString</code>, the log naming the key.</p>
 <p>This version has the built-in scenes {scenes}. <code>cobweb-lander</code> (the default) is
-the study's lander: a cobweb ("spider web") honeycomb buffer, stamped by a web-shaped die
+a lander on the study's cobweb ("spider web") honeycomb buffer, stamped by a web-shaped die
 (8 spokes, 3 rings, 15 mm strands, 0.1 m radius) out of a 3/8-.002 aluminium honeycomb panel
 and stacked 30 mm high as bonded spheres, glued under the lander's rigid bottom plate inside
 a housing, over a settled bed of lunar regolith grains (density 3100 kg/m3, static
@@ -343,6 +344,12 @@ MPa to keep the DEM step affordable) in a cylindrical container 2.5 footprint ra
 0.35 m deep, the grains growing stepwise away from the impact point (at the default
 fidelity 5, 10 and 20 mm in radius, their rolling friction 0.3: see <code>fidelity</code>). The buffer's foil is
 time-scaled (modulus / 25, density x 25, strengths kept) for the same reason.
+<code>study-lander</code> is the study's 1,200 kg lander as a quarter-scale Froude model
+(every length a quarter, the same gravity and densities, the foil's stresses a quarter): an
+18.75 kg lander with its centre of mass 0.282 m above its lowest point on a cobweb buffer
+of the calibrated ductile foil over a free footplate, on the same bed. Drive it in the
+model's units: 1.8 m/s for 3.6 m/s at full scale; its forces are 1/64 and its energies
+1/256 of full scale, its overloads the same.
 <code>footpad-regolith</code> is a rigid circular footpad (radius 0.1 m), no buffer, on the
 same bed; the <code>-tiny</code> variants have a 0.03 m footprint over the same rule's bed of
 a few hundred grains, for tests. <code>four-leg-lander</code> stands on four rigid 0.03 m feet at (&plusmn;0.12,

@@ -80,8 +80,9 @@ pub struct CompressArgs {
     single_walls: bool,
     /// Foil material file (TOML, as `touchdown calibrate` writes), or a built-in one:
     /// `al5052-ductile` (the default: 5052 that folds, calibrated at 2, 3 and 4 particles per
-    /// side), `al5052-brittle` (uncalibrated 5052 whose bonds shatter) or `al5052-lander`
-    /// (the built-in scenes' time-scaled brittle foil).
+    /// side), `al5052-brittle` (uncalibrated 5052 whose bonds shatter), `al5052-study` (the
+    /// study lander's: the ductile foil Froude-scaled to a quarter-scale model, at 2 per
+    /// side) or `al5052-lander` (the small scenes' time-scaled brittle foil).
     #[arg(long, conflicts_with = "brittle")]
     material: Option<PathBuf>,
     /// The brittle foil (`al5052-brittle`): bonds that break past their strength, so the

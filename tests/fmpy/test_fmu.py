@@ -268,21 +268,26 @@ def test_shipped_materials_are_the_scenes_foils(tmp_path):
     exe = ROOT / "target" / "release" / "touchdown"
     if not exe.exists():
         pytest.skip("target/release/touchdown not built")
+    foils = {"al5052-lander": "1", "al5052-study": "2"}  # foil: its particles per side
     with zipfile.ZipFile(FMU) as z:
         names = [n for n in z.namelist() if n.startswith("resources/materials/")]
         assert sorted(names) == ["resources/materials/al5052-brittle.toml",
-                                 "resources/materials/al5052-lander.toml"], names
-        (tmp_path / "lander.toml").write_bytes(z.read("resources/materials/al5052-lander.toml"))
-    runs = {}
-    for label, material in (("file", tmp_path / "lander.toml"), ("builtin", "al5052-lander")):
-        r = subprocess.run(
-            [str(exe), "compress", "--core", "3/8-.002", "--resolution", "1", "--footprint-mm", "20",
-             "--height-mm", "17", "--strain", "0.05", "--samples", "10", "--frames", "0",
-             "--material", str(material), "--json", "--out", str(tmp_path / label)],
-            capture_output=True, text=True, timeout=300, cwd=tmp_path)
-        assert r.returncode == 0, r.stderr
-        runs[label] = (tmp_path / label / "curve.csv").read_text()
-    assert runs["file"] == runs["builtin"]
+                                 "resources/materials/al5052-lander.toml",
+                                 "resources/materials/al5052-study.toml"], names
+        for foil in foils:
+            (tmp_path / f"{foil}.toml").write_bytes(z.read(f"resources/materials/{foil}.toml"))
+    for foil, per_side in foils.items():
+        runs = {}
+        for label, material in (("file", tmp_path / f"{foil}.toml"), ("builtin", foil)):
+            r = subprocess.run(
+                [str(exe), "compress", "--core", "3/8-.002", "--resolution", per_side,
+                 "--footprint-mm", "20", "--height-mm", "17", "--strain", "0.05", "--samples",
+                 "10", "--frames", "0", "--material", str(material), "--json", "--out",
+                 str(tmp_path / f"{foil}-{label}")],
+                capture_output=True, text=True, timeout=300, cwd=tmp_path)
+            assert r.returncode == 0, r.stderr
+            runs[label] = (tmp_path / f"{foil}-{label}" / "curve.csv").read_text()
+        assert runs["file"] == runs["builtin"], foil
 
 
 def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
@@ -295,7 +300,7 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
         (tmp_path / "pad.toml").write_bytes(z.read("resources/scenes/footpad-regolith-tiny.toml"))
     assert names == sorted(
         f"resources/scenes/{s}.toml"
-        for s in ("cobweb-lander", "cobweb-lander-tiny", "footpad-regolith",
+        for s in ("study-lander", "cobweb-lander", "cobweb-lander-tiny", "footpad-regolith",
                   "footpad-regolith-tiny", "hex-block", "four-leg-lander",
                   "four-leg-cobweb-lander")
     ), names
