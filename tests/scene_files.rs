@@ -612,6 +612,11 @@ fn malformed_and_impossible_scene_files_name_the_key() {
             "lander.com_height_m must be a positive length",
         ),
         (
+            "bed enlarged past 4",
+            "[bed]\nsize = \"full\"\nscale = 5\n".into(),
+            "bed.scale must lie in [1, 4]",
+        ),
+        (
             "model larger than full scale",
             web(ok_die) + "\n[similitude]\nlength_scale = 4\n",
             "similitude.length_scale must lie in (0, 1]",

@@ -234,7 +234,23 @@ fn stripped(so: &Path, dir: &Path) -> Res<Vec<u8>> {
 fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
     fs::create_dir_all(cache).map_err(|e| format!("{}: {e}", cache.display()))?;
     let mut out = Vec::new();
-    for size in [BedSize::Full.coarse(), BedSize::Tiny.coarse()] {
+    // Each built-in scene's coarse bed once (most share the coarse-grained ones).
+    let mut sizes: Vec<BedSize> = Vec::new();
+    for scene in vars::SCENES {
+        let defaults = touchdown::scene::catalog::SceneParams::default();
+        let bed = touchdown::scene::catalog::bed_at(
+            scene,
+            &defaults,
+            touchdown::scene::catalog::BedLevel::Coarse,
+        )
+        .map_err(|e| format!("{scene}: {e}"))?;
+        if let Some(b) = bed {
+            if !sizes.contains(&b.size) {
+                sizes.push(b.size);
+            }
+        }
+    }
+    for size in sizes {
         let p = FootpadParams {
             size,
             ..Default::default()

@@ -330,6 +330,7 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
             "lunar_bekker": {"n": LUNAR_BEKKER.0, "k_c": LUNAR_BEKKER.1, "k_phi": LUNAR_BEKKER.2,
                              "k_for_this_pad": lunar_k},
             "grains": res.grains,
+            "dt_s": res.dt_s,
             "wall_s": wall,
             "curve_csv": csv,
         }));

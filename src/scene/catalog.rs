@@ -215,8 +215,15 @@ pub fn bed_at(
             ))
         })?,
     };
+    // The scene's own enlargement applies to the graded beds the levels land on; the
+    // caller's (`--bed-scale`) to whatever bed it asks for, refused where it cannot apply.
+    let own = if size.graded().is_some() {
+        sc.bed_scale
+    } else {
+        1.0
+    };
     let size = size
-        .scaled(p.bed_scale)
+        .scaled(own * p.bed_scale)
         .map_err(|e| EngineError::InvalidParameter(format!("scene '{name}': {e}")))?;
     Ok(Some(FootpadParams {
         seed: p.seed,

@@ -27,6 +27,8 @@
 //! #                         # recalibrated to a finer one's bearing changes it
 //! # settle_s = 3            # longest the pour settles, s simulated (default 3, as every
 //! #                         # named bed): a deep bed's pour needs longer (a warning says)
+//! # scale = 1.5             # with either: the level's graded bed enlarged 1.5x in radius
+//! #                         # and depth about the same pad (BedSize::scaled)
 //! [buffer]
 //! cell_mm = 9.525           # or core = "3/8-.002" (inches, as datasheets name cores)
 //! foil_mm = 0.0508
@@ -137,6 +139,7 @@ fn lander(l: RawLander) -> Result<LanderMass, String> {
 #[serde(deny_unknown_fields)]
 struct RawBed {
     size: Option<String>,
+    scale: Option<f64>,
     pad_radius_m: Option<f64>,
     container_radius_m: Option<f64>,
     depth_m: Option<f64>,
@@ -401,8 +404,21 @@ impl Scene {
     /// Reads a scene file's text; `dir` is the folder its relative paths start from.
     pub fn from_toml(text: &str, dir: &Path) -> Result<Self, String> {
         let raw: RawScene = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut bed_scale = 1.0;
         let ground = match (&raw.bed, &raw.floor) {
-            (Some(b), None) => Ground::Bed(bed(b)?),
+            (Some(b), None) => {
+                bed_scale = match b.scale {
+                    None => 1.0,
+                    Some(k) if k.is_finite() && (1.0..=4.0).contains(&k) => k,
+                    Some(k) => {
+                        return bad(format!(
+                            "bed.scale must lie in [1, 4] (the graded bed enlarged in radius \
+                             and depth about the same pad), got {k}"
+                        ))
+                    }
+                };
+                Ground::Bed(bed(b)?)
+            }
             (None, Some(_)) => Ground::Floor,
             (Some(_), Some(_)) => {
                 return bad("a scene stands on one ground: give [bed] or [floor], not both".into())
@@ -426,6 +442,7 @@ impl Scene {
             ground,
             buffer,
             legs,
+            bed_scale,
             lander: raw.lander.map(lander).transpose()?,
             similitude: raw
                 .similitude

@@ -41,6 +41,8 @@ pub struct PenetrateResult {
     pub bulk_density: f64,
     /// Grains in the bed.
     pub grains: usize,
+    /// The DEM step, s.
+    pub dt_s: f64,
     /// Bekker's law fitted beyond the first grain diameter of sinkage (None: too few
     /// points).
     pub bekker: Option<BekkerFit>,
@@ -176,11 +178,16 @@ pub fn run_on_bed(
     let steps_per_sample = ((max_sinkage / 400.0 / speed / w.dt()) as u64).max(1);
     let t0 = w.time();
     loop {
-        w.step_n(steps_per_sample);
+        // The mean force over the sample's steps: one step's is a single grain's rattle.
+        let mut f = 0.0;
+        for _ in 0..steps_per_sample {
+            w.step_n(1);
+            f += w.bodies().bodies[id].force[2];
+        }
         let sink = surface - face(&w);
         if sink > 0.0 {
             s.push(sink);
-            q.push(w.bodies().bodies[id].force[2] / area);
+            q.push(f / steps_per_sample as f64 / area);
         }
         progress("push", w.time() - t0);
         if sink >= max_sinkage {
@@ -211,6 +218,7 @@ pub fn run_on_bed(
         ),
         bulk_density: geometry.bulk_density_kg_m3,
         grains: geometry.grains,
+        dt_s: w.dt(),
     })
 }
 
@@ -295,6 +303,7 @@ pub fn run(
         ),
         bulk_density: bulk,
         grains: w.particles().len(),
+        dt_s: w.dt(),
         bekker,
     })
 }

@@ -147,6 +147,10 @@ pub struct Scene {
     pub description: String,
     /// What the lander lands on.
     pub ground: Ground,
+    /// The level's graded bed enlarged this many times in radius and depth (`[bed] scale`;
+    /// 1: as laid out). A bed that is not graded (the named `full` and `tiny` beds the
+    /// engine's own tests stand on) is built as named.
+    pub bed_scale: f64,
     /// The crushable buffer, if the scene has one.
     pub buffer: Option<Buffer>,
     /// The feet, if the lander stands on legs.
