@@ -85,8 +85,8 @@ pub struct PenetrateArgs {
     /// A poured layer's depth, m [default: 0.05].
     #[arg(long)]
     bed_depth: Option<f64>,
-    /// Pushing speed, m/s [default: 0.25 into a scene's bed (its inertial pressure,
-    /// rho v^2, 0.4% of the bearing pressure at 10 cm), 0.05 into a poured layer].
+    /// Pushing speed, m/s [default: 0.05; the contacts' dashpots make the bed's resistance
+    /// rate-dependent: at 0.25 m/s the study bed bears 17% more at 10 cm].
     #[arg(long)]
     speed: Option<f64>,
     /// Deepest sinkage, m [default: 0.1 into a scene's bed, 0.015 into a poured layer].
@@ -298,7 +298,7 @@ pub(super) fn run_penetrate(a: PenetrateArgs) -> Result<(), String> {
         )
         .map_err(|e| format!("--scene: {e}"))?
         .ok_or_else(|| format!("--scene {scene}: the scene has no regolith bed"))?;
-        let (speed, max) = (a.speed.unwrap_or(0.25), a.max_sinkage.unwrap_or(0.1));
+        let (speed, max) = (a.speed.unwrap_or(0.05), a.max_sinkage.unwrap_or(0.1));
         let beds = super::beds_folder(&a.beds);
         let folders = touchdown::scene::bed_cache::BedFolders::cache(beds.as_deref());
         let r = penetrate::run_on_bed(&bed, folders, speed, max, &mut progress)
