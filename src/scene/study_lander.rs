@@ -20,8 +20,8 @@
 //! up, touching down at 1.8 m/s for 3.6 m/s at full scale. The foil is the calibrated
 //! ductile 5052 ([`super::foils::ductile`], two particles per cell side) with its modulus
 //! and strengths scaled by the length scale (what Froude similitude asks of a material), and
-//! time-scaled by [`TIME_SCALE`] as the other scenes' foil is
-//! ([`super::cobweb_lander`]): the buffer's step then is no shorter than the bed's.
+//! time-scaled by [`TIME_SCALE`] as the other scenes' foil is ([`super::cobweb_lander`]),
+//! so that a landing takes minutes.
 
 use super::foils;
 use super::honeycomb::FoilMaterial;
@@ -31,7 +31,8 @@ use super::spec::LanderMass;
 /// The model's length scale.
 pub const LENGTH_SCALE: f64 = 0.25;
 /// Factor by which the study foil's modulus is lowered and its density raised, on top of
-/// the similitude's stress scale: its bonds' step (2.9e-6 s) then exceeds the bed's.
+/// the similitude's stress scale: its compression test then steps at 2.9e-6 s and the
+/// landing at 3.1e-6 s, where the real foil's bonds would need about 2e-7 s.
 pub const TIME_SCALE: f64 = 50.0;
 /// The study foil's name, as scene files give it.
 pub const FOIL: &str = "al5052-study";
