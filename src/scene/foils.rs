@@ -9,6 +9,31 @@ pub const DEFAULT: &str = "al5052-ductile";
 /// Every built-in foil's name, for messages.
 pub const NAMES: &str = "al5052-ductile, al5052-brittle, al5052-study, al5052-lander";
 
+/// The study lander's foil ([`super::study_lander`]).
+pub const STUDY: &str = "al5052-study";
+/// Length scale of the study lander's model, by which its foil's stresses are scaled
+/// (Froude similitude asks a material's stresses to scale as its lengths).
+pub const STUDY_LENGTH_SCALE: f64 = 0.25;
+/// Factor by which the study foil's modulus is lowered and its density raised on top of the
+/// stress scale: its compression test then steps at 2.9e-6 s and the landing at 3.1e-6 s,
+/// where the real foil's bonds would need about 2e-7 s.
+pub const STUDY_TIME_SCALE: f64 = 50.0;
+
+/// The buffer foil of the study lander's model: the calibrated ductile 5052 at two particles
+/// per side, its stresses Froude-scaled by [`STUDY_LENGTH_SCALE`], time-scaled by
+/// [`STUDY_TIME_SCALE`].
+pub fn study_foil() -> FoilMaterial {
+    let base = ductile(2).expect("the r2 ductile foil is calibrated");
+    FoilMaterial {
+        name: STUDY.into(),
+        young: base.young * STUDY_LENGTH_SCALE / STUDY_TIME_SCALE,
+        density: base.density * STUDY_TIME_SCALE,
+        tensile_strength: base.tensile_strength * STUDY_LENGTH_SCALE,
+        shear_strength: base.shear_strength * STUDY_LENGTH_SCALE,
+        ..base
+    }
+}
+
 /// The calibrated ductile foils, one per resolution the calibration ran at (particles per
 /// cell side): `touchdown calibrate --resolution N` wrote them, fitted on 1/8-.001 and
 /// 3/16-.001 only.
@@ -59,7 +84,7 @@ pub fn builtin(name: &str, per_side: usize) -> Option<Result<FoilMaterial, Strin
         "al5052-brittle" => Ok(FoilMaterial::al5052()),
         "al5052-lander" => Ok(super::cobweb_lander::lander_foil()),
         // Its own lattice: two particles per side, as the foil it scales is calibrated at.
-        "al5052-study" if per_side == 2 => Ok(super::study_lander::study_foil()),
+        "al5052-study" if per_side == 2 => Ok(study_foil()),
         "al5052-study" => Err(format!(
             "foil 'al5052-study' is the ductile foil calibrated at 2 particles per cell side \
              (Froude-scaled), not {per_side}"

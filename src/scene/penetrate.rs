@@ -157,20 +157,40 @@ pub fn run_on_bed(
     }
     progress("settle", 0.0);
     let (mut w, spec) = cached_in(bed, folders)?;
-    let geometry = crate::landing::BedGeometry::of(&w, &spec).ok_or_else(|| {
-        EngineError::InvalidParameter("penetrate: the scene's bed holds no grains".into())
-    })?;
-    if max_sinkage > 0.5 * geometry.depth_m {
-        return Err(EngineError::InvalidParameter(format!(
-            "penetrate: {max_sinkage} m is more than half the bed's {:.3} m depth: the floor \
-             would carry the pad",
-            geometry.depth_m
-        )));
-    }
     let id = spec.bodies[0].id;
     let pad_radius = bed.size.pad_radius();
     // The engine frame of a flat bed is the world's, shifted: the surface plane's height.
     let surface = spec.surface_point[2] - spec.frame_pos[2];
+    let (grains, largest, bulk) = {
+        let (ps, mats) = (w.particles(), w.materials());
+        let regolith: Vec<usize> = (0..ps.len())
+            .filter(|&k| mats.get(ps.material[k]).name == "regolith")
+            .collect();
+        let largest = regolith.iter().map(|&k| ps.radius[k]).fold(0.0, f64::max);
+        // Bulk density under the pad, two pad radii down, before it arrives (as [`run`]).
+        let z_lo = surface - 2.0 * pad_radius;
+        let mass: f64 = regolith
+            .iter()
+            .filter(|&&k| {
+                let p = ps.pos[k];
+                p[0].hypot(p[1]) < pad_radius && p[2] > z_lo && p[2] < surface
+            })
+            .map(|&k| ps.mass[k])
+            .sum();
+        let volume = std::f64::consts::PI * pad_radius * pad_radius * (surface - z_lo);
+        (regolith.len(), largest, mass / volume)
+    };
+    if grains == 0 {
+        return Err(EngineError::InvalidParameter(
+            "penetrate: the scene's bed holds no grains".into(),
+        ));
+    }
+    if max_sinkage > 0.5 * surface {
+        return Err(EngineError::InvalidParameter(format!(
+            "penetrate: {max_sinkage} m is more than half the bed's {surface:.3} m depth: the \
+             floor would carry the pad"
+        )));
+    }
     let face = |w: &crate::world::World| w.bodies().bodies[id].pos[2] - PAD_HALF_HEIGHT;
     w.bodies_mut().bodies[id].vel = [0.0, 0.0, -speed];
     let area = std::f64::consts::PI * pad_radius * pad_radius;
@@ -194,15 +214,8 @@ pub fn run_on_bed(
             break;
         }
     }
-    let gamma = geometry.bulk_density_kg_m3 * bed.gravity;
+    let gamma = bulk * bed.gravity;
     let b = 2.0 * pad_radius;
-    let largest = {
-        let (ps, mats) = (w.particles(), w.materials());
-        (0..ps.len())
-            .filter(|&k| mats.get(ps.material[k]).name == "regolith")
-            .map(|k| ps.radius[k])
-            .fold(0.0, f64::max)
-    };
     let finest = bed
         .size
         .graded()
@@ -216,8 +229,8 @@ pub fn run_on_bed(
             terzaghi(b, 37.0, gamma, 0.0),
             terzaghi(b, 37.0, gamma, max_sinkage),
         ),
-        bulk_density: geometry.bulk_density_kg_m3,
-        grains: geometry.grains,
+        bulk_density: bulk,
+        grains,
         dt_s: w.dt(),
     })
 }

@@ -24,38 +24,24 @@
 //! so that a landing takes minutes.
 
 use super::foils;
-use super::honeycomb::FoilMaterial;
 use super::similitude::Similitude;
 use super::spec::LanderMass;
 
-/// The model's length scale.
-pub const LENGTH_SCALE: f64 = 0.25;
+/// The model's length scale (the study foil is scaled by it: [`foils::STUDY_LENGTH_SCALE`]).
+pub const LENGTH_SCALE: f64 = foils::STUDY_LENGTH_SCALE;
 /// Factor by which the study foil's modulus is lowered and its density raised, on top of
-/// the similitude's stress scale: its compression test then steps at 2.9e-6 s and the
-/// landing at 3.1e-6 s, where the real foil's bonds would need about 2e-7 s.
-pub const TIME_SCALE: f64 = 50.0;
+/// the similitude's stress scale ([`foils::STUDY_TIME_SCALE`]).
+pub const TIME_SCALE: f64 = foils::STUDY_TIME_SCALE;
 /// The study foil's name, as scene files give it.
-pub const FOIL: &str = "al5052-study";
+pub const FOIL: &str = foils::STUDY;
 /// Full-scale touchdown speed, m/s (Chang'e-3's free fall from 4 m: 3.6-3.9 m/s).
 pub const FULL_SCALE_SPEED: f64 = 3.6;
+
+pub use foils::study_foil;
 
 /// The similitude of the study lander's model.
 pub fn similitude() -> Similitude {
     Similitude::new(LENGTH_SCALE).expect("a valid scale")
-}
-
-/// The buffer foil of the study lander's model: the calibrated ductile 5052 at two particles
-/// per side, its stresses Froude-scaled by [`LENGTH_SCALE`], time-scaled by [`TIME_SCALE`].
-pub fn study_foil() -> FoilMaterial {
-    let base = foils::ductile(2).expect("the r2 ductile foil is calibrated");
-    FoilMaterial {
-        name: FOIL.into(),
-        young: base.young * LENGTH_SCALE / TIME_SCALE,
-        density: base.density * TIME_SCALE,
-        tensile_strength: base.tensile_strength * LENGTH_SCALE,
-        shear_strength: base.shear_strength * LENGTH_SCALE,
-        ..base
-    }
 }
 
 /// A uniform box of `mass` (kg) and sides `a`, `b`, `c` (m, along x, y, z) with its centre
