@@ -260,7 +260,7 @@ fn a_scene_names_a_material_file_beside_it() {
         .err()
         .expect("analytic refuses another foil");
     assert!(
-        e.contains("crush law is fitted to") && e.contains("my-foil"),
+        e.contains("crush laws are fitted to") && e.contains("my-foil"),
         "{e}"
     );
 }
@@ -1127,16 +1127,14 @@ fn a_footplate_under_the_buffer_lands_as_a_rigid_pad() {
         pad.peak_overload_g
     );
 
-    let cfg = LandingConfig {
-        scene: path.clone(),
-        fidelity: touchdown::fidelity::Level::Analytic,
-        ..Default::default()
+    // The analytic level takes the plate as massless: its disk already bears on the whole
+    // footprint, so the model is the bare buffer's, number for number.
+    let analytic = |scene: &str| {
+        touchdown::fidelity::analytic_scene(scene, &SceneParams::default())
+            .unwrap()
+            .0
     };
-    let e = landing::model(&cfg)
-        .err()
-        .expect("analytic refuses a footplate")
-        .to_string();
-    assert!(e.contains("buffer.footplate: the analytic level"), "{e}");
+    assert_eq!(analytic(&path), analytic("cobweb-lander-tiny"));
 
     for (what, f, want) in [
         (
