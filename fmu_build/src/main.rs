@@ -236,8 +236,8 @@ fn settled_beds(cache: &Path) -> Res<Vec<(String, Vec<u8>)>> {
     let mut out = Vec::new();
     // Each built-in scene's coarse bed once (most share the coarse-grained ones).
     let mut sizes: Vec<BedSize> = Vec::new();
+    let defaults = touchdown::scene::catalog::SceneParams::default();
     for scene in vars::SCENES {
-        let defaults = touchdown::scene::catalog::SceneParams::default();
         let bed = touchdown::scene::catalog::bed_at(
             scene,
             &defaults,

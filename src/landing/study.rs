@@ -117,14 +117,10 @@ impl StudySlope {
     pub fn of(l: &Landing, cfc: f64) -> Result<Self, String> {
         let ss = &l.samples;
         let axis = tilt_axis(surface_normal(l.config.slope_deg));
-        let t: Vec<f64> = ss.iter().map(|s| s.t).collect();
         let g: Vec<f64> = ss.iter().map(|s| s.overload_g).collect();
         let a: Vec<f64> = ss.iter().map(|s| signed_about(s.alpha, axis)).collect();
         let gf = cfc_filter(&g, l.config.h, cfc)?;
         let af = cfc_filter(&a, l.config.h, cfc)?;
-        let overload_peaks = find_peaks(&t, &gf, PeakRule::OVERLOAD);
-        let angular_acc_peaks = find_peaks(&t, &af, PeakRule::ANGULAR);
-        let interval = |p: &[Peak]| (p.len() >= 2).then(|| p[1].t_s - p[0].t_s);
         let series = ss
             .iter()
             .enumerate()
@@ -145,17 +141,17 @@ impl StudySlope {
         let last = ss.last();
         let stroke_m = last.map_or(0.0, |s| s.out.stroke);
         let end = last.map_or(l.start, |s| s.body);
-        Ok(Self {
+        let mut read = Self {
             slope_deg: l.config.slope_deg,
             contact_t_s: ss
                 .iter()
                 .find(|s| s.overload_g > 0.0)
                 .map(|s| s.t - l.config.h),
             ending: l.ending,
-            overload_interval_s: interval(&overload_peaks),
-            angular_acc_interval_s: interval(&angular_acc_peaks),
-            overload_peaks,
-            angular_acc_peaks,
+            overload_interval_s: None,
+            angular_acc_interval_s: None,
+            overload_peaks: Vec::new(),
+            angular_acc_peaks: Vec::new(),
             peak_overload_g: g.iter().cloned().fold(0.0, f64::max),
             peak_overload_cfc_g: gf.iter().cloned().fold(0.0, f64::max),
             peak_angular_acc_cfc_radps2: af.iter().map(|v| v.abs()).fold(0.0, f64::max),
@@ -170,7 +166,24 @@ impl StudySlope {
             sinkage_m: last.map_or(0.0, |s| s.out.sinkage),
             time_s: last.map_or(0.0, |s| s.t),
             series,
-        })
+        };
+        read.read_peaks();
+        Ok(read)
+    }
+
+    /// The peaks of the filtered curves in [`StudySlope::series`] and the intervals
+    /// between the first two of each.
+    fn read_peaks(&mut self) {
+        let t = self.column("t_s");
+        self.overload_peaks = find_peaks(&t, &self.column("overload_cfc_g"), PeakRule::OVERLOAD);
+        self.angular_acc_peaks = find_peaks(
+            &t,
+            &self.column("angular_acc_cfc_radps2"),
+            PeakRule::ANGULAR,
+        );
+        let interval = |p: &[Peak]| (p.len() >= 2).then(|| p[1].t_s - p[0].t_s);
+        self.overload_interval_s = interval(&self.overload_peaks);
+        self.angular_acc_interval_s = interval(&self.angular_acc_peaks);
     }
 
     /// This reading of a scaled model's landing at full scale ([`Similitude`]): times,
@@ -215,16 +228,7 @@ impl StudySlope {
         }
         // The peaks read again off the scaled curves: the rules' floors are in full-scale
         // units.
-        let ts: Vec<f64> = self.series.iter().map(|r| r[0]).collect();
-        self.overload_peaks = find_peaks(&ts, &self.column("overload_cfc_g"), PeakRule::OVERLOAD);
-        self.angular_acc_peaks = find_peaks(
-            &ts,
-            &self.column("angular_acc_cfc_radps2"),
-            PeakRule::ANGULAR,
-        );
-        let interval = |p: &[Peak]| (p.len() >= 2).then(|| p[1].t_s - p[0].t_s);
-        self.overload_interval_s = interval(&self.overload_peaks);
-        self.angular_acc_interval_s = interval(&self.angular_acc_peaks);
+        self.read_peaks();
         self
     }
 

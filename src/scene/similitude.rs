@@ -87,14 +87,9 @@ impl Similitude {
         e / self.length_scale.powi(4)
     }
 
-    /// A model stress (Pa) at full scale.
-    pub fn stress(&self, s: f64) -> f64 {
-        s / self.length_scale
-    }
-
-    /// A model moment of inertia (kg m2) at full scale.
-    pub fn inertia(&self, i: f64) -> f64 {
-        i / self.length_scale.powi(5)
+    /// A full-scale moment of inertia (kg m2) in the model.
+    pub fn model_inertia(&self, i: f64) -> f64 {
+        i * self.length_scale.powi(5)
     }
 }
 
@@ -120,6 +115,10 @@ mod tests {
         let (m_full, m_model) = (1200.0, 1200.0 * 0.25f64.powi(3));
         assert!((s.mass(m_model) - m_full).abs() < 1e-9);
         assert!((s.model_mass(m_full) - m_model).abs() < 1e-12);
+        // A point mass's inertia m r^2: mass by lambda^3, lever by lambda.
+        let (r_full, r_model) = (2.0, 2.0 * s.length_scale);
+        let i_full = m_full * r_full * r_full;
+        assert!((s.model_inertia(i_full) - m_model * r_model * r_model).abs() < 1e-12);
         let e_model = 0.5 * m_model * v_m * v_m;
         assert!((s.energy(e_model) - 0.5 * m_full * v_f * v_f).abs() < 1e-9);
         // A force at the same overload: F = n g0 m, so the model's over its mass is the

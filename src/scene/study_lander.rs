@@ -97,8 +97,8 @@ pub fn model_mass() -> LanderMass {
     let s = similitude();
     let full = full_scale_mass_model();
     LanderMass {
-        mass: full.mass * LENGTH_SCALE.powi(3),
-        inertia: full.inertia.map(|i| i * LENGTH_SCALE.powi(5)),
+        mass: s.model_mass(full.mass),
+        inertia: full.inertia.map(|i| s.model_inertia(i)),
         com_height: full.com_height * s.length_scale,
     }
 }
