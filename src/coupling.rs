@@ -20,6 +20,34 @@ use crate::world::World;
 /// left to run for hours.
 pub const MAX_SUBSTEPS: u64 = 50_000_000;
 
+/// How long two-rate stepping's slow step is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SlowPeriod {
+    /// As long as the loose grains' stability limit allows (at the world's safety factor),
+    /// at most [`crate::engine::pipeline::MAX_PERIOD`] steps.
+    Auto,
+    /// This many steps.
+    Steps(u32),
+}
+
+/// One group of a world's contacts that steps at one rate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RateGroup {
+    /// "all" (single rate), "fast" or "slow".
+    pub group: &'static str,
+    /// Particles in it (the slow group: the loose grains, whose contacts with each other
+    /// and with bodies are slow; they feel the fast forces too).
+    pub particles: usize,
+    /// Its step, s.
+    pub step_s: f64,
+    /// The stability limit that binds it.
+    pub binds: String,
+    /// Steps it took since the world was built (the slow group: its evaluations since
+    /// two-rate stepping was turned on).
+    pub steps: u64,
+}
+
 /// A pose of the lander frame in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
@@ -252,6 +280,46 @@ impl Coupling {
         self.world.sleep_loose_grains(sleep)
     }
 
+    /// Two-rate stepping (see `engine::pipeline::TwoRate`): the loose grains' contacts
+    /// with each other and with bodies step `period` times longer than the rest; `None`:
+    /// off. Every communication step then takes a multiple of `period` sub-steps, so each
+    /// ends on a slow step and its mean wrench holds whole slow impulses. Refused as
+    /// [`World::set_two_rate`] refuses.
+    pub fn set_two_rate(&mut self, period: Option<SlowPeriod>) -> Result<(), EngineError> {
+        let p = match period {
+            None => 1,
+            Some(SlowPeriod::Auto) => self.world.auto_period(self.books.dt_nominal),
+            Some(SlowPeriod::Steps(p)) => p,
+        };
+        self.world.set_two_rate(p)
+    }
+
+    /// The step groups and what binds each: the fast one (everything under single-rate
+    /// stepping) and, with two-rate stepping on, the slow one.
+    pub fn rate_groups(&self) -> Vec<RateGroup> {
+        let w = &self.world;
+        let rate = w.two_rate();
+        let (_, binds) = w.limits().min();
+        let slow = if rate.active() { w.slow_particles() } else { 0 };
+        let mut g = vec![RateGroup {
+            group: if rate.active() { "fast" } else { "all" },
+            particles: w.particles().len() - slow,
+            step_s: w.dt(),
+            binds: binds.to_string(),
+            steps: w.steps(),
+        }];
+        if let Some(l) = w.slow_limits().filter(|_| rate.active()) {
+            g.push(RateGroup {
+                group: "slow",
+                particles: slow,
+                step_s: rate.period as f64 * w.dt(),
+                binds: format!("loose grains' {}", l.min().1),
+                steps: rate.slow_steps,
+            });
+        }
+        g
+    }
+
     /// Runs the world's parallel loops on `pool` (see [`World::set_pool`]).
     pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
         self.world.set_pool(pool);
@@ -328,7 +396,9 @@ impl Coupling {
                 self.books.dt_nominal
             )));
         }
-        let n = n as u64;
+        // Two-rate stepping: a whole number of slow steps, so the step ends on one.
+        let period = self.world.two_rate().period as u64;
+        let n = (n as u64).div_ceil(period) * period;
         let dt = h / n as f64;
         self.world.set_step(dt)?;
 

@@ -26,7 +26,7 @@ use std::path::Path;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use crate::coupling::{Coupling, Outputs, Pose, Twist};
+use crate::coupling::{Coupling, Outputs, Pose, RateGroup, SlowPeriod, Twist};
 use crate::engine::pipeline::Shares;
 use crate::engine::vec3::*;
 use crate::fidelity::{Level, Model};
@@ -117,6 +117,9 @@ pub struct LandingConfig {
     /// The scene's bed enlarged this many times in radius and depth (DEM levels; 1: as the
     /// scene names it): the bed's convergence check.
     pub bed_scale: f64,
+    /// Two-rate stepping (DEM levels): the bed's grain-grain and grain-body contacts step
+    /// this much longer than the buffer; `None`: off (one step for everything).
+    pub two_rate: Option<SlowPeriod>,
 }
 
 impl Default for LandingConfig {
@@ -137,6 +140,7 @@ impl Default for LandingConfig {
             beds: None,
             sleep: None,
             bed_scale: 1.0,
+            two_rate: None,
         }
     }
 }
@@ -340,6 +344,9 @@ pub struct Landing {
     pub engine_s: f64,
     /// Height of the tallest buffer, m (0 without one): what the stroke is read against.
     pub buffer_height_m: f64,
+    /// The DEM's step groups at the end, with the limit binding each and the steps each
+    /// took in the landing (empty at the analytic level).
+    pub groups: Vec<RateGroup>,
 }
 
 /// How big a scene's regolith bed is against its footprint.
@@ -599,6 +606,10 @@ pub fn coupling(cfg: &LandingConfig) -> Result<Coupling, String> {
     if cfg.sleep.is_some() {
         c.set_sleep(cfg.sleep).map_err(|e| format!("sleep: {e}"))?;
     }
+    if cfg.two_rate.is_some() {
+        c.set_two_rate(cfg.two_rate)
+            .map_err(|e| format!("two-rate stepping: {e}"))?;
+    }
     Ok(c)
 }
 
@@ -675,6 +686,10 @@ pub fn land_watching(
     };
     // A model that stepped before (its scene's settling) has counted already.
     let before = counters(c);
+    let before_groups = match &*c {
+        Model::Dem(d, _) => Some(d.rate_groups()),
+        _ => None,
+    };
     let (mass, inertia) = lander_figures(cfg, &spec);
     let g = [0.0, 0.0, -cfg.gravity];
     let up = spec.surface_normal;
@@ -754,6 +769,19 @@ pub fn land_watching(
         shares: counters.map(|k| k.shares()),
         engine_s: counters.map_or(0.0, |k| k.total().as_secs_f64()),
         buffer_height_m: buffer_height(c),
+        groups: match &*c {
+            Model::Dem(d, _) => {
+                let mut g = d.rate_groups();
+                // Steps taken in the landing, not since the world was built.
+                if let Some(b) = before_groups {
+                    for (x, y) in g.iter_mut().zip(b) {
+                        x.steps = x.steps.saturating_sub(y.steps);
+                    }
+                }
+                g
+            }
+            _ => Vec::new(),
+        },
     })
 }
 

@@ -9,8 +9,10 @@ use crate::engine::bond::BondSet;
 use crate::engine::ledger::EnergyLedger;
 use crate::engine::material::MaterialTable;
 use crate::engine::neighbor::NeighborList;
-use crate::engine::particles::ParticleSet;
-use crate::engine::pipeline::{ContactSet, Counters, Pipeline, Sets, Sleep, StepSettings, Then};
+use crate::engine::particles::{ParticleSet, FIXED, SLOW};
+use crate::engine::pipeline::{
+    ContactSet, Counters, Pipeline, Sets, Sleep, StepSettings, Then, TwoRate, MAX_PERIOD,
+};
 use crate::engine::timestep::{StepLimits, DEFAULT_SAFETY};
 use crate::engine::vec3::V3;
 use crate::engine::EngineError;
@@ -19,7 +21,7 @@ use crate::engine::EngineError;
 const SNAPSHOT_MAGIC: &[u8; 8] = b"TDWORLD\0";
 /// The snapshot layout's version (a settled-bed file's key names it: a bed saved in another
 /// layout is settled again, not read).
-pub const SNAPSHOT_VERSION: u32 = 4;
+pub const SNAPSHOT_VERSION: u32 = 5;
 
 /// Settings a world is built with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,6 +73,27 @@ struct State {
     time: f64,
     steps: u64,
     primed: bool,
+    /// Two-rate stepping (period 1: off).
+    rate: TwoRate,
+}
+
+/// The slow contacts' limits of a world's sets, for the particles marked in `slow`.
+fn slow_limits_of(
+    ps: &ParticleSet,
+    slow: &[bool],
+    mats: &MaterialTable,
+    bodies: &BodySet,
+    v_max: f64,
+) -> Option<StepLimits> {
+    let mut body_mats: Vec<u16> = bodies.bodies.iter().map(|b| b.material).collect();
+    body_mats.sort_unstable();
+    body_mats.dedup();
+    StepLimits::compute_slow(ps, slow, mats, &body_mats, v_max)
+}
+
+/// The particles marked [`SLOW`].
+fn marked_slow(ps: &ParticleSet) -> Vec<bool> {
+    ps.flags.iter().map(|&f| f & SLOW != 0).collect()
 }
 
 /// A simulation. Build it from sets, then call [`World::step`].
@@ -80,6 +103,8 @@ pub struct World {
     pool: Option<Arc<rayon::ThreadPool>>,
     warning: Option<String>,
     limits: StepLimits,
+    /// The slow contacts' limits (two-rate stepping), if the world has loose grains.
+    slow_limits: Option<StepLimits>,
 }
 
 impl World {
@@ -154,6 +179,11 @@ impl World {
             stale: true,
             ..Default::default()
         };
+        // Two-rate stepping starts off: no grain is slow by a mark from an earlier world.
+        for f in &mut particles.flags {
+            *f &= !SLOW;
+        }
+        let slow_limits = None;
         Ok(Self {
             st: State {
                 settings,
@@ -167,7 +197,9 @@ impl World {
                 time: 0.0,
                 steps: 0,
                 primed: false,
+                rate: TwoRate::default(),
             },
+            slow_limits,
             pipeline: Pipeline::default(),
             pool: None,
             warning,
@@ -239,6 +271,7 @@ impl World {
                 contacts: &mut st.contacts,
                 materials: &st.materials,
                 ledger: &mut st.ledger,
+                rate: &mut st.rate,
             };
             if !st.primed {
                 pipeline.prime(&mut sets, &settings);
@@ -408,6 +441,12 @@ impl World {
     pub fn set_sleep(&mut self, sleep: Option<Sleep>) -> Result<(), EngineError> {
         if let Some(sl) = &sleep {
             sl.validate()?;
+            if self.st.rate.active() {
+                return Err(EngineError::InvalidParameter(
+                    "sleeping grains and two-rate stepping cannot run together: turn two-rate stepping off"
+                        .into(),
+                ));
+            }
         }
         if sleep.is_none() {
             let ps = &mut self.st.particles;
@@ -443,6 +482,149 @@ impl World {
         Ok(())
     }
 
+    /// The stability limits two-rate stepping's slow contacts have (the loose grains' with
+    /// each other and with bodies; those of the grains marked slow while it is on), `None`
+    /// without loose grains.
+    pub fn slow_limits(&self) -> Option<StepLimits> {
+        if self.st.rate.active() {
+            return self.slow_limits;
+        }
+        let st = &self.st;
+        slow_limits_of(
+            &st.particles,
+            &self.loose_grains(),
+            &st.materials,
+            &st.bodies,
+            st.settings.max_impact_speed,
+        )
+    }
+
+    /// The particles neither fixed nor held by an intact bond: a bed's grains.
+    fn loose_grains(&self) -> Vec<bool> {
+        let ps = &self.st.particles;
+        let mut loose: Vec<bool> = ps.flags.iter().map(|&f| f & FIXED == 0).collect();
+        for b in self.st.bonds.bonds.iter().filter(|b| b.intact) {
+            loose[b.i as usize] = false;
+            loose[b.j as usize] = false;
+        }
+        loose
+    }
+
+    /// Loose grains counted (those slow under two-rate stepping).
+    pub fn slow_particles(&self) -> usize {
+        if self.st.rate.active() {
+            marked_slow(&self.st.particles).iter().filter(|&&s| s).count()
+        } else {
+            self.loose_grains().iter().filter(|&&s| s).count()
+        }
+    }
+
+    /// Two-rate stepping's state.
+    pub fn two_rate(&self) -> TwoRate {
+        self.st.rate
+    }
+
+    /// The longest two-rate period the slow contacts allow at step `dt` (s): `safety` times
+    /// their binding limit over `dt`, at most [`MAX_PERIOD`]; 1 without loose grains.
+    pub fn auto_period(&self, dt: f64) -> u32 {
+        let Some(l) = self.slow_limits() else {
+            return 1;
+        };
+        let k = (self.st.settings.safety * l.min().0 / dt).floor();
+        if k.is_finite() {
+            (k as u32).clamp(1, MAX_PERIOD)
+        } else {
+            MAX_PERIOD
+        }
+    }
+
+    /// Steps the loose grains' contacts with each other and with bodies every `period`
+    /// steps (two-rate stepping, see `engine::pipeline::TwoRate`); 1 turns it off. Refused:
+    /// a period outside 1..=[`MAX_PERIOD`], one whose slow step lies above the slow
+    /// contacts' stability limit, a world without loose grains, or sleeping grains (the two
+    /// leave the same contacts alone in different ways). The forces at hand are evaluated
+    /// again for the new period, and the next rebuild sorts the grains after the rest.
+    pub fn set_two_rate(&mut self, period: u32) -> Result<(), EngineError> {
+        if period == self.st.rate.period {
+            return Ok(());
+        }
+        if !(1..=MAX_PERIOD).contains(&period) {
+            return Err(EngineError::InvalidParameter(format!(
+                "two-rate period must lie in 1..={MAX_PERIOD} steps, got {period}"
+            )));
+        }
+        let loose = self.loose_grains();
+        if period > 1 {
+            let st = &self.st;
+            let limits = slow_limits_of(
+                &st.particles,
+                &loose,
+                &st.materials,
+                &st.bodies,
+                st.settings.max_impact_speed,
+            );
+            let Some(l) = limits else {
+                return Err(EngineError::InvalidParameter(
+                    "two-rate stepping needs loose grains, and this world has none".into(),
+                ));
+            };
+            if self.st.settings.sleep.is_some() {
+                return Err(EngineError::InvalidParameter(
+                    "two-rate stepping and sleeping grains cannot run together: turn sleeping off"
+                        .into(),
+                ));
+            }
+            let (limit, which) = l.min();
+            let slow = period as f64 * self.st.dt;
+            if slow > limit {
+                return Err(EngineError::Unstable {
+                    dt: slow,
+                    limit,
+                    which: format!("loose grains' {which}"),
+                });
+            }
+        }
+        self.slow_limits = if period > 1 {
+            self.slow_limits()
+        } else {
+            None
+        };
+        let on = period > 1;
+        for (f, &l) in self.st.particles.flags.iter_mut().zip(&loose) {
+            if on && l {
+                *f |= SLOW;
+            } else {
+                *f &= !SLOW;
+            }
+        }
+        self.st.rate = TwoRate {
+            period,
+            ..TwoRate::default()
+        };
+        // Sorted again with the grains after the rest, so whole chunks of slow rows are
+        // skipped between slow steps.
+        self.st.contacts.stale = true;
+        if self.st.primed {
+            let settings = self.settings();
+            let pool = self.pool.clone();
+            let st = &mut self.st;
+            let pipeline = &mut self.pipeline;
+            Self::with_pool(&pool, move || {
+                let mut sets = Sets {
+                    particles: &mut st.particles,
+                    bonds: &mut st.bonds,
+                    bodies: &mut st.bodies,
+                    contacts: &mut st.contacts,
+                    materials: &st.materials,
+                    ledger: &mut st.ledger,
+                    rate: &mut st.rate,
+                };
+                pipeline.refresh(&mut sets, &settings);
+            });
+        }
+        Ok(())
+    }
+
     /// Time step, s.
     pub fn dt(&self) -> f64 {
         self.st.dt
@@ -462,6 +644,17 @@ impl World {
                 limit,
                 which: which.into(),
             });
+        }
+        if let Some(l) = self.slow_limits.filter(|_| self.st.rate.active()) {
+            let (limit, which) = l.min();
+            let slow = self.st.rate.period as f64 * dt;
+            if slow > limit {
+                return Err(EngineError::Unstable {
+                    dt: slow,
+                    limit,
+                    which: format!("loose grains' {which} (two-rate slow step)"),
+                });
+            }
         }
         self.st.dt = dt;
         Ok(())
@@ -584,12 +777,20 @@ impl World {
             &st.bonds,
             st.settings.max_impact_speed,
         );
+        let slow_limits = slow_limits_of(
+            &st.particles,
+            &marked_slow(&st.particles),
+            &st.materials,
+            &st.bodies,
+            st.settings.max_impact_speed,
+        );
         Ok(Self {
             st,
             pipeline: Pipeline::default(),
             pool: None,
             warning: None,
             limits,
+            slow_limits,
         })
     }
 }

@@ -51,15 +51,18 @@ fn cell_coords(pos: &[V3], cell: f64) -> Vec<[u64; 3]> {
 
 /// The permutation that puts particles in Morton order of cells of side `cell`
 /// (ties broken by stable id, so the order is a function of the state alone).
-pub fn spatial_order(ps: &ParticleSet, cell: f64) -> Vec<u32> {
+///
+/// With `last` set, the particles whose flags hold it come after the rest, each part in
+/// Morton order (two-rate stepping puts its slow grains last).
+pub fn spatial_order(ps: &ParticleSet, cell: f64, last: u8) -> Vec<u32> {
     let cells = cell_coords(&ps.pos, cell);
-    let mut keys: Vec<(u64, u32, u32)> = cells
+    let mut keys: Vec<(bool, u64, u32, u32)> = cells
         .iter()
         .enumerate()
-        .map(|(i, c)| (morton(*c), ps.id[i], i as u32))
+        .map(|(i, c)| (ps.flags[i] & last != 0, morton(*c), ps.id[i], i as u32))
         .collect();
     keys.par_sort_unstable();
-    keys.into_iter().map(|k| k.2).collect()
+    keys.into_iter().map(|k| k.3).collect()
 }
 
 /// Finds every pair (i, j), i < j, whose surfaces are closer than `gap`; `i` lists come

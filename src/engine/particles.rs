@@ -18,6 +18,9 @@ pub const ASLEEP: u8 = 4;
 /// Particle flag: asleep, and a moving neighbour or body has asked it to wake at the next
 /// step.
 pub const WAKE: u8 = 8;
+/// Particle flag: a loose grain whose contacts with other such grains and with bodies are
+/// slow ones under two-rate stepping (`engine::pipeline::TwoRate`); set only while it is on.
+pub const SLOW: u8 = 16;
 
 /// Spheres, one entry per array index. Indices change when the engine re-sorts
 /// particles for locality; `id` does not.

@@ -90,6 +90,47 @@ impl StepLimits {
         }
     }
 
+    /// The limits of the slow contacts of two-rate stepping (`engine::pipeline::TwoRate`):
+    /// those of the particles marked in `slow` with each other and with the bodies'
+    /// materials, a grain meeting a body head-on as it would meet a wall (its own mass and
+    /// radius). `None` when none is marked.
+    pub fn compute_slow(
+        ps: &ParticleSet,
+        slow: &[bool],
+        mats: &MaterialTable,
+        body_materials: &[u16],
+        v_max: f64,
+    ) -> Option<Self> {
+        let mut rayleigh = f64::INFINITY;
+        let mut hertz = f64::INFINITY;
+        let mut any = false;
+        for i in 0..ps.len() {
+            if !slow[i] {
+                continue;
+            }
+            any = true;
+            let m = mats.get(ps.material[i]);
+            let r = ps.radius[i];
+            let dt_r = std::f64::consts::PI * r * (m.density / m.shear_modulus()).sqrt()
+                / (0.1631 * m.poisson + 0.8766);
+            rayleigh = rayleigh.min(dt_r);
+            let p = mats.pair(ps.material[i], ps.material[i]);
+            let (m_eff, r_eff) = (0.5 * ps.mass[i], 0.5 * r);
+            hertz = hertz.min(2.0 * (m_eff / impact_stiffness(p, m_eff, r_eff, v_max)).sqrt());
+            for &bm in body_materials {
+                let p = mats.pair(ps.material[i], bm);
+                let (m_eff, r_eff) = (ps.mass[i], r);
+                hertz =
+                    hertz.min(2.0 * (m_eff / impact_stiffness(p, m_eff, r_eff, v_max)).sqrt());
+            }
+        }
+        any.then_some(Self {
+            rayleigh,
+            hertz,
+            bond: f64::INFINITY,
+        })
+    }
+
     /// The step to use: `safety` times the binding limit, or the override. An override above
     /// the limit itself is refused; one above the recommended step is allowed with a warning,
     /// returned as the second value.

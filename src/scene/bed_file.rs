@@ -13,8 +13,9 @@ use crate::world::World;
 /// so a stale cached bed is rebuilt rather than used.
 /// 4: the lander's surface plane passes under the up-slope rim ([`super::lander::surface_point`]). 5: the
 /// world inside is a version 4 snapshot (bonds carry a damping time). 6: the file carries
-/// its recipe ([`super::footpad::recipe`]) and the pour's warning.
-pub const BED_VERSION: u32 = 6;
+/// its recipe ([`super::footpad::recipe`]) and the pour's warning. 7: the world inside is a
+/// version 5 snapshot (it keeps its two-rate state).
+pub const BED_VERSION: u32 = 7;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 impl FootpadParams {

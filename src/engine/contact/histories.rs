@@ -69,6 +69,11 @@ impl Histories {
         self.offset[e] = h.offset;
     }
 
+    /// Every entry's offset, m (infinite: bonded).
+    pub fn offsets(&self) -> &[f64] {
+        &self.offset
+    }
+
     /// Sets entry `e`'s offset, m.
     pub fn set_offset(&mut self, e: usize, offset: f64) {
         self.offset[e] = offset;

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use super::contact_set::BodyContact;
 use super::settings::Sleep;
+use super::two_rate::{slow_particle, SlowPass};
 use super::Sums;
 use crate::engine::body::{BodySet, MeshHit, SurfacePoint};
 use crate::engine::contact::block::Side;
@@ -58,6 +59,8 @@ pub(super) struct BodyPass<'a> {
     pub cand_particles: &'a [u32],
     pub cand: &'a [u16],
     pub cand_start: &'a [u32],
+    /// Two-rate stepping: what this step does with the slow contacts (`None`: single rate).
+    pub slow: Option<SlowPass>,
 }
 
 impl BodyPass<'_> {
@@ -114,6 +117,7 @@ impl BodyPass<'_> {
             old,
             cand,
             cand_start,
+            slow,
             ..
         } = *self;
         let flags = &ps.flags;
@@ -137,6 +141,17 @@ impl BodyPass<'_> {
             }
             let mine = &old[from..to];
             let i = i as usize;
+            let is_slow = slow.is_some() && slow_particle(flags[i]);
+            if is_slow && slow.is_some_and(|p| p.skip()) {
+                // A loose grain's body contacts between slow steps: kept as they are, with
+                // no load (the slow step carries the loads of the steps it spans).
+                for c in mine {
+                    contacts.push(*c);
+                    outs.push(BodyOut::default());
+                }
+                continue;
+            }
+            let (dt, load) = slow.map_or((dt, 1.0), |p| p.factors(is_slow, dt));
             // The packed copies: two cache lines instead of six arrays.
             let (xr, sd) = (xr[i], side[i]);
             let (x, r) = ([xr[0], xr[1], xr[2]], xr[3]);
@@ -172,7 +187,13 @@ impl BodyPass<'_> {
                         .map(|o| o.hist)
                         .unwrap_or_default();
                     let p = mats.pair(ps.material[i], b.material);
-                    let o = hertz_mindlin(p, &kin, &mut h, dt);
+                    let mut o = hertz_mindlin(p, &kin, &mut h, dt);
+                    if load != 1.0 {
+                        o.force_b = scale(o.force_b, load);
+                        o.roll_a = scale(o.roll_a, load);
+                        o.f_damp = scale(o.f_damp, load);
+                        o.f_spring_t = scale(o.f_spring_t, load);
+                    }
                     let fp = scale(o.force_b, -1.0);
                     let tp = add(cross(arm, fp), o.roll_a);
                     let tb = sub(cross(sub(sp.point, b.pos), o.force_b), o.roll_a);
@@ -191,9 +212,15 @@ impl BodyPass<'_> {
                         damp: o.f_damp,
                         ts: o.f_spring_t,
                     });
-                    sums.u_n += o.u_normal;
-                    sums.u_t += o.u_tangential;
-                    sums.u_r += o.u_rolling;
+                    if is_slow {
+                        sums.slow_u[0] += o.u_normal;
+                        sums.slow_u[1] += o.u_tangential;
+                        sums.slow_u[2] += o.u_rolling;
+                    } else {
+                        sums.u_n += o.u_normal;
+                        sums.u_t += o.u_tangential;
+                        sums.u_r += o.u_rolling;
+                    }
                 }
             }
         }

@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 
 use super::pairs::TOUCH;
+use super::two_rate::{slow_pair, SlowPass};
 use super::{Pipeline, Sets, StepSettings, CHUNK};
 use crate::engine::body::{BodySet, Motion};
 use crate::engine::particles::{ParticleSet, ASLEEP, FIXED};
@@ -11,8 +12,11 @@ use crate::engine::schedule::run_two_ended;
 use crate::engine::vec3::*;
 
 impl Pipeline {
-    /// Books the step's work and dissipation with the end-of-step velocities.
-    pub(super) fn ledger(&mut self, s: &mut Sets, st: &StepSettings) {
+    /// Books the step's work and dissipation with the end-of-step velocities. A slow
+    /// contact (two-rate stepping, `slow`) is booked on its slow step only, its loads being
+    /// those of the steps it spans: its impulse is applied half before and half after the
+    /// end of that step, so the end-of-step velocity is the one its work is made at.
+    pub(super) fn ledger(&mut self, s: &mut Sets, st: &StepSettings, slow: Option<SlowPass>) {
         let dt = st.dt;
         let ps = &*s.particles;
         let list = &s.contacts.list;
@@ -22,16 +26,28 @@ impl Pipeline {
         let c = st.global_damping;
         let g = st.gravity;
         let sleep = st.sleep.is_some();
+        // Slow contacts this step left alone: not booked (`led` holds their last loads).
+        let skip_slow = slow.filter(|p| p.skip());
+        let offset = list.hist.offsets();
         // (damping work, tangential work, rolling work, global damping, boundary work, external work)
         let parts: Vec<[f64; 6]> = run_two_ended(vec![[0.0; 6]; n.div_ceil(CHUNK)], |ci, acc| {
             for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                 let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                 let asleep_i = sleep && ps.flags[i] & ASLEEP != 0;
-                for e in list.start[i] as usize..list.start[i + 1] as usize {
+                let row = if skip_slow.is_some_and(|p| i >= p.slow_from) {
+                    // Every entry of the row is a slow contact.
+                    0..0
+                } else {
+                    list.start[i] as usize..list.start[i + 1] as usize
+                };
+                for e in row {
                     if touch[e] & TOUCH == 0 {
                         continue;
                     }
                     let j = list.j[e] as usize;
+                    if skip_slow.is_some() && slow_pair(ps.flags[i], ps.flags[j], offset[e]) {
+                        continue;
+                    }
                     if asleep_i && ps.flags[j] & ASLEEP != 0 {
                         // Both at rest: no work (and `led` was not written).
                         continue;

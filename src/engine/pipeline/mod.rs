@@ -42,16 +42,19 @@ mod integrate;
 mod pairs;
 mod rebuild;
 mod settings;
+mod two_rate;
 
 pub use contact_set::{BodyContact, ContactSet};
 pub use counters::{Counters, Shares};
 pub use settings::{Sleep, StepSettings};
+pub use two_rate::{TwoRate, MAX_PERIOD};
 
 use bodies::{apply_loads, BodyOut, BodyPass};
 use bonds::{bond_pass, release_broken};
 use energy::kinetic_potential;
 use integrate::{kick_drift, pack};
 use pairs::{PairChunk, PairLedger, PairPass, OFFSET, TOUCH};
+use two_rate::SlowPass;
 
 /// Particles per parallel work unit. Fixed, so results do not depend on the thread count.
 const CHUNK: usize = 512;
@@ -95,6 +98,9 @@ struct Sums {
     u_b: f64,
     released: f64,
     broke: u64,
+    /// Elastic energies (normal, tangential, rolling) of the slow contacts, counted apart
+    /// from `u_n`, `u_t` and `u_r` (see [`two_rate`]).
+    slow_u: [f64; 3],
     /// Time spent computing them, summed over threads: it splits the wall time of passes
     /// that run side by side.
     busy: Duration,
@@ -108,6 +114,9 @@ impl Sums {
         self.u_b += o.u_b;
         self.released += o.released;
         self.broke += o.broke;
+        for k in 0..3 {
+            self.slow_u[k] += o.slow_u[k];
+        }
         self.busy += o.busy;
         self
     }
@@ -176,6 +185,8 @@ pub struct Sets<'a> {
     pub materials: &'a MaterialTable,
     /// Ledger.
     pub ledger: &'a mut EnergyLedger,
+    /// Two-rate stepping's state.
+    pub rate: &'a mut TwoRate,
 }
 
 impl Pipeline {
@@ -185,19 +196,59 @@ impl Pipeline {
         if s.contacts.needs_rebuild(s.particles, s.bodies) {
             self.rebuild(s);
         }
-        let sums = self.forces(s, st, 0.0, SleepingPairs::Evaluated);
-        self.gather(s, st, 0.0, SleepingPairs::Evaluated, Finish::Kick);
+        let sums = self.evaluate(s, st);
         let l = &mut *s.ledger;
-        l.elastic_normal = sums.u_n;
-        l.elastic_tangential = sums.u_t;
-        l.elastic_rolling = sums.u_r;
-        l.elastic_bond = sums.u_b;
-        l.u_tangential0 = sums.u_t;
-        l.u_rolling0 = sums.u_r;
+        l.u_tangential0 = sums.u_t + sums.slow_u[1];
+        l.u_rolling0 = sums.u_r + sums.slow_u[2];
         let (ke, pe) = kinetic_potential(s.particles, s.bodies, st.gravity);
         l.kinetic = ke;
         l.potential = pe;
         l.initial = l.mechanical();
+    }
+
+    /// Evaluates forces at the current state without advancing any history or moving
+    /// anything, the slow contacts included, and sets the ledger's elastic energies from
+    /// them: what [`Pipeline::prime`] does first, and what a change of the two-rate period
+    /// needs (the forces at hand were weighted for the old one).
+    pub fn refresh(&mut self, s: &mut Sets, st: &StepSettings) {
+        if s.contacts.needs_rebuild(s.particles, s.bodies) {
+            self.rebuild(s);
+        }
+        self.evaluate(s, st);
+    }
+
+    /// [`Pipeline::refresh`]'s force pass, after any rebuild.
+    fn evaluate(&mut self, s: &mut Sets, st: &StepSettings) -> Sums {
+        let slow = self.slow_pass(s, true);
+        let sums = self.forces(s, st, 0.0, SleepingPairs::Evaluated, slow);
+        self.gather(s, st, 0.0, SleepingPairs::Evaluated, Finish::Kick);
+        s.rate.since = 0;
+        self.book_elastic(s, &sums, slow);
+        sums
+    }
+
+    /// The slow contacts' treatment this step (`None`: single rate), `eval`: whether they
+    /// are evaluated.
+    fn slow_pass(&self, s: &Sets, eval: bool) -> Option<SlowPass> {
+        s.rate.active().then(|| SlowPass {
+            slow_from: two_rate::slow_from(&s.particles.flags),
+            eval: eval.then_some(s.rate.period as f64),
+        })
+    }
+
+    /// The ledger's elastic energies after a force pass: the slow contacts' as evaluated,
+    /// or as last evaluated.
+    fn book_elastic(&self, s: &mut Sets, sums: &Sums, slow: Option<SlowPass>) {
+        if slow.is_some_and(|p| !p.skip()) {
+            s.rate.held = sums.slow_u;
+            s.rate.slow_steps += 1;
+        }
+        let h = if slow.is_some() { s.rate.held } else { [0.0; 3] };
+        let l = &mut *s.ledger;
+        l.elastic_normal = sums.u_n + h[0];
+        l.elastic_tangential = sums.u_t + h[1];
+        l.elastic_rolling = sums.u_r + h[2];
+        l.elastic_bond = sums.u_b;
     }
 
     /// Advances the sets by one step of `st.dt`; `index` counts the steps taken before it
@@ -243,7 +294,9 @@ impl Pipeline {
         } else {
             SleepingPairs::Held
         };
-        let sums = self.forces(s, st, dt, sleeping);
+        let slow_now = s.rate.advance();
+        let slow = self.slow_pass(s, slow_now);
+        let sums = self.forces(s, st, dt, sleeping, slow);
         let fuse = then == Then::StepAgain
             && !st.ledger
             && st.sleep.is_none()
@@ -256,12 +309,9 @@ impl Pipeline {
         };
         let slept = self.gather(s, st, dt, sleeping, finish);
         let t2 = Instant::now();
+        self.book_elastic(s, &sums, slow);
         let l = &mut *s.ledger;
         l.sleep += slept;
-        l.elastic_normal = sums.u_n;
-        l.elastic_tangential = sums.u_t;
-        l.elastic_rolling = sums.u_r;
-        l.elastic_bond = sums.u_b;
         l.bond_breakage += sums.released;
         if sums.broke > 0 {
             s.bonds.broken += sums.broke;
@@ -274,7 +324,7 @@ impl Pipeline {
             );
         }
         if st.ledger {
-            self.ledger(s, st);
+            self.ledger(s, st, slow);
         }
         self.counters.ledger += t2.elapsed();
         self.counters.steps += 1;
@@ -336,6 +386,7 @@ impl Pipeline {
         st: &StepSettings,
         dt: f64,
         sleeping: SleepingPairs,
+        slow: Option<SlowPass>,
     ) -> Sums {
         let t0 = Instant::now();
         let nb = s.bonds.bonds.len();
@@ -358,6 +409,7 @@ impl Pipeline {
             keep_ledger: st.ledger,
             dt,
             sleeping,
+            slow,
             n: ps.len(),
         };
         let pair_chunks: Vec<PairChunk> = list
@@ -394,6 +446,7 @@ impl Pipeline {
             cand_particles: &s.contacts.cand_particles,
             cand: &s.contacts.cand,
             cand_start: &s.contacts.cand_start,
+            slow,
         };
         let (body_next, body_out) = (&mut self.body_next, &mut self.body_out);
         let (bonds, bond_out) = (&mut s.bonds.bonds, &mut self.bond_out);

@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use std::time::Instant;
 
 use super::settings::Sleep;
+use super::two_rate::{slow_pair, SlowPass};
 use super::{SleepingPairs, Sums, CHUNK, WINDOW};
 use crate::engine::accum::Spills;
 use crate::engine::contact::block::{Block, Side, B as BLOCK};
@@ -45,6 +46,8 @@ pub(super) struct PairPass<'a> {
     pub keep_ledger: bool,
     pub dt: f64,
     pub sleeping: SleepingPairs,
+    /// Two-rate stepping: what this step does with the slow contacts (`None`: single rate).
+    pub slow: Option<SlowPass>,
     /// Particles.
     pub n: usize,
 }
@@ -86,6 +89,7 @@ impl PairPass<'_> {
             keep_ledger,
             dt,
             sleeping,
+            slow,
             n,
         } = *self;
         let flags = &ps.flags;
@@ -112,6 +116,14 @@ impl PairPass<'_> {
         };
         let lo = c * CHUNK;
         let hi = ((c + 1) * CHUNK).min(n);
+        if slow.is_some_and(|p| p.skip() && lo >= p.slow_from) {
+            // Every pair of these rows is slow, and this step leaves them be: the touch
+            // states and histories wait for the next slow step.
+            out.spill.seal();
+            sums.busy = t.elapsed();
+            *out_sums = sums;
+            return;
+        }
         let base = start[lo] as usize;
         SCRATCH.with_borrow_mut(|sc| {
             let Scratch { blk, cand } = sc;
@@ -134,11 +146,16 @@ impl PairPass<'_> {
             // Pass 2: blocks of touching pairs.
             let mut lanes = [(0usize, 0usize, 0usize); BLOCK];
             let mut used = 0;
-            let mut key = (u16::MAX, u16::MAX);
+            // Material pair, and whether the block's pairs are slow ones.
+            let mut key = (u16::MAX, u16::MAX, false);
+            // Slow contacts' energies, counted apart (see `two_rate`).
+            let mut slow_sums = Sums::default();
             // Computes the gathered lanes and writes their results back.
             macro_rules! flush {
-                () => {
+                () => {{
                     blk.gather(used, xr, side, hist);
+                    let is_slow = key.2;
+                    let (dt_c, load) = slow.map_or((dt, 1.0), |p| p.factors(is_slow, dt));
                     flush_block(
                         blk,
                         &lanes[..used],
@@ -146,10 +163,10 @@ impl PairPass<'_> {
                         &mut out,
                         led,
                         keep_ledger,
-                        dt,
-                        &mut sums,
+                        (dt_c, load),
+                        if is_slow { &mut slow_sums } else { &mut sums },
                     )
-                };
+                }};
             }
             for (q, &ki) in cand[..cnt].iter().enumerate() {
                 let (k, i) = ((ki & 0xffff_ffff) as usize, (ki >> 32) as usize);
@@ -161,6 +178,12 @@ impl PairPass<'_> {
                     prefetch(&side[jlist[base + ka] as usize]);
                 }
                 let off = hist.offset[k];
+                let is_slow = slow.is_some() && slow_pair(flags[i], flags[j], off);
+                if is_slow && slow.is_some_and(|p| p.skip()) {
+                    // A slow contact between slow steps: it waits, as it is.
+                    touch[k] = TOUCH;
+                    continue;
+                }
                 if sleep.is_some() {
                     let (si, sj) = (flags[i] & ASLEEP != 0, flags[j] & ASLEEP != 0);
                     if si && sj && off == 0.0 && !all {
@@ -195,7 +218,7 @@ impl PairPass<'_> {
                 } else {
                     touch[k] = TOUCH;
                 }
-                let pair_key = (ps.material[i], ps.material[j]);
+                let pair_key = (ps.material[i], ps.material[j], is_slow);
                 if pair_key != key {
                     if used > 0 {
                         flush!();
@@ -219,7 +242,9 @@ impl PairPass<'_> {
             }
             out.spill.seal();
             sums.busy = t.elapsed();
-            *out_sums = sums.add(frozen);
+            slow_sums.slow_u = [slow_sums.u_n, slow_sums.u_t, slow_sums.u_r];
+            (slow_sums.u_n, slow_sums.u_t, slow_sums.u_r) = (0.0, 0.0, 0.0);
+            *out_sums = sums.add(frozen).add(slow_sums);
         })
     }
 }
@@ -425,7 +450,7 @@ fn flush_block(
     out: &mut Accum,
     led: &mut [PairLedger],
     keep_ledger: bool,
-    dt: f64,
+    (dt, load): (f64, f64),
     sums: &mut Sums,
 ) {
     blk.compute(dt);
@@ -437,7 +462,9 @@ fn flush_block(
         if blk.sd {
             hist.roll[k] = [blk.roll[0][l], blk.roll[1][l], blk.roll[2][l]];
         }
-        let g = |a: &[[f64; BLOCK]; 3]| [a[0][l], a[1][l], a[2][l]];
+        // A slow contact on its slow step carries the loads of the steps it spans (`load`
+        // is 1, exactly, otherwise: no bit changes).
+        let g = |a: &[[f64; BLOCK]; 3]| scale([a[0][l], a[1][l], a[2][l]], load);
         let f = g(&blk.f);
         out.add(i, scale(f, -1.0), g(&blk.ti));
         out.add(j, f, g(&blk.tj));

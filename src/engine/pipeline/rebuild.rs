@@ -5,13 +5,15 @@ use rayon::prelude::*;
 
 use super::{Pipeline, Sets};
 use crate::engine::neighbor::spatial_order;
+use crate::engine::particles::SLOW;
 use crate::engine::vec3::norm;
 
 impl Pipeline {
     pub(super) fn rebuild(&mut self, s: &mut Sets) {
         let ps = &mut *s.particles;
         let skin = s.contacts.list.skin;
-        let perm = spatial_order(ps, 2.0 * ps.max_radius() + skin);
+        let last = if s.rate.active() { SLOW } else { 0 };
+        let perm = spatial_order(ps, 2.0 * ps.max_radius() + skin, last);
         ps.permute(&perm);
         let mut new_of_old = vec![0u32; perm.len()];
         for (new, &old) in perm.iter().enumerate() {
