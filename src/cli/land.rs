@@ -125,6 +125,8 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         v["setup_s"] = json!(setup);
         v["engine_s"] = json!(l.engine_s);
         v["shares"] = json!(l.shares);
+        v["groups"] = json!(l.groups);
+        v["throughput"] = json!(throughput(&l, wall));
         v["scene"] = json!(cfg.scene);
         v["fidelity"] = json!(cfg.fidelity.name());
         v["slope_deg"] = json!(cfg.slope_deg);
@@ -227,6 +229,19 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
                 g("peak_angular_acc_radps2")
             );
         }
+        for g in &l.groups {
+            println!(
+                "  step group {:<5} {} particles at {:.3e} s ({} steps), bound by {}",
+                g.group, g.particles, g.step_s, g.steps, g.binds
+            );
+        }
+        if let Some(t) = throughput(&l, wall) {
+            println!(
+                "  throughput          {:.2} M particle-steps/s, {:.3} simulated particle-s per wall s",
+                t.particle_steps_per_s / 1e6,
+                t.particle_s_per_wall_s
+            );
+        }
         if let Some(sh) = l.shares {
             println!(
                 "  engine {:.2} s of it: contacts {:.0}%, bonds {:.0}%, bodies {:.0}%, \
@@ -248,6 +263,27 @@ pub(super) fn run(a: LandArgs) -> Result<(), String> {
         eprintln!("warning: {c}");
     }
     Ok(())
+}
+
+/// How much simulation a DEM landing bought per wall second.
+#[derive(serde::Serialize)]
+struct Throughput {
+    /// Particles times DEM steps (at the fast step), per wall second.
+    particle_steps_per_s: f64,
+    /// Particles times simulated seconds, per wall second: what two-rate stepping raises
+    /// without changing the step count.
+    particle_s_per_wall_s: f64,
+}
+
+fn throughput(l: &landing::Landing, wall: f64) -> Option<Throughput> {
+    let steps = l.groups.first()?.steps as f64;
+    let n = l.particles as f64;
+    // Samples are taken at the end of each communication step from t = 0.
+    let t = l.samples.last().map_or(0.0, |s| s.t);
+    (wall > 0.0).then(|| Throughput {
+        particle_steps_per_s: n * steps / wall,
+        particle_s_per_wall_s: n * t / wall,
+    })
 }
 
 /// A scaled model's landing read at full scale ([`Similitude`]).

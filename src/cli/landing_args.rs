@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use touchdown::engine::pipeline::Sleep;
+use touchdown::coupling::SlowPeriod;
+use touchdown::engine::pipeline::{Sleep, MAX_PERIOD};
 use touchdown::landing::LandingConfig;
 
 /// Touchdown speed unless told, m/s: Chang'e-3's (physics.md section 4).
@@ -45,6 +46,12 @@ pub struct LandingArgs {
     /// With --sleep: steps in a row still before a grain sleeps.
     #[arg(long, default_value_t = 20)]
     pub sleep_steps: u16,
+    /// Two-rate stepping: the bed's grain-grain and grain-body contacts step this many DEM
+    /// steps at a time ("auto": as many as the grains' own stability limit allows, at most
+    /// 16), the buffer at every step; docs/src/measured.md, "Two-rate stepping", says what
+    /// it saves and what it changes.
+    #[arg(long, value_name = "auto|N", value_parser = parse_slow_period)]
+    pub two_rate: Option<SlowPeriod>,
     /// Seed of the bed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -106,7 +113,36 @@ impl LandingArgs {
             sleep: self
                 .sleep
                 .then(|| Sleep::at(self.sleep_speed, self.sleep_steps)),
+            two_rate: self.two_rate,
             ..LandingConfig::default()
+        }
+    }
+}
+
+/// `--two-rate`: "auto" or a whole number of steps from 1 to [`MAX_PERIOD`].
+fn parse_slow_period(s: &str) -> Result<SlowPeriod, String> {
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(SlowPeriod::Auto);
+    }
+    match s.parse::<u32>() {
+        Ok(p) if (1..=MAX_PERIOD).contains(&p) => Ok(SlowPeriod::Steps(p)),
+        _ => Err(format!(
+            "expected \"auto\" or a whole number of steps from 1 to {MAX_PERIOD}, got {s:?}"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_rate_flag_reads_auto_and_steps_and_refuses_the_rest() {
+        assert_eq!(parse_slow_period("auto"), Ok(SlowPeriod::Auto));
+        assert_eq!(parse_slow_period("4"), Ok(SlowPeriod::Steps(4)));
+        for bad in ["0", "17", "-2", "2.5", "fast", ""] {
+            let e = parse_slow_period(bad).unwrap_err();
+            assert!(e.contains("1 to 16"), "{bad}: {e}");
         }
     }
 }
