@@ -48,6 +48,24 @@ pub struct RateGroup {
     pub steps: u64,
 }
 
+/// What a slow evaluation costs against a fast step, measured on cobweb-lander (1.05 ms a
+/// fast step, 1.7 ms more for the slow forces): the weight [`fit_period`] gives it.
+const SLOW_COST: f64 = 1.6;
+
+/// The period, at most `longest`, that makes `n` sub-steps (rounded up to a multiple of it)
+/// cheapest: at `n` = 43 and 16 allowed, 15 (45 steps, 3 slow) beats 16 (48 steps, 3 slow)
+/// by 6%; at `n` = 1, 1 (single rate: nothing to sub-cycle). Ties go to the longer period.
+fn fit_period(n: u64, longest: u32) -> u32 {
+    let cost = |p: u32| {
+        let slow = n.div_ceil(p as u64) as f64;
+        slow * p as f64 + SLOW_COST * slow
+    };
+    (1..=longest.max(1))
+        .rev()
+        .min_by(|&a, &b| cost(a).total_cmp(&cost(b)))
+        .unwrap_or(1)
+}
+
 /// A pose of the lander frame in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
@@ -122,6 +140,9 @@ struct Books {
     last: Outputs,
     /// End of the last step, s.
     time: f64,
+    /// Two-rate stepping's period still to be fitted to the first communication step
+    /// ([`SlowPeriod::Auto`]); the period set until then is the longest allowed.
+    fit_period: bool,
 }
 
 /// What one buffer has been through.
@@ -256,6 +277,7 @@ impl Coupling {
             started: false,
             last: Outputs::default(),
             time: 0.0,
+            fit_period: false,
         };
         let mut c = Self { world, spec, books };
         c.books.last = c.diagnostics([0.0; 3], [0.0; 3], 0);
@@ -291,7 +313,9 @@ impl Coupling {
             Some(SlowPeriod::Auto) => self.world.auto_period(self.books.dt_nominal),
             Some(SlowPeriod::Steps(p)) => p,
         };
-        self.world.set_two_rate(p)
+        self.world.set_two_rate(p)?;
+        self.books.fit_period = period == Some(SlowPeriod::Auto) && p > 1 && !self.books.started;
+        Ok(())
     }
 
     /// The step groups and what binds each: the fast one (everything under single-rate
@@ -395,6 +419,10 @@ impl Coupling {
                 "communication step {h} s needs {n:e} DEM steps of {:e} s; the most is {MAX_SUBSTEPS}",
                 self.books.dt_nominal
             )));
+        }
+        if std::mem::take(&mut self.books.fit_period) {
+            let p = fit_period(n as u64, self.world.two_rate().period);
+            self.world.set_two_rate(p)?;
         }
         // Two-rate stepping: a whole number of slow steps, so the step ends on one.
         let period = self.world.two_rate().period as u64;
@@ -827,6 +855,17 @@ mod tests {
         let a = total(1e-3);
         let b = total(2.5e-4);
         assert!((a - b).abs() < 0.02 * a.abs(), "{a} vs {b}");
+    }
+
+    #[test]
+    fn the_period_is_fitted_to_the_sub_steps() {
+        // 43 sub-steps: 45 at 15 beats 48 at 16; 48 sub-steps divide by 16; a short
+        // communication step of 5 sub-steps takes period 5, not 16 steps for 5.
+        assert_eq!(fit_period(43, 16), 15);
+        assert_eq!(fit_period(48, 16), 16);
+        assert_eq!(fit_period(5, 16), 5);
+        assert_eq!(fit_period(43, 4), 4);
+        assert_eq!(fit_period(1, 16), 1);
     }
 
     #[test]

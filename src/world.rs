@@ -513,7 +513,10 @@ impl World {
     /// Loose grains counted (those slow under two-rate stepping).
     pub fn slow_particles(&self) -> usize {
         if self.st.rate.active() {
-            marked_slow(&self.st.particles).iter().filter(|&&s| s).count()
+            marked_slow(&self.st.particles)
+                .iter()
+                .filter(|&&s| s)
+                .count()
         } else {
             self.loose_grains().iter().filter(|&&s| s).count()
         }
@@ -584,11 +587,7 @@ impl World {
                 });
             }
         }
-        self.slow_limits = if period > 1 {
-            self.slow_limits()
-        } else {
-            None
-        };
+        self.slow_limits = if period > 1 { self.slow_limits() } else { None };
         let on = period > 1;
         for (f, &l) in self.st.particles.flags.iter_mut().zip(&loose) {
             if on && l {

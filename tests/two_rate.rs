@@ -122,7 +122,10 @@ fn momentum_is_conserved_to_rounding_and_the_ledger_closes() {
         let mut w = block_into_cloud(v);
         let period = if period == 0 {
             let p = w.auto_period(w.dt());
-            assert!(p >= 4, "the bonds should bind the step, not the grains: auto {p}");
+            assert!(
+                p >= 4,
+                "the bonds should bind the step, not the grains: auto {p}"
+            );
             p
         } else {
             period
@@ -132,15 +135,24 @@ fn momentum_is_conserved_to_rounding_and_the_ledger_closes() {
         // Long enough for the block to plough through the cloud.
         let steps = (0.04 / v / w.dt()) as u64;
         w.step_n(steps);
-        assert!(w.touching_pairs() > 20, "the block should be among the grains");
+        assert!(
+            w.touching_pairs() > 20,
+            "the block should be among the grains"
+        );
         let (p1, l1) = momenta(&w);
         let ps = w.particles();
         let p_scale: f64 = (0..ps.len()).map(|i| ps.mass[i] * mag(ps.vel[i])).sum();
         let l_scale = p_scale * 0.03;
         let dp = mag([p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]]);
         let dl = mag([l1[0] - l0[0], l1[1] - l0[1], l1[2] - l0[2]]);
-        assert!(dp < 1e-12 * p_scale, "period {period}: momentum moved by {dp:e} of {p_scale:e}");
-        assert!(dl < 1e-12 * l_scale, "period {period}: angular momentum moved by {dl:e}");
+        assert!(
+            dp < 1e-12 * p_scale,
+            "period {period}: momentum moved by {dp:e} of {p_scale:e}"
+        );
+        assert!(
+            dl < 1e-12 * l_scale,
+            "period {period}: angular momentum moved by {dl:e}"
+        );
         let led = w.ledger();
         residual.push(led.residual().abs() / led.input());
         if period > 1 {
@@ -150,7 +162,11 @@ fn momentum_is_conserved_to_rounding_and_the_ledger_closes() {
     }
     // Single rate closes to about 1e-4 of the energy in here; the outer kicks may add to it
     // but not by orders of magnitude.
-    assert!(residual[0] < 1e-3, "single rate: residual {:e} of the input", residual[0]);
+    assert!(
+        residual[0] < 1e-3,
+        "single rate: residual {:e} of the input",
+        residual[0]
+    );
     assert!(
         residual[1] < 1e-2 && residual[1] < 20.0 * residual[0].max(1e-4),
         "two-rate: residual {:e} of the input against {:e} at single rate",
@@ -267,7 +283,10 @@ fn a_grain_rebounds_alike_across_the_group_boundary_and_off_a_body() {
             (on_fixed / fixed_ref - 1.0).abs() < 0.02,
             "period {period}: on a fixed grain {on_fixed} against {fixed_ref} at single rate"
         );
-        assert!((on_plane / 0.7 - 1.0).abs() < 0.02, "period {period}: on the plane e = {on_plane}");
+        assert!(
+            (on_plane / 0.7 - 1.0).abs() < 0.02,
+            "period {period}: on the plane e = {on_plane}"
+        );
     }
 }
 
@@ -287,7 +306,13 @@ fn threads_and_a_saved_state_give_the_same_bits() {
         }
         w.step_n(2000);
         let ps = w.particles();
-        (ps.pos.clone(), ps.vel.clone(), ps.omega.clone(), w.ledger().residual(), w.two_rate())
+        (
+            ps.pos.clone(),
+            ps.vel.clone(),
+            ps.omega.clone(),
+            w.ledger().residual(),
+            w.two_rate(),
+        )
     };
     let one = run(1, false);
     assert_eq!(one, run(2, false), "1 and 2 threads differ");
@@ -346,7 +371,13 @@ fn refusals_name_their_reason() {
     let e = pair.set_step(0.9 * fast).unwrap_err().to_string();
     assert!(e.contains("loose grains"), "{e}");
     // A world of bonded and fixed particles only has nothing to make slow.
-    let mut fixed = world(grain(0.7, 0.3), &[([0.0; 3], [0.0; 3], R)], false, [0.0; 3], None);
+    let mut fixed = world(
+        grain(0.7, 0.3),
+        &[([0.0; 3], [0.0; 3], R)],
+        false,
+        [0.0; 3],
+        None,
+    );
     fixed.particles_mut().flags[0] |= FIXED;
     let e = fixed.set_two_rate(4).unwrap_err().to_string();
     assert!(e.contains("no"), "{e}");

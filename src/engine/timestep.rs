@@ -120,8 +120,7 @@ impl StepLimits {
             for &bm in body_materials {
                 let p = mats.pair(ps.material[i], bm);
                 let (m_eff, r_eff) = (ps.mass[i], r);
-                hertz =
-                    hertz.min(2.0 * (m_eff / impact_stiffness(p, m_eff, r_eff, v_max)).sqrt());
+                hertz = hertz.min(2.0 * (m_eff / impact_stiffness(p, m_eff, r_eff, v_max)).sqrt());
             }
         }
         any.then_some(Self {

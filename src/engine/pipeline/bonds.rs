@@ -1,7 +1,7 @@
 //! The bond stage: parallel bonds between particles, beside the pairs and bodies (they read
 //! the same state and write their own), and what a broken bond leaves to the pair list.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -12,23 +12,27 @@ use crate::engine::neighbor::NeighborList;
 use crate::engine::particles::ParticleSet;
 use crate::engine::vec3::{norm, sub};
 
-/// Bonds per parallel work unit.
-const BOND_CHUNK: usize = 2048;
+/// Bonds per parallel work unit: small enough that two threads share a buffer's few
+/// thousand bonds evenly (at 2,048 the 5,904 bonds of cobweb-lander split 2:1).
+const BOND_CHUNK: usize = 512;
+
+/// Bonds per partial sum of the energies: the sums are made in this grouping whatever
+/// the work unit, so their bits do not depend on how the work was split.
+const SUM_CHUNK: usize = 2048;
 
 /// Evaluates every intact bond over a step of `dt` into `out` (one per bond); returns the
-/// sums, reduced in chunk order.
+/// sums, reduced in a fixed order.
 pub(super) fn bond_pass(
     ps: &ParticleSet,
     bonds: &mut [Bond],
     out: &mut [BondOutput],
     dt: f64,
 ) -> Sums {
-    bonds
+    let busy: Duration = bonds
         .par_chunks_mut(BOND_CHUNK)
         .zip(out.par_chunks_mut(BOND_CHUNK))
         .map(|(bonds, outs)| {
             let t = Instant::now();
-            let mut sums = Sums::default();
             for (b, o) in bonds.iter_mut().zip(outs.iter_mut()) {
                 if !b.intact {
                     *o = BondOutput::default();
@@ -47,16 +51,25 @@ pub(super) fn bond_pass(
                     ps.radius[j],
                     dt,
                 );
+            }
+            t.elapsed()
+        })
+        .sum();
+    let t = Instant::now();
+    let mut total = out
+        .chunks(SUM_CHUNK)
+        .map(|outs| {
+            let mut sums = Sums::default();
+            for o in outs {
                 sums.u_b += o.energy;
                 sums.released += o.released;
                 sums.broke += o.broke as u64;
             }
-            sums.busy = t.elapsed();
             sums
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .fold(Sums::default(), Sums::add)
+        .fold(Sums::default(), Sums::add);
+    total.busy = busy + t.elapsed();
+    total
 }
 
 /// Hands the pairs whose bond broke this step (`out`) to Hertz-Mindlin, from the overlap

@@ -32,14 +32,27 @@ impl Pipeline {
         // (damping work, tangential work, rolling work, global damping, boundary work, external work)
         let parts: Vec<[f64; 6]> = run_two_ended(vec![[0.0; 6]; n.div_ceil(CHUNK)], |ci, acc| {
             for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                if skip_slow.is_some_and(|p| i >= p.slow_from) {
+                    // A slow grain between slow steps: every entry of its row is a slow
+                    // contact, and it is never fixed; what is left is the work of the
+                    // forces that act on it every step (in the order below, so the sums
+                    // are the same bits).
+                    let vi = ps.vel[i];
+                    if c > 0.0 {
+                        let (m, f, wi) = (ps.mass[i], ps.force[i], ps.omega[i]);
+                        let vh = sub(vi, scale(f, 0.5 * dt / m));
+                        let wh = sub(wi, scale(ps.torque[i], 0.5 * dt / ps.inertia[i]));
+                        acc[3] += c * (m * dot(vh, vi) + ps.inertia[i] * dot(wh, wi)) * dt;
+                    }
+                    let e = ps.ext_force[i];
+                    if e != [0.0; 3] {
+                        acc[5] += dot(e, vi) * dt;
+                    }
+                    continue;
+                }
                 let (xi, vi, wi, ri) = (ps.pos[i], ps.vel[i], ps.omega[i], ps.radius[i]);
                 let asleep_i = sleep && ps.flags[i] & ASLEEP != 0;
-                let row = if skip_slow.is_some_and(|p| i >= p.slow_from) {
-                    // Every entry of the row is a slow contact.
-                    0..0
-                } else {
-                    list.start[i] as usize..list.start[i + 1] as usize
-                };
+                let row = list.start[i] as usize..list.start[i + 1] as usize;
                 for e in row {
                     if touch[e] & TOUCH == 0 {
                         continue;

@@ -243,7 +243,11 @@ impl Pipeline {
             s.rate.held = sums.slow_u;
             s.rate.slow_steps += 1;
         }
-        let h = if slow.is_some() { s.rate.held } else { [0.0; 3] };
+        let h = if slow.is_some() {
+            s.rate.held
+        } else {
+            [0.0; 3]
+        };
         let l = &mut *s.ledger;
         l.elastic_normal = sums.u_n + h[0];
         l.elastic_tangential = sums.u_t + h[1];

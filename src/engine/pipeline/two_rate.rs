@@ -141,10 +141,7 @@ mod tests {
             ..Default::default()
         };
         let slow: Vec<bool> = (0..8).map(|_| r.advance()).collect();
-        assert_eq!(
-            slow,
-            [false, false, false, true, false, false, false, true]
-        );
+        assert_eq!(slow, [false, false, false, true, false, false, false, true]);
         let mut one = TwoRate::default();
         assert!((0..5).all(|_| one.advance()), "single rate: every step");
     }
