@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{5788a37e-c5f6-cae4-e4bc-7305f3a59671}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{cd9a9bf3-b0fb-5340-fbf3-0369bae56425}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -179,6 +179,10 @@
     <!-- index 34 -->
     <ScalarVariable name="beds" valueReference="307" description="Folder of the bed cache: settled regolith beds the FMU does not ship (another slope, seed, gravity or scene file) are settled once and kept there for every later instance and process. Empty: the environment variable TOUCHDOWN_BEDS, else $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds (Windows: the local application data folder&apos;s touchdown/beds)" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="two_rate" valueReference="308" description="Two-rate stepping at the DEM levels: the regolith&apos;s grain-grain and grain-body contacts step this many DEM steps at a time, the buffer at every step (1: off, one step for everything; 0: as long as the grains&apos; own stability limit allows, at most 16; docs: Two-rate stepping). Refused for a scene without loose grains" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="16" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

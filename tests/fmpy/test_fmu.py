@@ -444,3 +444,46 @@ def test_states_by_the_standard_through_fmpy(md):
     for s in (a, b):
         s.terminate()
         s.freeInstance()
+
+
+def test_two_rate_parameter(md, tmp_path):
+    """`two_rate` at its automatic setting on the tiny cobweb lander lands as single rate
+    does: the same prescribed descent, so the same sinkage, and a contact force whose mean
+    over the run agrees within 5% (the bound the landing speed-up holds its answers to;
+    the slow contacts change only how finely the grains' contacts are stepped). A scene
+    with no loose grains refuses it, naming the parameter; its range stops 17."""
+    stop, h = 0.02, 1e-3
+    inp = descent_input(md, stop)
+
+    def land(two_rate):
+        return simulate_fmu(
+            str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+            start_values={"scene": "cobweb-lander-tiny", "two_rate": two_rate},
+        )
+
+    single, auto = land(1), land(0)
+    f1, f0 = single["contact.force.z"], auto["contact.force.z"]
+    assert f1.mean() > 10.0, f1
+    assert abs(f0.mean() / f1.mean() - 1.0) < 0.05, (f0.mean(), f1.mean())
+    assert abs(auto["soil.sinkage"][-1] - single["soil.sinkage"][-1]) < 1e-3
+    # Each communication step ends on a slow step: its sub-steps are a whole number of slow
+    # steps, at least as many as single rate takes.
+    assert np.all(auto["dem.substeps"][1:] >= single["dem.substeps"][1:])
+
+    logs = []
+
+    def logger(env, name, status, category, message):
+        logs.append(message.decode())
+
+    with pytest.raises(Exception):
+        simulate_fmu(
+            str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
+            start_values={"scene": "hex-block", "gravity": 0.0, "two_rate": 4},
+            debug_logging=True, logger=logger,
+        )
+    assert any("two_rate = 4" in m and "loose grains" in m for m in logs), logs
+    with pytest.raises(Exception):
+        simulate_fmu(
+            str(FMU), stop_time=stop, step_size=h, input=inp,
+            start_values={"scene": "cobweb-lander-tiny", "two_rate": 17},
+        )

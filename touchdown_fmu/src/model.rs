@@ -11,7 +11,7 @@ use fmi2_export::machine::bits::INITIALIZATION_MODE;
 use fmi2_export::{Context, Fail, Res};
 use nalgebra::{Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};
-use touchdown::coupling::{Outputs, Pose, Twist, TwistRate};
+use touchdown::coupling::{Outputs, Pose, SlowPeriod, Twist, TwistRate};
 use touchdown::engine::EngineError;
 use touchdown::fidelity::{Level, Model};
 use touchdown::scene::bed_folder::{self, BedFolders};
@@ -40,6 +40,8 @@ pub struct Params {
     pub threads: i32,
     /// The bed cache's folder (empty: the default, [`touchdown::scene::bed_folder::cache_folder`]).
     pub beds: String,
+    /// Two-rate stepping's period (1: off, 0: automatic).
+    pub two_rate: i32,
 }
 
 impl Default for Params {
@@ -52,6 +54,7 @@ impl Default for Params {
             seed: 0,
             threads: 0,
             beds: String::new(),
+            two_rate: 1,
         };
         // The start values come from the one table, so they cannot drift from the XML.
         for v in vars::VARIABLES {
@@ -63,6 +66,7 @@ impl Default for Params {
                 (Slot::Seed, Start::Integer(i)) => p.seed = i,
                 (Slot::Threads, Start::Integer(i)) => p.threads = i,
                 (Slot::Beds, Start::String(s)) => p.beds = s.into(),
+                (Slot::TwoRate, Start::Integer(i)) => p.two_rate = i,
                 _ => {}
             }
         }
@@ -194,7 +198,7 @@ impl Touchdown {
         // from the calling thread while it runs, not all at once when it is over.
         let scene = self.p.scene.clone();
         let what = format!("building scene '{scene}' at fidelity '{level}'");
-        let m = ctx
+        let mut m = ctx
             .run_reporting(func, &what, PROGRESS_EVERY, || {
                 let beds = BedFolders {
                     shipped: shipped.as_deref(),
@@ -203,6 +207,25 @@ impl Touchdown {
                 Model::build_in(level, &scene, &params, beds, Some(pool))
             })
             .map_err(|e| Fail::error(format!("scene '{}' ({level}): {e}", self.p.scene)))?;
+        let period = match self.p.two_rate {
+            1 => None,
+            0 => Some(SlowPeriod::Auto),
+            p => Some(SlowPeriod::Steps(p as u32)),
+        };
+        if let (Some(p), Model::Dem(c, _)) = (period, &mut m) {
+            c.set_two_rate(Some(p)).map_err(|e| {
+                Fail::error(format!(
+                    "scene '{}' ({level}): two_rate = {}: {e}",
+                    self.p.scene, self.p.two_rate
+                ))
+            })?;
+            for g in c.rate_groups() {
+                ctx.event(&format!(
+                    "step group '{}': {} particles at {:.3e} s, bound by {}",
+                    g.group, g.particles, g.step_s, g.binds
+                ));
+            }
+        }
         ctx.event(&format!(
             "scene '{}' at fidelity '{level}' ready in {:.2} s: {} particles, inner step {:.3e} s, {} worker threads",
             self.p.scene,
@@ -249,8 +272,8 @@ impl fmi2_export::Model for Touchdown {
     const STATE_MAGIC: &'static [u8; 8] = b"TDFMUST\0";
     /// 2: the model's bytes carry its fidelity level. 4: a coupling books each of its
     /// buffers. 5: the framework's envelope (state and clock in the header). 6: the
-    /// parameters hold `beds`.
-    const STATE_VERSION: u32 = 6;
+    /// parameters hold `beds`. 7: and `two_rate` (and the world snapshot its two-rate state).
+    const STATE_VERSION: u32 = 7;
     const USES_RESOURCES: bool = true;
 
     fn accepts_guid(guid: &str) -> bool {
@@ -323,6 +346,7 @@ impl fmi2_export::Model for Touchdown {
                 Slot::Fidelity => self.p.fidelity,
                 Slot::Seed => self.p.seed,
                 Slot::Threads => self.p.threads,
+                Slot::TwoRate => self.p.two_rate,
                 _ => unreachable!("the table gives Integer slots only to Integers"),
             };
         }
@@ -359,6 +383,7 @@ impl fmi2_export::Model for Touchdown {
                 Slot::Fidelity => self.p.fidelity = x,
                 Slot::Seed => self.p.seed = x,
                 Slot::Threads => self.p.threads = x,
+                Slot::TwoRate => self.p.two_rate = x,
                 _ => unreachable!("the table gives Integer slots only to Integers"),
             }
         }

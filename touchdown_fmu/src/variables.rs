@@ -90,6 +90,8 @@ pub enum Slot {
     Threads,
     /// The `beds` parameter.
     Beds,
+    /// The `two_rate` parameter.
+    TwoRate,
 }
 
 /// One variable of the FMU.
@@ -132,6 +134,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::parameter("seed", 305, Kind::Integer, None, Start::Integer(1), "Random seed of the regolith bed", Slot::Seed).range(Some(0.0), None),
     Variable::parameter("threads", 306, Kind::Integer, None, Start::Integer(2), "Worker threads of this instance (start 2, so that instances side by side share the cores; 0: all cores); results do not depend on it", Slot::Threads).range(Some(0.0), Some(256.0)),
     Variable::parameter("beds", 307, Kind::String, None, Start::String(""), "Folder of the bed cache: settled regolith beds the FMU does not ship (another slope, seed, gravity or scene file) are settled once and kept there for every later instance and process. Empty: the environment variable TOUCHDOWN_BEDS, else $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds (Windows: the local application data folder's touchdown/beds)", Slot::Beds),
+    Variable::parameter("two_rate", 308, Kind::Integer, None, Start::Integer(1), "Two-rate stepping at the DEM levels: the regolith's grain-grain and grain-body contacts step this many DEM steps at a time, the buffer at every step (1: off, one step for everything; 0: as long as the grains' own stability limit allows, at most 16; docs: Two-rate stepping). Refused for a scene without loose grains", Slot::TwoRate).range(Some(0.0), Some(16.0)),
 ];
 
 /// Names of the Real outputs, in [`Slot::RealOutput`] order.
