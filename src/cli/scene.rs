@@ -96,6 +96,12 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
     let (particles, bonds) = (ps.len(), world.bonds().len());
     let buffer_particles = particles - grains;
     let geometry = touchdown::landing::BedGeometry::of(&world, &spec);
+    // What two-rate stepping would make of it: the loose grains' own limit, and the period
+    // `--two-rate auto` takes from it.
+    let slow = world.slow_limits().map(|l| {
+        let (limit, binds) = l.min();
+        (limit, binds, world.auto_period(world.dt()))
+    });
     let dt = Coupling::new(world, spec.clone())
         .map_err(|e| e.to_string())?
         .nominal_dt();
@@ -189,6 +195,11 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "buffers": spec.buffers.len(),
                 "bonds": bonds,
                 "dem_dt_s": dt,
+                "two_rate": slow.map(|(limit, binds, period)| json!({
+                    "slow_limit_s": limit,
+                    "slow_binds": binds,
+                    "auto_period": period,
+                })),
                 "bearing_area_m2": spec.bearing_area,
                 "bed_depth_m": geometry.map(|g| g.depth_m),
                 "bed_solid_fraction": geometry.map(|g| g.solid_fraction),
@@ -222,6 +233,12 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             "  DEM step {:.3e} s; bearing area {:.4} m2, default mass {mass:.2} kg; built in {setup:.2} s",
             dt, spec.bearing_area
         );
+        if let Some((limit, binds, period)) = slow {
+            println!(
+                "  two-rate stepping: the loose grains' limit {limit:.3e} s ({binds}); \
+                 --two-rate auto steps their contacts {period} DEM steps at a time"
+            );
+        }
         println!(
             "  lander: inertia [{:.4}, {:.4}, {:.4}] kg m2{}",
             inertia[0],
