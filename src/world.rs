@@ -59,6 +59,13 @@ impl Default for WorldSettings {
     }
 }
 
+/// The fraction of the loose grains' stability limit that two-rate stepping's automatic
+/// slow step keeps within. Not the world's safety factor (0.2): on cobweb-lander's whole
+/// landing a slow step at 0.16 of the limit moved the sinkage by +8% and left a ledger
+/// residual of 1.2 J, at 0.08 +5% and 0.22 J, and at 0.043 +1.2% and 0.012 J (single rate:
+/// -0.023 J), so the automatic step is the last (docs/src/measured.md, "Two-rate stepping").
+pub const SLOW_SAFETY: f64 = 0.05;
+
 /// The saved part of a world: everything that determines its future.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct State {
@@ -527,13 +534,14 @@ impl World {
         self.st.rate
     }
 
-    /// The longest two-rate period the slow contacts allow at step `dt` (s): `safety` times
-    /// their binding limit over `dt`, at most [`MAX_PERIOD`]; 1 without loose grains.
+    /// The longest two-rate period whose slow step stays within [`SLOW_SAFETY`] of the slow
+    /// contacts' binding limit at step `dt` (s), at most [`MAX_PERIOD`]; 1 without loose
+    /// grains.
     pub fn auto_period(&self, dt: f64) -> u32 {
         let Some(l) = self.slow_limits() else {
             return 1;
         };
-        let k = (self.st.settings.safety * l.min().0 / dt).floor();
+        let k = (SLOW_SAFETY * l.min().0 / dt).floor();
         if k.is_finite() {
             (k as u32).clamp(1, MAX_PERIOD)
         } else {

@@ -96,6 +96,13 @@ fn block_into_cloud(v: f64) -> World {
     World::new(mats, ps, bonds, BodySet::default(), settings).unwrap()
 }
 
+/// The longest period at the world's safety factor on the grains' own limit (what these
+/// tests stress; `auto` stays within a quarter of it), at most 16.
+fn longest_period(w: &World) -> u32 {
+    let limit = w.slow_limits().unwrap().min().0;
+    ((DEFAULT_SAFETY * limit / w.dt()).floor() as u32).clamp(1, 16)
+}
+
 fn momenta(w: &World) -> ([f64; 3], [f64; 3]) {
     let ps = w.particles();
     let (mut p, mut l) = ([0.0; 3], [0.0; 3]);
@@ -121,10 +128,10 @@ fn momentum_is_conserved_to_rounding_and_the_ledger_closes() {
     for period in [1, 0] {
         let mut w = block_into_cloud(v);
         let period = if period == 0 {
-            let p = w.auto_period(w.dt());
+            let p = longest_period(&w);
             assert!(
                 p >= 4,
-                "the bonds should bind the step, not the grains: auto {p}"
+                "the bonds should bind the step, not the grains: {p}"
             );
             p
         } else {
@@ -294,7 +301,7 @@ fn a_grain_rebounds_alike_across_the_group_boundary_and_off_a_body() {
 fn threads_and_a_saved_state_give_the_same_bits() {
     let run = |threads: usize, split: bool| {
         let mut w = block_into_cloud(1.0);
-        let p = w.auto_period(w.dt());
+        let p = longest_period(&w);
         w.set_two_rate(p).unwrap();
         w.set_pool(Some(World::make_pool(threads).unwrap()));
         // Not a multiple of the period: the save lands between slow steps.
