@@ -712,7 +712,7 @@ fn a_foreign_state_is_refused_and_the_instance_goes_on() {
     let owner = fmi2_export::envelope::Owner {
         name: "Touchdown",
         magic: b"TDFMUST\0",
-        version: 6,
+        version: 7,
         guid: DESCRIPTION.guid(),
     };
     let clock = fmi2_export::envelope::decode(&owner, &good).unwrap().0;
