@@ -450,8 +450,10 @@ def test_two_rate_parameter(md, tmp_path):
     """`two_rate` at its automatic setting on the tiny cobweb lander lands as single rate
     does: the same prescribed descent, so the same sinkage, and a contact force whose mean
     over the run agrees within 5% (the bound the landing speed-up holds its answers to;
-    the slow contacts change only how finely the grains' contacts are stepped). A scene
-    with no loose grains refuses it, naming the parameter; its range stops 17."""
+    the slow contacts change only how finely the grains' contacts are stepped). Its
+    refusals are checked in touchdown_fmu/tests/fmi2_exports.rs, where the messages can be
+    read (a logger given to simulate_fmu here would leave fmpy's default one dangling for
+    the tests after it)."""
     stop, h = 0.02, 1e-3
     inp = descent_input(md, stop)
 
@@ -469,21 +471,3 @@ def test_two_rate_parameter(md, tmp_path):
     # Each communication step ends on a slow step: its sub-steps are a whole number of slow
     # steps, at least as many as single rate takes.
     assert np.all(auto["dem.substeps"][1:] >= single["dem.substeps"][1:])
-
-    logs = []
-
-    def logger(env, name, status, category, message):
-        logs.append(message.decode())
-
-    with pytest.raises(Exception):
-        simulate_fmu(
-            str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
-            start_values={"scene": "hex-block", "gravity": 0.0, "two_rate": 4},
-            debug_logging=True, logger=logger,
-        )
-    assert any("two_rate = 4" in m and "loose grains" in m for m in logs), logs
-    with pytest.raises(Exception):
-        simulate_fmu(
-            str(FMU), stop_time=stop, step_size=h, input=inp,
-            start_values={"scene": "cobweb-lander-tiny", "two_rate": 17},
-        )

@@ -280,6 +280,36 @@ fn wrong_call_sequences_are_refused_and_logged() {
 }
 
 #[test]
+fn two_rate_is_refused_out_of_range_and_where_no_grain_is_loose() {
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_int("two_rate", 17), fmi2Error);
+    assert!(
+        f.logged("two_rate = 17 is out of its range"),
+        "{:?}",
+        f.messages()
+    );
+    // hex-block's particles are all bonded: nothing to make slow.
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_string("scene", "hex-block"), fmi2OK);
+    assert_eq!(f.set_int("two_rate", 4), fmi2OK);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2Error);
+    }
+    assert!(f.logged("two_rate = 4"), "{:?}", f.messages());
+    assert!(f.logged("loose grains"), "{:?}", f.messages());
+    // Off (its start value) the same scene builds.
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_string("scene", "hex-block"), fmi2OK);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), fmi2OK);
+    }
+}
+
+#[test]
 fn bad_values_are_refused_naming_the_problem() {
     let f = Fmu::instantiate();
     assert_eq!(f.set_string("scene", "lunar-base"), fmi2Error);
