@@ -84,6 +84,21 @@ struct State {
     rate: TwoRate,
 }
 
+impl State {
+    /// The sets a pipeline pass works on.
+    fn sets(&mut self) -> Sets<'_> {
+        Sets {
+            particles: &mut self.particles,
+            bonds: &mut self.bonds,
+            bodies: &mut self.bodies,
+            contacts: &mut self.contacts,
+            materials: &self.materials,
+            ledger: &mut self.ledger,
+            rate: &mut self.rate,
+        }
+    }
+}
+
 /// The slow contacts' limits of a world's sets, for the particles marked in `slow`.
 fn slow_limits_of(
     ps: &ParticleSet,
@@ -271,27 +286,23 @@ impl World {
         let st = &mut self.st;
         let pipeline = &mut self.pipeline;
         Self::with_pool(&pool, move || {
-            let mut sets = Sets {
-                particles: &mut st.particles,
-                bonds: &mut st.bonds,
-                bodies: &mut st.bodies,
-                contacts: &mut st.contacts,
-                materials: &st.materials,
-                ledger: &mut st.ledger,
-                rate: &mut st.rate,
-            };
             if !st.primed {
-                pipeline.prime(&mut sets, &settings);
+                pipeline.prime(&mut st.sets(), &settings);
                 st.primed = true;
             }
+            let first = st.steps;
+            let mut sets = st.sets();
             for k in 0..n {
                 let then = if k + 1 < n {
                     Then::StepAgain
                 } else {
                     Then::Stop
                 };
-                pipeline.step(&mut sets, &settings, st.steps, then);
-                st.steps += 1;
+                pipeline.step(&mut sets, &settings, first + k, then);
+            }
+            st.steps += n;
+            // Added step by step, as the clock always was: the same bits.
+            for _ in 0..n {
                 st.time += settings.dt;
             }
         });
@@ -565,16 +576,17 @@ impl World {
             )));
         }
         let loose = self.loose_grains();
+        let mut limits = None;
         if period > 1 {
             let st = &self.st;
-            let limits = slow_limits_of(
+            limits = slow_limits_of(
                 &st.particles,
                 &loose,
                 &st.materials,
                 &st.bodies,
                 st.settings.max_impact_speed,
             );
-            let Some(l) = limits else {
+            let Some(l) = &limits else {
                 return Err(EngineError::InvalidParameter(
                     "two-rate stepping needs loose grains, and this world has none".into(),
                 ));
@@ -595,7 +607,7 @@ impl World {
                 });
             }
         }
-        self.slow_limits = if period > 1 { self.slow_limits() } else { None };
+        self.slow_limits = limits;
         let on = period > 1;
         for (f, &l) in self.st.particles.flags.iter_mut().zip(&loose) {
             if on && l {
@@ -617,16 +629,7 @@ impl World {
             let st = &mut self.st;
             let pipeline = &mut self.pipeline;
             Self::with_pool(&pool, move || {
-                let mut sets = Sets {
-                    particles: &mut st.particles,
-                    bonds: &mut st.bonds,
-                    bodies: &mut st.bodies,
-                    contacts: &mut st.contacts,
-                    materials: &st.materials,
-                    ledger: &mut st.ledger,
-                    rate: &mut st.rate,
-                };
-                pipeline.refresh(&mut sets, &settings);
+                pipeline.refresh(&mut st.sets(), &settings);
             });
         }
         Ok(())

@@ -388,5 +388,4 @@ fn refusals_name_their_reason() {
     fixed.particles_mut().flags[0] |= FIXED;
     let e = fixed.set_two_rate(4).unwrap_err().to_string();
     assert!(e.contains("no"), "{e}");
-    let _ = steel; // the shared helpers' steel is for other tests
 }
