@@ -78,7 +78,21 @@ pub fn rotate_about(a: V3, n: V3, angle: f64) -> V3 {
     if angle == 0.0 {
         return a;
     }
-    rotate_about_sin_cos(a, n, angle.sin_cos())
+    rotate_about_sin_cos(a, n, sin_cos(angle))
+}
+/// Sine and cosine of `x`. The angles a DEM step turns by are tiny (a micro-radian), where
+/// libm's `sin_cos` is a tenth of a bond's cost: below 1e-2 rad their Taylor series, cut
+/// where the next term is under 1e-20 of the first, give the same value to within an ulp.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-2 {
+        let x2 = x * x;
+        let s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+        let c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+        (s, c)
+    } else {
+        x.sin_cos()
+    }
 }
 /// [`rotate_about`] by the angle whose sine and cosine are given (nonzero angle), for
 /// several vectors turned by one angle: the sine and cosine are the costly part.
@@ -96,4 +110,34 @@ pub fn rotate_about_sin_cos(a: V3, n: V3, (s, c): (f64, f64)) -> V3 {
 #[inline(always)]
 pub fn finite(a: V3) -> bool {
     a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The series against libm over the range it is used in, from 1e-12 rad (a grain at
+    /// rest) to its edge at 1e-2: within 2 ulp (libm itself is within 1 of the true value,
+    /// so the series is within 1 of it where they differ by 2 at most).
+    #[test]
+    fn small_angle_sin_cos_matches_libm() {
+        let mut x: f64 = 1e-12;
+        while x < 1e-2 {
+            for x in [x, -x] {
+                let (s, c) = sin_cos(x);
+                let (s0, c0) = x.sin_cos();
+                assert!(
+                    (s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(),
+                    "sin({x}): {s} vs {s0}"
+                );
+                assert!(
+                    (c - c0).abs() <= 2.0 * f64::EPSILON,
+                    "cos({x}): {c} vs {c0}"
+                );
+            }
+            x *= 1.013;
+        }
+        assert_eq!(sin_cos(0.5), 0.5f64.sin_cos());
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
 }

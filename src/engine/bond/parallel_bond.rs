@@ -76,7 +76,7 @@ pub fn bond_forces(
     let lj = dist - li;
     let spin = 0.5 * dot(add(wi, wj), n) * dt;
     // Both turn by the same angle: one sine and cosine (rotate_about's, bit for bit).
-    let sc = spin.sin_cos();
+    let sc = sin_cos(spin);
     let turn = |v: V3| {
         let v = project_keep_length(v, n);
         if spin == 0.0 {

@@ -5,8 +5,9 @@ use rayon::prelude::*;
 
 use super::pairs::TOUCH;
 use super::two_rate::{slow_pair, SlowPass};
-use super::{Pipeline, Sets, StepSettings, CHUNK};
+use super::{Pipeline, Sets, StepSettings, Then, CHUNK};
 use crate::engine::body::{BodySet, Motion};
+use crate::engine::bond::{BondOutput, BondSet};
 use crate::engine::particles::{ParticleSet, ASLEEP, FIXED};
 use crate::engine::schedule::run_two_ended;
 use crate::engine::vec3::*;
@@ -16,7 +17,16 @@ impl Pipeline {
     /// contact (two-rate stepping, `slow`) is booked on its slow step only, its loads being
     /// those of the steps it spans: its impulse is applied half before and half after the
     /// end of that step, so the end-of-step velocity is the one its work is made at.
-    pub(super) fn ledger(&mut self, s: &mut Sets, st: &StepSettings, slow: Option<SlowPass>) {
+    ///
+    /// The stored energies (kinetic and potential) are a function of the state, not a sum
+    /// over steps: they are made only when the caller looks ([`Then::Stop`]).
+    pub(super) fn ledger(
+        &mut self,
+        s: &mut Sets,
+        st: &StepSettings,
+        slow: Option<SlowPass>,
+        then: Then,
+    ) {
         let dt = st.dt;
         let ps = &*s.particles;
         let list = &s.contacts.list;
@@ -122,25 +132,7 @@ impl Pipeline {
                 acc[5] += dot(b.ext_force, b.vel) * dt;
             }
         }
-        // Damped bonds' dashpots, as the contacts' (the bond's points move as its ends do).
-        for (b, o) in s.bonds.bonds.iter().zip(&self.bond_out) {
-            if !b.intact || b.damping == 0.0 {
-                continue;
-            }
-            let (i, j) = (b.i as usize, b.j as usize);
-            let d = sub(ps.pos[j], ps.pos[i]);
-            let dist = norm(d);
-            if dist == 0.0 {
-                continue;
-            }
-            let nrm = scale(d, 1.0 / dist);
-            let li = dist * ps.radius[i] / (ps.radius[i] + ps.radius[j]);
-            let lj = dist - li;
-            let vci = add(ps.vel[i], cross(ps.omega[i], scale(nrm, li)));
-            let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
-            let w = sub(ps.omega[j], ps.omega[i]);
-            acc[0] += (dot(o.damp_f, sub(vcj, vci)) + dot(o.damp_m, w)) * dt;
-        }
+        acc[0] += bond_dashpot_work(ps, s.bonds, &self.bond_out, dt);
         let l = &mut *s.ledger;
         l.damping -= acc[0];
         l.work_tangential += acc[1];
@@ -148,11 +140,50 @@ impl Pipeline {
         l.global_damping += acc[3];
         l.work_bodies += acc[4];
         l.work_external += acc[5];
-        let (ke, pe) = kinetic_potential(ps, s.bodies, g);
-        l.kinetic = ke;
-        l.potential = pe;
+        if then == Then::Stop {
+            let (ke, pe) = kinetic_potential(ps, s.bodies, g);
+            l.kinetic = ke;
+            l.potential = pe;
+        }
         l.settle_derived();
     }
+}
+
+/// Bonds per partial sum of [`bond_dashpot_work`]: a fixed grouping, whatever the threads.
+const BOND_SUM: usize = 2048;
+
+/// The work of the damped bonds' dashpots over a step of `dt`, J (negative: dissipated),
+/// made as the contacts' is (the bond's points move as its ends do), with the end-of-step
+/// velocities.
+fn bond_dashpot_work(ps: &ParticleSet, bonds: &BondSet, out: &[BondOutput], dt: f64) -> f64 {
+    let parts: Vec<f64> = bonds
+        .bonds
+        .par_chunks(BOND_SUM)
+        .zip(out.par_chunks(BOND_SUM))
+        .map(|(bonds, outs)| {
+            let mut w = 0.0;
+            for (b, o) in bonds.iter().zip(outs) {
+                if !b.intact || b.damping == 0.0 {
+                    continue;
+                }
+                let (i, j) = (b.i as usize, b.j as usize);
+                let d = sub(ps.pos[j], ps.pos[i]);
+                let dist = norm(d);
+                if dist == 0.0 {
+                    continue;
+                }
+                let nrm = scale(d, 1.0 / dist);
+                let li = dist * ps.radius[i] / (ps.radius[i] + ps.radius[j]);
+                let lj = dist - li;
+                let vci = add(ps.vel[i], cross(ps.omega[i], scale(nrm, li)));
+                let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+                let rot = sub(ps.omega[j], ps.omega[i]);
+                w += (dot(o.damp_f, sub(vcj, vci)) + dot(o.damp_m, rot)) * dt;
+            }
+            w
+        })
+        .collect();
+    parts.into_iter().sum()
 }
 
 /// Kinetic and gravitational potential energy of free particles and dynamic bodies.

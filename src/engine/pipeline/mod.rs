@@ -328,7 +328,7 @@ impl Pipeline {
             );
         }
         if st.ledger {
-            self.ledger(s, st, slow);
+            self.ledger(s, st, slow, then);
         }
         self.counters.ledger += t2.elapsed();
         self.counters.steps += 1;
