@@ -28,25 +28,34 @@ pub fn morton(c: [u64; 3]) -> u64 {
     spread(c[0]) | (spread(c[1]) << 1) | (spread(c[2]) << 2)
 }
 
-/// The cell coordinates of every particle for cells of side `cell` anchored at the
-/// bounding box's low corner. Cells are counted, not allocated, so empty space costs nothing.
-fn cell_coords(pos: &[V3], cell: f64) -> Vec<[u64; 3]> {
+/// The low corner of the particles' bounding box, where every grid is anchored.
+fn low_corner(pos: &[V3]) -> V3 {
     let mut lo = [f64::INFINITY; 3];
     for p in pos {
         for k in 0..3 {
             lo[k] = lo[k].min(p[k]);
         }
     }
-    pos.iter()
-        .map(|p| {
-            let mut c = [0u64; 3];
-            for k in 0..3 {
-                // +1 keeps the -1 neighbour of the lowest cell representable.
-                c[k] = (((p[k] - lo[k]) / cell) as u64 + 1).min((1 << 21) - 2);
-            }
-            c
-        })
-        .collect()
+    lo
+}
+
+/// The cell of `p` in cells of side `cell` anchored at `lo` (at or below every particle).
+/// Cells are counted, not allocated, so empty space costs nothing.
+#[inline]
+fn cell_of_point(p: V3, lo: V3, cell: f64) -> [u64; 3] {
+    let mut c = [0u64; 3];
+    for k in 0..3 {
+        // +1 keeps the -1 neighbour of the lowest cell representable.
+        c[k] = (((p[k] - lo[k]) / cell) as u64 + 1).min((1 << 21) - 2);
+    }
+    c
+}
+
+/// The cell coordinates of every particle for cells of side `cell` anchored at the
+/// bounding box's low corner.
+fn cell_coords(pos: &[V3], cell: f64) -> Vec<[u64; 3]> {
+    let lo = low_corner(pos);
+    pos.iter().map(|&p| cell_of_point(p, lo, cell)).collect()
 }
 
 /// The permutation that puts particles in Morton order of cells of side `cell`
@@ -65,8 +74,97 @@ pub fn spatial_order(ps: &ParticleSet, cell: f64, last: u8) -> Vec<u32> {
     keys.into_iter().map(|k| k.3).collect()
 }
 
+/// Neighbourhoods of 27 cells, as ranges of a grid's order; unused slots are empty.
+type Near = [(u32, u32); 27];
+
+/// A sparse cell grid over some of the particles: their indices in Morton order of cells
+/// of side `cell` anchored at `lo`, and the occupied cells as ranges of that order.
+struct Grid {
+    cell: f64,
+    lo: V3,
+    /// (cell key, particle), sorted.
+    order: Vec<(u64, u32)>,
+    /// Occupied cells: (key, start, end) into `order`.
+    cells: Vec<(u64, u32, u32)>,
+}
+
+impl Grid {
+    fn new(pos: &[V3], members: impl Iterator<Item = u32>, cell: f64, lo: V3) -> Self {
+        let mut order: Vec<(u64, u32)> = members
+            .map(|i| (morton(cell_of_point(pos[i as usize], lo, cell)), i))
+            .collect();
+        order.par_sort_unstable();
+        let mut cells: Vec<(u64, u32, u32)> = Vec::new();
+        for (k, &(key, _)) in order.iter().enumerate() {
+            match cells.last_mut() {
+                Some(c) if c.0 == key => c.2 = k as u32 + 1,
+                _ => cells.push((key, k as u32, k as u32 + 1)),
+            }
+        }
+        Self {
+            cell,
+            lo,
+            order,
+            cells,
+        }
+    }
+
+    /// The occupied cells among the 27 around cell `c` (its own included).
+    fn near(&self, c: [u64; 3]) -> Near {
+        let mut out = [(0, 0); 27];
+        let mut k = 0;
+        for dz in 0..3u64 {
+            for dy in 0..3u64 {
+                for dx in 0..3u64 {
+                    let key = morton([c[0] + dx - 1, c[1] + dy - 1, c[2] + dz - 1]);
+                    if let Ok(ci) = self.cells.binary_search_by_key(&key, |c| c.0) {
+                        out[k] = (self.cells[ci].1, self.cells[ci].2);
+                        k += 1;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The 27-cell neighbourhood of every occupied cell, and the cell of each member
+    /// (indexed by particle; 0 for the particles that are not members).
+    fn neighbourhoods(&self, n: usize, pos: &[V3]) -> (Vec<Near>, Vec<u32>) {
+        let near = self
+            .cells
+            .par_iter()
+            .map(|&(_, s, _)| {
+                let i = self.order[s as usize].1 as usize;
+                self.near(cell_of_point(pos[i], self.lo, self.cell))
+            })
+            .collect();
+        let mut cell_of = vec![0u32; n];
+        for (ci, &(_, s, e)) in self.cells.iter().enumerate() {
+            for &(_, i) in &self.order[s as usize..e as usize] {
+                cell_of[i as usize] = ci as u32;
+            }
+        }
+        (near, cell_of)
+    }
+
+    /// The members in a neighbourhood.
+    fn members<'a>(&'a self, near: &'a Near) -> impl Iterator<Item = usize> + 'a {
+        near.iter()
+            .take_while(|r| r.1 > r.0)
+            .flat_map(|&(s, e)| self.order[s as usize..e as usize].iter())
+            .map(|&(_, j)| j as usize)
+    }
+}
+
 /// Finds every pair (i, j), i < j, whose surfaces are closer than `gap`; `i` lists come
 /// back sorted by j. Used by the list builder and by the bond builder.
+///
+/// Cells are sized by the largest particles. Where the radii span more than a factor of
+/// two (a foil's particles beside the bed's grains, a graded bed), the small particles
+/// would crowd those cells by the hundred, so they get a grid of their own: small pairs
+/// are found in it, large pairs in the large particles' grid, and a pair of one of each
+/// from the small particle, in the large grid (whose cells reach far enough). The pairs
+/// are the same either way, and so is the list.
 pub fn pairs_within(
     ps: &ParticleSet,
     gap: f64,
@@ -76,71 +174,96 @@ pub fn pairs_within(
     if n == 0 {
         return Vec::new();
     }
-    let cell = 2.0 * ps.max_radius() + gap;
-    let coords = cell_coords(&ps.pos, cell);
-    let mut order: Vec<(u64, u32)> = coords
+    let (r_min, r_max) = ps
+        .radius
         .iter()
-        .enumerate()
-        .map(|(i, c)| (morton(*c), i as u32))
-        .collect();
-    order.par_sort_unstable();
-    // Occupied cells: (key, start, end) into `order`.
-    let mut cells: Vec<(u64, u32, u32)> = Vec::new();
-    for (k, &(key, _)) in order.iter().enumerate() {
-        match cells.last_mut() {
-            Some(c) if c.0 == key => c.2 = k as u32 + 1,
-            _ => cells.push((key, k as u32, k as u32 + 1)),
-        }
-    }
-    let mut cell_of = vec![0u32; n];
-    for (ci, &(_, s, e)) in cells.iter().enumerate() {
-        for &(_, i) in &order[s as usize..e as usize] {
-            cell_of[i as usize] = ci as u32;
-        }
-    }
-    // Each occupied cell's neighbourhood (itself and the 26 around it, as ranges of
-    // `order`), looked up once for all the particles it holds.
-    let near: Vec<[(u32, u32); 27]> = cells
-        .par_iter()
-        .map(|&(_, s, _)| {
-            let c = coords[order[s as usize].1 as usize];
-            let mut out = [(0, 0); 27];
-            let mut k = 0;
-            for dz in 0..3u64 {
-                for dy in 0..3u64 {
-                    for dx in 0..3u64 {
-                        let key = morton([c[0] + dx - 1, c[1] + dy - 1, c[2] + dz - 1]);
-                        if let Ok(ci) = cells.binary_search_by_key(&key, |c| c.0) {
-                            out[k] = (cells[ci].1, cells[ci].2);
-                            k += 1;
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    let split = if r_max > 2.0 * r_min {
+        (r_min * r_max).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    let small = |i: usize| ps.radius[i] <= split;
+    let r_small = ps
+        .radius
+        .iter()
+        .filter(|&&r| r <= split)
+        .fold(0.0f64, |a, &r| a.max(r));
+    let lo = low_corner(&ps.pos);
+    let all = 0..n as u32;
+    let grid_s = Grid::new(
+        &ps.pos,
+        all.clone().filter(|&i| small(i as usize)),
+        2.0 * r_small + gap,
+        lo,
+    );
+    let grid_l = Grid::new(
+        &ps.pos,
+        all.filter(|&i| !small(i as usize)),
+        2.0 * r_max + gap,
+        lo,
+    );
+    let (near_s, cell_s) = grid_s.neighbourhoods(n, &ps.pos);
+    let (near_l, cell_l) = grid_l.neighbourhoods(n, &ps.pos);
+    let close = |i: usize, j: usize| {
+        let reach = ps.radius[i] + ps.radius[j] + gap;
+        norm2(sub(ps.pos[j], ps.pos[i])) < reach * reach && !exclude(ps.id[i], ps.id[j])
+    };
+    // Per particle: its row, and (for a small one) the large partners of lower index,
+    // whose rows it belongs in.
+    // Neighbouring small particles mostly share a large cell: its neighbourhood is kept.
+    let found: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
+        .into_par_iter()
+        .map_init(
+            || None::<([u64; 3], Near)>,
+            |last, i| {
+                let mut row = Vec::new();
+                let mut below = Vec::new();
+                if small(i) {
+                    for j in grid_s.members(&near_s[cell_s[i] as usize]) {
+                        if j > i && close(i, j) {
+                            row.push(j as u32);
+                        }
+                    }
+                    if !grid_l.cells.is_empty() {
+                        let c = cell_of_point(ps.pos[i], lo, grid_l.cell);
+                        let near = match *last {
+                            Some((k, near)) if k == c => near,
+                            _ => grid_l.near(c),
+                        };
+                        *last = Some((c, near));
+                        for j in grid_l.members(&near) {
+                            if close(i, j) {
+                                if j > i {
+                                    row.push(j as u32);
+                                } else {
+                                    below.push(j as u32);
+                                }
+                            }
+                        }
+                    }
+                } else {
+                    for j in grid_l.members(&near_l[cell_l[i] as usize]) {
+                        if j > i && close(i, j) {
+                            row.push(j as u32);
                         }
                     }
                 }
-            }
-            out
-        })
+                (row, below)
+            },
+        )
         .collect();
-    (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let (xi, ri) = (ps.pos[i], ps.radius[i]);
-            let mut out = Vec::new();
-            for &(s, e) in &near[cell_of[i] as usize] {
-                for &(_, j) in &order[s as usize..e as usize] {
-                    let ju = j as usize;
-                    if ju <= i {
-                        continue;
-                    }
-                    let reach = ri + ps.radius[ju] + gap;
-                    if norm2(sub(ps.pos[ju], xi)) < reach * reach && !exclude(ps.id[i], ps.id[ju]) {
-                        out.push(j);
-                    }
-                }
-            }
-            out.sort_unstable();
-            out
-        })
-        .collect()
+    let mut rows = Vec::with_capacity(n);
+    let mut moved = Vec::new();
+    for (i, (row, below)) in found.into_iter().enumerate() {
+        rows.push(row);
+        moved.extend(below.into_iter().map(|j| (j, i as u32)));
+    }
+    for (j, i) in moved {
+        rows[j as usize].push(i);
+    }
+    rows.par_iter_mut().for_each(|r| r.sort_unstable());
+    rows
 }
 
 /// A Verlet half list in compressed rows: the partners of particle i are
@@ -276,6 +399,52 @@ mod tests {
         assert_eq!(morton([3, 3, 3]), 63);
     }
 
+    /// Every pair within `gap`, by brute force, against [`pairs_within`]: the same pairs,
+    /// each row sorted.
+    fn check_against_brute_force(ps: &ParticleSet, gap: f64) -> usize {
+        let rows = pairs_within(ps, gap, &|_, _| false);
+        let mut brute = 0;
+        for i in 0..ps.len() {
+            assert!(rows[i].windows(2).all(|w| w[0] < w[1]), "row {i} unsorted");
+            for j in i + 1..ps.len() {
+                let reach = ps.radius[i] + ps.radius[j] + gap;
+                if norm2(sub(ps.pos[i], ps.pos[j])) < reach * reach {
+                    brute += 1;
+                    assert!(rows[i].contains(&(j as u32)), "missing pair {i} {j}");
+                }
+            }
+        }
+        assert_eq!(rows.iter().map(|r| r.len()).sum::<usize>(), brute);
+        brute
+    }
+
+    /// Two sizes far apart (a foil's particles packed in a slab beside a bed's grains, in
+    /// an order that mixes them): the small ones get their own grid, and the pairs of one
+    /// of each are found from the small side whichever index is lower.
+    #[test]
+    fn finds_the_same_pairs_across_two_sizes() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut ps = ParticleSet::new();
+        for k in 0..1200 {
+            if k % 3 == 0 {
+                let p = [rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>() * 0.4];
+                ps.add(p, [0.0; 3], 0.02 + 0.02 * rng.gen::<f64>(), 1000.0, 0)
+                    .unwrap();
+            } else {
+                let p = [
+                    0.3 + 0.2 * rng.gen::<f64>(),
+                    0.3 + 0.2 * rng.gen::<f64>(),
+                    0.35 + 0.03 * rng.gen::<f64>(),
+                ];
+                ps.add(p, [0.0; 3], 0.003 + 0.001 * rng.gen::<f64>(), 2700.0, 0)
+                    .unwrap();
+            }
+        }
+        let pairs = check_against_brute_force(&ps, 0.002);
+        assert!(pairs > 1000, "the test scene should hold pairs ({pairs})");
+    }
+
     #[test]
     fn finds_the_same_pairs_as_brute_force() {
         use rand::{Rng, SeedableRng};
@@ -287,19 +456,25 @@ mod tests {
                 .unwrap();
         }
         let gap = 0.005;
-        let rows = pairs_within(&ps, gap, &|_, _| false);
-        let mut brute = 0;
-        for i in 0..ps.len() {
-            for j in i + 1..ps.len() {
-                let reach = ps.radius[i] + ps.radius[j] + gap;
-                if norm2(sub(ps.pos[i], ps.pos[j])) < reach * reach {
-                    brute += 1;
-                    assert!(rows[i].contains(&(j as u32)), "missing pair {i} {j}");
-                }
-            }
+        assert!(check_against_brute_force(&ps, gap) > 100);
+    }
+
+    /// Radii within a factor of two: one grid.
+    #[test]
+    fn finds_the_same_pairs_in_one_grid() {
+        let mut u = crate::engine::test_rng::uniform(5);
+        let mut ps = ParticleSet::new();
+        for _ in 0..400 {
+            ps.add(
+                [u(), u(), 0.1 * u()],
+                [0.0; 3],
+                0.012 + 0.01 * u(),
+                1000.0,
+                0,
+            )
+            .unwrap();
         }
-        assert_eq!(rows.iter().map(|r| r.len()).sum::<usize>(), brute);
-        assert!(brute > 100, "the test scene should hold pairs");
+        assert!(check_against_brute_force(&ps, 0.005) > 100);
     }
 
     /// The history each entry holds, keyed by the pair's ids and seen from the lower id.

@@ -2,7 +2,7 @@
 
 mod parallel_bond;
 
-pub use parallel_bond::{bond_forces, BondOutput};
+pub use parallel_bond::{bond_energy, bond_forces, BondOutput};
 
 use std::collections::HashSet;
 

@@ -13,7 +13,8 @@ pub struct BondOutput {
     pub t_i: V3,
     /// Torque on j, N m.
     pub t_j: V3,
-    /// Elastic energy held after the step, J.
+    /// Elastic energy held after the step, J: made by the bond pass on the steps whose
+    /// energies are read ([`bond_energy`]), else 0.
     pub energy: f64,
     /// Energy dissipated this step, J: the elastic energy released by breaking, or the
     /// plastic work of a ductile bond's hinge.
@@ -183,7 +184,7 @@ pub fn bond_forces(
         f_j,
         t_i,
         t_j,
-        energy: bond_energy(b),
+        energy: 0.0,
         released: plastic,
         damp_f,
         damp_m,

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::pairs::OFFSET;
 use super::Sums;
-use crate::engine::bond::{bond_forces, Bond, BondOutput, BondSet};
+use crate::engine::bond::{bond_energy, bond_forces, Bond, BondOutput, BondSet};
 use crate::engine::neighbor::NeighborList;
 use crate::engine::particles::ParticleSet;
 use crate::engine::vec3::{norm, sub};
@@ -21,12 +21,15 @@ const BOND_CHUNK: usize = 512;
 const SUM_CHUNK: usize = 2048;
 
 /// Evaluates every intact bond over a step of `dt` into `out` (one per bond); returns the
-/// sums, reduced in a fixed order.
+/// sums, reduced in a fixed order. The elastic energy the bonds hold (four divisions a
+/// bond) is made only where `energies` asks for it: it is a function of the state, read
+/// after the last step of a run of steps, and a bond that breaks books its own.
 pub(super) fn bond_pass(
     ps: &ParticleSet,
     bonds: &mut [Bond],
     out: &mut [BondOutput],
     dt: f64,
+    energies: bool,
 ) -> Sums {
     let busy: Duration = bonds
         .par_chunks_mut(BOND_CHUNK)
@@ -51,6 +54,9 @@ pub(super) fn bond_pass(
                     ps.radius[j],
                     dt,
                 );
+                if energies {
+                    o.energy = bond_energy(b);
+                }
             }
             t.elapsed()
         })

@@ -220,7 +220,7 @@ impl Pipeline {
     /// [`Pipeline::refresh`]'s force pass, after any rebuild.
     fn evaluate(&mut self, s: &mut Sets, st: &StepSettings) -> Sums {
         let slow = self.slow_pass(s, true);
-        let sums = self.forces(s, st, 0.0, SleepingPairs::Evaluated, slow);
+        let sums = self.forces(s, st, 0.0, SleepingPairs::Evaluated, slow, true);
         self.gather(s, st, 0.0, SleepingPairs::Evaluated, Finish::Kick);
         s.rate.since = 0;
         self.book_elastic(s, &sums, slow);
@@ -300,7 +300,7 @@ impl Pipeline {
         };
         let slow_now = s.rate.advance();
         let slow = self.slow_pass(s, slow_now);
-        let sums = self.forces(s, st, dt, sleeping, slow);
+        let sums = self.forces(s, st, dt, sleeping, slow, then == Then::Stop);
         let fuse = then == Then::StepAgain
             && !st.ledger
             && st.sleep.is_none()
@@ -383,7 +383,8 @@ impl Pipeline {
 
     /// The force pass: the pair, body and bond stages side by side, each writing its own
     /// scratch; advances histories by `dt`. With [`SleepingPairs::Evaluated`], pairs of
-    /// sleeping grains too.
+    /// sleeping grains too. `energies`: whether the bonds' elastic energy is wanted (the
+    /// ledger's `elastic_bond` holds it after a step made with it).
     fn forces(
         &mut self,
         s: &mut Sets,
@@ -391,6 +392,7 @@ impl Pipeline {
         dt: f64,
         sleeping: SleepingPairs,
         slow: Option<SlowPass>,
+        energies: bool,
     ) -> Sums {
         let t0 = Instant::now();
         let nb = s.bonds.bonds.len();
@@ -456,7 +458,7 @@ impl Pipeline {
         let (bonds, bond_out) = (&mut s.bonds.bonds, &mut self.bond_out);
         let pair_pass = || pairs.run(pair_chunks);
         let body_pass = || bodies.run(body_next, body_out);
-        let bond_pass = || bond_pass(ps, bonds, bond_out, dt);
+        let bond_pass = || bond_pass(ps, bonds, bond_out, dt, energies);
         let tj = Instant::now();
         // No bonds, no bond pass: a task costs a thread wake-up even over nothing.
         let (parts, ((body_sums, loads), bond_sums)) = if nb == 0 {
