@@ -496,7 +496,12 @@ impl Coupling {
                     ps.omega[i] = w;
                 }
             }
-            self.world.step();
+            // The books below read forces and positions; the ledger is read after the last.
+            if k + 1 < n {
+                self.world.step_steered();
+            } else {
+                self.world.step();
+            }
             o = add(o, scale(v, dt));
             let l = self.world.contacts().list.rebuilds;
             if l != rebuilds {

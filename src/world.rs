@@ -281,6 +281,24 @@ impl World {
 
     /// Advances `n` steps.
     pub fn step_n(&mut self, n: u64) {
+        self.advance(n, Then::Stop);
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) {
+        self.step_n(1);
+    }
+
+    /// Advances one step after which the caller reads forces and the state and may set
+    /// bodies and velocities, but reads no stored energy of the ledger (kinetic, potential,
+    /// elastic) before the next step: those are not made. Every other figure, and the next
+    /// step, are what [`World::step`] gives, to the bit.
+    pub fn step_steered(&mut self) {
+        self.advance(1, Then::Steer);
+    }
+
+    /// Advances `n` steps, the last followed by `last`.
+    fn advance(&mut self, n: u64, last: Then) {
         let settings = self.settings();
         let pool = self.pool.clone();
         let st = &mut self.st;
@@ -293,11 +311,7 @@ impl World {
             let first = st.steps;
             let mut sets = st.sets();
             for k in 0..n {
-                let then = if k + 1 < n {
-                    Then::StepAgain
-                } else {
-                    Then::Stop
-                };
+                let then = if k + 1 < n { Then::StepAgain } else { last };
                 pipeline.step(&mut sets, &settings, first + k, then);
             }
             st.steps += n;
@@ -306,11 +320,6 @@ impl World {
                 st.time += settings.dt;
             }
         });
-    }
-
-    /// Advances one step.
-    pub fn step(&mut self) {
-        self.step_n(1);
     }
 
     /// Evaluates the forces and starts the ledger without stepping (the first step does it

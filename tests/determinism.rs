@@ -141,6 +141,31 @@ fn steps_in_a_row_are_the_steps_one_at_a_time() {
     }
 }
 
+/// Steered steps (the coupling's sub-steps: the caller reads forces and sets velocities
+/// between them, the ledger's stored energies are not made) are the plain steps, bit for
+/// bit, and a plain step after them leaves every figure of the ledger as the plain steps
+/// do: its sums over steps (dissipation, work) are kept at every step.
+#[test]
+fn steered_steps_are_the_plain_steps_and_keep_the_books() {
+    let steps = 400;
+    let mut plain = pour();
+    plain.set_pool(Some(World::make_pool(2).unwrap()));
+    let mut steered = pour();
+    steered.set_pool(Some(World::make_pool(2).unwrap()));
+    for k in 0..steps {
+        plain.step();
+        if k + 1 < steps {
+            steered.step_steered();
+        } else {
+            steered.step();
+        }
+    }
+    assert!(plain.bonds().broken > 0, "the test should break bonds");
+    assert!(plain.ledger().damping > 0.0 && plain.ledger().elastic_bond > 0.0);
+    assert_eq!(fingerprint(&steered), fingerprint(&plain));
+    assert_eq!(steered.ledger(), plain.ledger());
+}
+
 #[test]
 fn corrupt_snapshot_is_refused_with_a_reason() {
     let mut w = pour();

@@ -76,14 +76,13 @@ impl Pipeline {
                         continue;
                     }
                     let l = &led[e];
+                    // The contact point's arms, n li and -n lj with li = |d| ri / (ri + rj):
+                    // d scaled, without the root and the normal.
                     let d = sub(ps.pos[j], xi);
-                    let dist = norm(d);
-                    let nrm = scale(d, 1.0 / dist);
                     let rj = ps.radius[j];
-                    let li = dist * ri / (ri + rj);
-                    let lj = dist - li;
-                    let vci = add(vi, cross(wi, scale(nrm, li)));
-                    let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+                    let k = 1.0 / (ri + rj);
+                    let vci = add(vi, cross(wi, scale(d, ri * k)));
+                    let vcj = add(ps.vel[j], cross(ps.omega[j], scale(d, -rj * k)));
                     let v = sub(vcj, vci);
                     acc[0] += dot(l.damp, v) * dt;
                     acc[1] += dot(l.ts, v) * dt;
@@ -167,16 +166,12 @@ fn bond_dashpot_work(ps: &ParticleSet, bonds: &BondSet, out: &[BondOutput], dt: 
                     continue;
                 }
                 let (i, j) = (b.i as usize, b.j as usize);
+                // The arms as the contacts' (`Pipeline::ledger`).
                 let d = sub(ps.pos[j], ps.pos[i]);
-                let dist = norm(d);
-                if dist == 0.0 {
-                    continue;
-                }
-                let nrm = scale(d, 1.0 / dist);
-                let li = dist * ps.radius[i] / (ps.radius[i] + ps.radius[j]);
-                let lj = dist - li;
-                let vci = add(ps.vel[i], cross(ps.omega[i], scale(nrm, li)));
-                let vcj = add(ps.vel[j], cross(ps.omega[j], scale(nrm, -lj)));
+                let (ri, rj) = (ps.radius[i], ps.radius[j]);
+                let k = 1.0 / (ri + rj);
+                let vci = add(ps.vel[i], cross(ps.omega[i], scale(d, ri * k)));
+                let vcj = add(ps.vel[j], cross(ps.omega[j], scale(d, -rj * k)));
                 let rot = sub(ps.omega[j], ps.omega[i]);
                 w += (dot(o.damp_f, sub(vcj, vci)) + dot(o.damp_m, rot)) * dt;
             }

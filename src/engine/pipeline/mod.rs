@@ -67,7 +67,12 @@ pub enum Then {
     /// Steps again at once, changing nothing in between: this step's second half-kick and
     /// the next step's first half-kick and drift may be made in one pass over the particles.
     StepAgain,
-    /// Looks at or changes the state (or stops) before any further step.
+    /// Steers before the next step: reads forces, positions and velocities and sets bodies'
+    /// poses and particles' velocities (the coupling does, between the sub-steps of a
+    /// communication step), but reads no stored energy of the ledger, so those (a function
+    /// of the state alone) are not made.
+    Steer,
+    /// Looks at or changes anything (or stops) before any further step.
     Stop,
 }
 
