@@ -363,6 +363,10 @@ pub struct BedGeometry {
     /// Grains faster than [`crate::scene::footpad::BED_MOVING_SPEED`] before the landing: a
     /// bed whose pour ran out of settling time.
     pub moving_grains: usize,
+    /// Grains slower than the default sleep speed ([`crate::engine::pipeline::Sleep`]'s,
+    /// at the centre and at the rim) before the landing: those that `--sleep` could put to
+    /// sleep at once.
+    pub still_grains: usize,
     /// Grains in the bed.
     pub grains: usize,
     /// Solid fraction of the settled bed in its core (see [`BedGeometry::of`]): grain
@@ -420,6 +424,10 @@ impl BedGeometry {
         let moving_grains = grains()
             .filter(|&k| crate::scene::footpad::is_moving(ps.vel[k]))
             .count();
+        let v_sleep = crate::engine::pipeline::Sleep::default().speed;
+        let still_grains = grains()
+            .filter(|&k| norm(ps.vel[k]) < v_sleep && norm(ps.omega[k]) * ps.radius[k] < v_sleep)
+            .count();
         let largest = grains().map(|k| ps.radius[k]).fold(0.0, f64::max);
         let (rho, z_lo, z_hi) = (0.8 * radius_m, 0.1 * depth_m, depth_m - 2.0 * largest);
         let inside = |k: &usize| {
@@ -440,6 +448,7 @@ impl BedGeometry {
             depth_m,
             fastest_grain_mps,
             moving_grains,
+            still_grains,
             grains: grains().count(),
             solid_fraction,
             bulk_density_kg_m3: if bulk > 0.0 { mass / bulk } else { 0.0 },

@@ -122,13 +122,16 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
             geometry.map_or(String::new(), |g| format!(
                 ", settled {:.3} m deep at a solid fraction of {:.3} ({:.2} g/cm3; the \
                  Lunar Sourcebook's regolith 1.50-1.90) ({} grains moving faster than {} m/s, \
-                 the fastest at {:.3})",
+                 the fastest at {:.3}; {} of {} slower than the sleep speed, {} m/s)",
                 g.depth_m,
                 g.solid_fraction,
                 g.bulk_density_kg_m3 / 1000.0,
                 g.moving_grains,
                 touchdown::scene::footpad::BED_MOVING_SPEED,
-                g.fastest_grain_mps
+                g.fastest_grain_mps,
+                g.still_grains,
+                g.grains,
+                touchdown::engine::pipeline::Sleep::default().speed,
             ))
         ),
         _ => "rigid floor".into(),
@@ -206,6 +209,7 @@ pub fn run(a: SceneArgs) -> Result<(), String> {
                 "bed_bulk_density_kg_m3": geometry.map(|g| g.bulk_density_kg_m3),
                 "bed_fastest_grain_mps": geometry.map(|g| g.fastest_grain_mps),
                 "bed_moving_grains": geometry.map(|g| g.moving_grains),
+                "bed_still_grains": geometry.map(|g| g.still_grains),
                 "default_mass_kg": mass,
                 "inertia_kg_m2": inertia,
                 "com_height_m": com,
