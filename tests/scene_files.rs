@@ -833,7 +833,7 @@ fn a_bed_whose_pour_ran_out_of_time_is_flagged() {
     assert!(2 * bed.moving_grains > bed.grains, "{bed:?}");
     let c = bed.caution().expect("a bed still falling is flagged");
     assert!(c.contains("had not settled"), "{c}");
-    let (w, spec) = catalog::build_at(&full, &p, None, BedLevel::Named).unwrap();
+    let (mut w, spec) = catalog::build_at(&full, &p, None, BedLevel::Named).unwrap();
     let bed = touchdown::landing::BedGeometry::of(&w, &spec).unwrap();
     assert!(10 * bed.moving_grains < bed.grains, "{bed:?}");
     assert!(
@@ -842,6 +842,21 @@ fn a_bed_whose_pour_ran_out_of_time_is_flagged() {
             .contains("had not settled"),
         "{bed:?}"
     );
+    // The still grains (those sleeping could take at once): every grain once the bed is
+    // stopped by hand; then one grain spun so that its rim, not its centre, moves at twice
+    // the sleep speed, and one moving at half of it.
+    let v_sleep = touchdown::engine::pipeline::Sleep::default().speed;
+    let ps = w.particles_mut();
+    for k in 0..ps.len() {
+        ps.vel[k] = [0.0; 3];
+        ps.omega[k] = [0.0; 3];
+    }
+    ps.omega[0] = [0.0, 2.0 * v_sleep / ps.radius[0], 0.0];
+    ps.vel[1] = [0.5 * v_sleep, 0.0, 0.0];
+    let still = touchdown::landing::BedGeometry::of(&w, &spec).unwrap();
+    assert_eq!(still.grains, bed.grains);
+    assert_eq!(still.still_grains, still.grains - 1, "{still:?}");
+    assert_eq!(still.moving_grains, 0);
 }
 
 /// The example scene on the calibrated ductile foil reads: its material is the calibrated
