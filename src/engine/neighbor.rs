@@ -210,8 +210,8 @@ pub fn pairs_within(
         norm2(sub(ps.pos[j], ps.pos[i])) < reach * reach && !exclude(ps.id[i], ps.id[j])
     };
     // Per particle: its row, and (for a small one) the large partners of lower index,
-    // whose rows it belongs in.
-    // Neighbouring small particles mostly share a large cell: its neighbourhood is kept.
+    // whose rows it belongs in. Neighbouring small particles mostly share a large cell, so
+    // the last one's neighbourhood in the large grid is kept.
     let found: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
         .into_par_iter()
         .map_init(

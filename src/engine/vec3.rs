@@ -82,7 +82,7 @@ pub fn rotate_about(a: V3, n: V3, angle: f64) -> V3 {
 }
 /// Sine and cosine of `x`. The angles a DEM step turns by are tiny (a micro-radian), where
 /// libm's `sin_cos` is a tenth of a bond's cost: below 1e-2 rad their Taylor series, cut
-/// where the next term is under 1e-20 of the first, give the same value to within an ulp.
+/// where the next term is under 1e-20 of the first, are within 2 ulp of libm's values.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < 1e-2 {
@@ -117,8 +117,8 @@ mod tests {
     use super::*;
 
     /// The series against libm over the range it is used in, from 1e-12 rad (a grain at
-    /// rest) to its edge at 1e-2: within 2 ulp (libm itself is within 1 of the true value,
-    /// so the series is within 1 of it where they differ by 2 at most).
+    /// rest) to its edge at 1e-2: within 2 ulp, the rounding of the series' few operations
+    /// (the truncation is 1e-20 of the value, far below an ulp).
     #[test]
     fn small_angle_sin_cos_matches_libm() {
         let mut x: f64 = 1e-12;

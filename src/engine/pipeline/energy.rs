@@ -76,14 +76,7 @@ impl Pipeline {
                         continue;
                     }
                     let l = &led[e];
-                    // The contact point's arms, n li and -n lj with li = |d| ri / (ri + rj):
-                    // d scaled, without the root and the normal.
-                    let d = sub(ps.pos[j], xi);
-                    let rj = ps.radius[j];
-                    let k = 1.0 / (ri + rj);
-                    let vci = add(vi, cross(wi, scale(d, ri * k)));
-                    let vcj = add(ps.vel[j], cross(ps.omega[j], scale(d, -rj * k)));
-                    let v = sub(vcj, vci);
+                    let v = point_slip(ps, j, sub(ps.pos[j], xi), (vi, wi, ri));
                     acc[0] += dot(l.damp, v) * dt;
                     acc[1] += dot(l.ts, v) * dt;
                     acc[2] += dot(l.roll, sub(wi, ps.omega[j])) * dt;
@@ -148,6 +141,19 @@ impl Pipeline {
     }
 }
 
+/// The velocity of j's side of a contact point over i's: i's velocity, spin and radius
+/// `(vi, wi, ri)`, `d` from i's centre to j's. The point divides the centre line in the
+/// ratio of the radii, so its arms are `d` scaled (n li and -n lj, li = |d| ri / (ri + rj)),
+/// with no root and no normal.
+#[inline(always)]
+fn point_slip(ps: &ParticleSet, j: usize, d: V3, (vi, wi, ri): (V3, V3, f64)) -> V3 {
+    let rj = ps.radius[j];
+    let k = 1.0 / (ri + rj);
+    let vci = add(vi, cross(wi, scale(d, ri * k)));
+    let vcj = add(ps.vel[j], cross(ps.omega[j], scale(d, -rj * k)));
+    sub(vcj, vci)
+}
+
 /// Bonds per partial sum of [`bond_dashpot_work`]: a fixed grouping, whatever the threads.
 const BOND_SUM: usize = 2048;
 
@@ -166,14 +172,10 @@ fn bond_dashpot_work(ps: &ParticleSet, bonds: &BondSet, out: &[BondOutput], dt: 
                     continue;
                 }
                 let (i, j) = (b.i as usize, b.j as usize);
-                // The arms as the contacts' (`Pipeline::ledger`).
                 let d = sub(ps.pos[j], ps.pos[i]);
-                let (ri, rj) = (ps.radius[i], ps.radius[j]);
-                let k = 1.0 / (ri + rj);
-                let vci = add(ps.vel[i], cross(ps.omega[i], scale(d, ri * k)));
-                let vcj = add(ps.vel[j], cross(ps.omega[j], scale(d, -rj * k)));
+                let v = point_slip(ps, j, d, (ps.vel[i], ps.omega[i], ps.radius[i]));
                 let rot = sub(ps.omega[j], ps.omega[i]);
-                w += (dot(o.damp_f, sub(vcj, vci)) + dot(o.damp_m, rot)) * dt;
+                w += (dot(o.damp_f, v) + dot(o.damp_m, rot)) * dt;
             }
             w
         })
