@@ -463,6 +463,21 @@ impl World {
         Ok(())
     }
 
+    /// Changes the global viscous damping (1/s) and whether the ledger is kept, e.g. to end
+    /// a damped settling in place, contact histories kept; the ledger restarts.
+    pub fn set_damping(&mut self, global_damping: f64, ledger: bool) -> Result<(), EngineError> {
+        if !(global_damping.is_finite() && global_damping >= 0.0) {
+            return Err(EngineError::InvalidParameter(format!(
+                "global_damping must be >= 0, got {global_damping}"
+            )));
+        }
+        self.st.settings.global_damping = global_damping;
+        self.st.settings.ledger = ledger;
+        self.st.ledger = EnergyLedger::default();
+        self.st.primed = false;
+        Ok(())
+    }
+
     /// Turns sleeping on (with these settings) or off. Off wakes every sleeping grain, which
     /// then moves again from rest.
     pub fn set_sleep(&mut self, sleep: Option<Sleep>) -> Result<(), EngineError> {

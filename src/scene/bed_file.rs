@@ -14,8 +14,9 @@ use crate::world::World;
 /// 4: the lander's surface plane passes under the up-slope rim ([`super::lander::surface_point`]). 5: the
 /// world inside is a version 4 snapshot (bonds carry a damping time). 6: the file carries
 /// its recipe ([`super::footpad::recipe`]) and the pour's warning. 7: the world inside is a
-/// version 5 snapshot (it keeps its two-rate state).
-pub const BED_VERSION: u32 = 7;
+/// version 5 snapshot (it keeps its two-rate state). 8: the pour settles up to 10 s and
+/// its undamped end keeps the contacts' histories.
+pub const BED_VERSION: u32 = 8;
 const BED_MAGIC: &[u8; 8] = b"TDBED\0\0\0";
 
 impl FootpadParams {

@@ -52,9 +52,9 @@ pub const DEFAULT_ROLLING_FRICTION: f64 = 0.2;
 
 /// Longest the pour of a bed settles, s of simulated time, unless a scene file's bed says
 /// otherwise: what every named bed was settled with.
-pub const DEFAULT_SETTLE_S: f64 = 3.0;
+pub const DEFAULT_SETTLE_S: f64 = 10.0;
 
-/// Longest settling a bed may ask for, s: 20 times the default, hours for a large bed.
+/// Longest settling a bed may ask for, s: six times the default, hours for a large bed.
 pub const MAX_SETTLE_S: f64 = 60.0;
 
 impl CustomBed {
@@ -438,7 +438,7 @@ mod tests {
         assert!(d.validate().unwrap_err().contains("bed.rolling_friction"));
         // A longer settling is another bed; the default keeps the name.
         let mut e = bed();
-        e.settle_s = 10.0;
+        e.settle_s = 14.0;
         assert_ne!(e.name(), bed().name());
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 61.0] {
             e.settle_s = bad;

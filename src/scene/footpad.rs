@@ -134,7 +134,7 @@ pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<Stri
         ledger: false,
         ..Default::default()
     };
-    let mut w = World::new(mats.clone(), ps, BondSet::new(), bodies.clone(), settings)?;
+    let mut w = World::new(mats, ps, BondSet::new(), bodies, settings)?;
     let pour = settle(&mut w, p.size.settle_s(), 2e-3);
     let mut warning = None;
     if !pour.converged {
@@ -156,13 +156,16 @@ pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<Stri
         ));
     }
 
-    // Start again without damping, from rest; the pad joins out of reach of the grains.
-    let mut ps = w.particles().clone();
-    for k in 0..ps.len() {
-        ps.vel[k] = [0.0; 3];
-        ps.omega[k] = [0.0; 3];
+    // Go on without damping, from rest, in the same world: a new world would drop the
+    // contacts' tangential springs, and the grains they held would slip and stir the bed
+    // again. The pad joins out of reach of the grains.
+    {
+        let ps = w.particles_mut();
+        ps.vel.iter_mut().for_each(|v| *v = [0.0; 3]);
+        ps.omega.iter_mut().for_each(|o| *o = [0.0; 3]);
     }
-    let frame_pos = place_terrain(&ps, &frame_rot, pad_r);
+    w.set_damping(0.0, true)?;
+    let frame_pos = place_terrain(w.particles(), &frame_rot, pad_r);
     let start_rot = UnitQuaternion::identity();
     let to_engine = |x: V3| rotate(&frame_rot.inverse(), sub(x, frame_pos));
     let pad = Body::kinematic(
@@ -176,14 +179,8 @@ pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<Stri
         to_engine(START_POS),
     )
     .with_rotation(frame_rot.inverse() * start_rot);
-    let pad_id = bodies.add(pad)?;
-    let settings = WorldSettings {
-        gravity: g,
-        max_impact_speed: IMPACT_SPEED,
-        ledger: true,
-        ..Default::default()
-    };
-    let mut w = World::new(mats, ps, BondSet::new(), bodies, settings)?;
+    let (_, ids) = w.extend(&[], &ParticleSet::new(), &BondSet::new(), vec![pad])?;
+    let pad_id = ids[0];
     let _ = settle(&mut w, 0.3, 2e-3);
     // The last settling may have lifted a grain: place the terrain again from the final bed
     // and move the pad there, still out of contact.
@@ -403,6 +400,29 @@ mod tests {
             .map(|(x, r)| to_world(*x)[2] + r)
             .fold(f64::NEG_INFINITY, f64::max);
         assert!(highest.abs() < 1e-9, "highest grain at {highest} m, not 0");
+    }
+
+    /// The pour ends damped and at rest; its undamped end must leave it at rest. A new world
+    /// for that end (contact histories dropped) left the coarse level's bed with 445 of its
+    /// 11,027 grains faster than 1 cm/s: the grains the tangential springs held slipped.
+    #[test]
+    fn the_undamped_end_keeps_a_settled_bed_at_rest() {
+        let p = FootpadParams {
+            size: BedSize::CoarseGrainedTiny,
+            ..FootpadParams::tiny(1)
+        };
+        let (w, _) = build(&p).unwrap();
+        let vmax = w
+            .particles()
+            .vel
+            .iter()
+            .map(|v| norm(*v))
+            .fold(0.0, f64::max);
+        // 2 mm/s is the settling's own tolerance: below it the undamped end stopped early.
+        assert!(
+            vmax < 2e-3,
+            "the bed moves again after its pour: {vmax} m/s"
+        );
     }
 
     #[test]
