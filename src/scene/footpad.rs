@@ -297,23 +297,25 @@ pub(crate) struct Settled {
     pub converged: bool,
 }
 
+/// Speed of the fastest particle of `w`, m/s.
+fn fastest_grain(w: &World) -> f64 {
+    w.particles()
+        .vel
+        .iter()
+        .fold(0.0f64, |m, v| m.max(norm2(*v)))
+        .sqrt()
+}
+
 /// Steps until the fastest grain is slower than `v_tol` (m/s), or `t_max` (s) has passed.
 pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) -> Settled {
     let chunk = ((0.01 / w.dt()).ceil() as u64).max(1);
     let mut t = 0.0;
     let start = std::time::Instant::now();
     let mut said = 0.0;
-    let fastest = |w: &World| {
-        w.particles()
-            .vel
-            .iter()
-            .fold(0.0f64, |m, v| m.max(norm2(*v)))
-            .sqrt()
-    };
     while t < t_max {
         w.step_n(chunk);
         t += chunk as f64 * w.dt();
-        let vmax = fastest(w);
+        let vmax = fastest_grain(w);
         if vmax < v_tol && t > 0.05 {
             return Settled {
                 t,
@@ -337,7 +339,7 @@ pub(crate) fn settle(w: &mut World, t_max: f64, v_tol: f64) -> Settled {
     }
     Settled {
         t,
-        fastest: fastest(w),
+        fastest: fastest_grain(w),
         converged: false,
     }
 }
@@ -380,12 +382,7 @@ mod tests {
         // Lowest face of the pad in the world, then the highest grain under it.
         let face = START_POS[2] - PAD_HALF_HEIGHT;
         assert!((face - START_CLEARANCE).abs() < 1e-12);
-        let vmax = w
-            .particles()
-            .vel
-            .iter()
-            .map(|v| norm(*v))
-            .fold(0.0, f64::max);
+        let vmax = fastest_grain(&w);
         assert!(vmax < 0.01, "bed not settled: {vmax} m/s");
         let to_world = |x: V3| add(rotate(&spec.frame_rot, x), spec.frame_pos);
         let highest = w
@@ -412,12 +409,7 @@ mod tests {
             ..FootpadParams::tiny(1)
         };
         let (w, _) = build(&p).unwrap();
-        let vmax = w
-            .particles()
-            .vel
-            .iter()
-            .map(|v| norm(*v))
-            .fold(0.0, f64::max);
+        let vmax = fastest_grain(&w);
         // 2 mm/s is the settling's own tolerance: below it the undamped end stopped early.
         assert!(
             vmax < 2e-3,
