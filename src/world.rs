@@ -59,6 +59,17 @@ impl Default for WorldSettings {
     }
 }
 
+/// A global viscous damping (1/s) must be finite and not negative.
+fn check_damping(c: f64) -> Result<(), EngineError> {
+    if c.is_finite() && c >= 0.0 {
+        Ok(())
+    } else {
+        Err(EngineError::InvalidParameter(format!(
+            "global_damping must be finite and >= 0 (1/s), got {c}"
+        )))
+    }
+}
+
 /// The fraction of the loose grains' stability limit that two-rate stepping's automatic
 /// slow step keeps within. Not the world's safety factor (0.2): on cobweb-lander's whole
 /// landing a slow step at 0.16 of the limit moved the sinkage by +8% and left a ledger
@@ -156,11 +167,7 @@ impl World {
         if !crate::engine::vec3::finite(settings.gravity) {
             return Err(EngineError::NonFinite("gravity".into()));
         }
-        if !(settings.global_damping.is_finite() && settings.global_damping >= 0.0) {
-            return Err(EngineError::InvalidParameter(
-                "global_damping must be >= 0".into(),
-            ));
-        }
+        check_damping(settings.global_damping)?;
         if let Some(sl) = &settings.sleep {
             sl.validate()?;
         }
@@ -466,11 +473,7 @@ impl World {
     /// Changes the global viscous damping (1/s) and whether the ledger is kept, e.g. to end
     /// a damped settling in place, contact histories kept; the ledger restarts.
     pub fn set_damping(&mut self, global_damping: f64, ledger: bool) -> Result<(), EngineError> {
-        if !(global_damping.is_finite() && global_damping >= 0.0) {
-            return Err(EngineError::InvalidParameter(format!(
-                "global_damping must be >= 0, got {global_damping}"
-            )));
-        }
+        check_damping(global_damping)?;
         self.st.settings.global_damping = global_damping;
         self.st.settings.ledger = ledger;
         self.st.ledger = EnergyLedger::default();

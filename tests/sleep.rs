@@ -244,3 +244,21 @@ fn sleep_settings_are_checked_and_turning_it_off_wakes_every_grain() {
         assert!(e.contains("sleep"), "{e}");
     }
 }
+
+#[test]
+fn a_damping_that_is_not_a_finite_rate_is_refused_by_name() {
+    let (bed, top) = settled();
+    let mut w = drop_world(&bed, top, None, 1);
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let e = w.set_damping(bad, true).unwrap_err().to_string();
+        assert!(e.contains("global_damping"), "{e}");
+    }
+    assert_eq!(
+        w.world_settings().global_damping,
+        0.0,
+        "a refusal changes nothing"
+    );
+    w.set_damping(8.0, false).unwrap();
+    assert_eq!(w.world_settings().global_damping, 8.0);
+    assert!(!w.world_settings().ledger);
+}
