@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{cd9a9bf3-b0fb-5340-fbf3-0369bae56425}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{00c371c7-49ac-1eeb-118c-382d3f566b86}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -153,7 +153,7 @@
       <Integer/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="scene" valueReference="301" description="Scene: a scene file&apos;s path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (a cobweb-buffered lander over a regolith bed; default), study-lander (the study&apos;s 1,200 kg lander as a quarter-scale Froude model, driven in the model&apos;s units: 18.75 kg at 1.8 m/s for 3.6 m/s), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny&apos;s buffer)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="scene" valueReference="301" description="Scene: a scene file&apos;s path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (a cobweb-buffered lander over a regolith bed; default), study-lander (the study&apos;s 1,200 kg lander, a quarter-scale Froude model driven at full scale: the inputs, the time and the outputs are the full-size lander&apos;s), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny&apos;s buffer)" causality="parameter" variability="fixed" initial="exact">
       <String start="cobweb-lander"/>
     </ScalarVariable>
     <!-- index 29 -->

@@ -363,9 +363,10 @@ time-scaled (modulus / 25, density x 25, strengths kept) for the same reason.
 <code>study-lander</code> is the study's 1,200 kg lander as a quarter-scale Froude model
 (every length a quarter, the same gravity and densities, the foil's stresses a quarter): an
 18.75 kg lander with its centre of mass 0.282 m above its lowest point on a cobweb buffer
-of the calibrated ductile foil over a free footplate, on the same bed. Drive it in the
-model's units: 1.8 m/s for 3.6 m/s at full scale; its forces are 1/64 and its energies
-1/256 of full scale, its overloads the same.
+of the calibrated ductile foil over a free footplate, on the same bed. It is driven at
+full scale: the master flies the 1,200 kg lander at 3.6 m/s in full-scale metres and
+seconds, the FMU hands the model its inputs scaled down and reads its outputs back scaled
+up (forces x 64, torques and energies x 256, stroke and sinkage x 4).
 <code>footpad-regolith</code> is a rigid circular footpad (radius 0.1 m), no buffer, on the
 same bed; the <code>-tiny</code> variants have a 0.03 m footprint over the same rule's bed of
 a few hundred grains, for tests. <code>four-leg-lander</code> stands on four rigid 0.03 m feet at (&plusmn;0.12,

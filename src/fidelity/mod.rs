@@ -4,6 +4,7 @@
 mod analytic;
 mod bearing_law;
 mod crush_law;
+mod full_scale;
 mod level;
 mod model;
 mod params;
@@ -13,6 +14,7 @@ mod scenes;
 pub use analytic::{AnalyticModel, AnalyticParams, Buffer, MAX_SUBSTEPS};
 pub use bearing_law::{ground_factor, BearingLaw, LineFit, MU_REGOLITH, UNLOAD_RATIO, V_REG};
 pub use crush_law::{CrushLaw, CrushState};
+pub use full_scale::FullScale;
 pub use level::{Level, LEVELS};
 pub use model::Model;
 pub use params::{

@@ -47,6 +47,11 @@ impl Similitude {
         x / self.length_scale
     }
 
+    /// A full-scale length (m) in the model.
+    pub fn model_length(&self, x: f64) -> f64 {
+        x * self.length_scale
+    }
+
     /// A model time (s) at full scale.
     pub fn time(&self, t: f64) -> f64 {
         t / self.length_scale.sqrt()
@@ -70,6 +75,26 @@ impl Similitude {
     /// A model angular acceleration (rad/s2) at full scale.
     pub fn angular_acc(&self, a: f64) -> f64 {
         a * self.length_scale
+    }
+
+    /// A full-scale angular acceleration (rad/s2) in the model.
+    pub fn model_angular_acc(&self, a: f64) -> f64 {
+        a / self.length_scale
+    }
+
+    /// A full-scale angular velocity (rad/s) in the model: one over a time.
+    pub fn model_angular_velocity(&self, w: f64) -> f64 {
+        w / self.length_scale.sqrt()
+    }
+
+    /// A model force (N) at full scale.
+    pub fn force(&self, f: f64) -> f64 {
+        f / self.length_scale.powi(3)
+    }
+
+    /// A model torque (N m) at full scale: a force times a length, as an energy.
+    pub fn torque(&self, m: f64) -> f64 {
+        self.energy(m)
     }
 
     /// A model mass (kg) at full scale.

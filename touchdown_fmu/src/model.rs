@@ -13,9 +13,10 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 use touchdown::coupling::{Outputs, Pose, SlowPeriod, Twist, TwistRate};
 use touchdown::engine::EngineError;
-use touchdown::fidelity::{Level, Model};
+use touchdown::fidelity::{FullScale, Level, Model};
 use touchdown::scene::bed_folder::{self, BedFolders};
 use touchdown::scene::catalog::{self, SceneParams};
+use touchdown::scene::similitude::Similitude;
 
 use crate::pool::JoinedPool;
 use crate::variables::{self as vars, Slot, Start, Variable};
@@ -94,6 +95,8 @@ struct Saved {
     rates: [f64; 13],
     /// [`Model::save`] (tagged with its level), once the scene is built.
     model: Option<Vec<u8>>,
+    /// The built scene's length scale, where it is a scaled model driven at full scale.
+    length_scale: Option<f64>,
 }
 
 /// Touchdown.fmu's model.
@@ -104,6 +107,9 @@ pub struct Touchdown {
     inputs: [f64; 13],
     rates: [f64; 13],
     model: Option<Model>,
+    /// A scaled model's full-scale face: the master's inputs and the model's outputs are
+    /// full-scale, the model runs at its own scale.
+    scale: Option<FullScale>,
     built_for: Option<Params>,
     // Declared last so it drops after the model (see JoinedPool's Drop).
     pool: Option<JoinedPool>,
@@ -136,24 +142,28 @@ impl Touchdown {
         Ok(p)
     }
 
-    fn scene_params(&self) -> Res<SceneParams> {
-        catalog::scene(&self.p.scene).map_err(|e| Fail::error(scene_error(&self.p.scene, e)))?;
+    /// The scene's parameters, and its similitude where it is a scaled model.
+    fn scene_params(&self) -> Res<(SceneParams, Option<Similitude>)> {
+        let sc = catalog::scene(&self.p.scene)
+            .map_err(|e| Fail::error(scene_error(&self.p.scene, e)))?;
         check_fidelity(self.p.fidelity).map_err(Fail::error)?;
-        Ok(SceneParams {
+        let p = SceneParams {
             seed: self.p.seed as u64,
             slope_deg: self.p.slope,
             gravity: self.p.gravity,
             bed_scale: 1.0,
-        })
+        };
+        Ok((p, sc.similitude))
     }
 
     fn ensure_built(&mut self, ctx: &Context, func: &str) -> Res {
         if self.model.is_some() && self.built_for.as_ref() == Some(&self.p) {
             return Ok(());
         }
-        let params = self.scene_params()?;
+        let (params, similitude) = self.scene_params()?;
         let level = level_of(self.p.fidelity).map_err(Fail::error)?;
         self.model = None;
+        self.scale = None;
         let threads = self.p.threads as usize;
         if self.pool.as_ref().map(|p| p.threads) != Some(threads) {
             self.pool = None;
@@ -234,7 +244,21 @@ impl Touchdown {
             m.nominal_dt(),
             self.pool.as_ref().unwrap().arc().current_num_threads()
         ));
+        if let Some(s) = similitude {
+            ctx.event(&format!(
+                "scene '{}' is a {}-scale Froude model driven at full scale: inputs, time and \
+                 outputs are the full-size lander's (lengths x{}, times and speeds x{}, \
+                 forces x{}, torques and energies x{}, from the model's)",
+                self.p.scene,
+                s.length_scale,
+                s.length(1.0),
+                s.time(1.0),
+                s.force(1.0),
+                s.energy(1.0)
+            ));
+        }
         self.model = Some(m);
+        self.scale = similitude.map(FullScale);
         self.built_for = Some(self.p.clone());
         Ok(())
     }
@@ -243,7 +267,11 @@ impl Touchdown {
         if ctx.state() == INITIALIZATION_MODE {
             self.ensure_built(ctx, func)?;
         }
-        Ok(self.model.as_ref().map(|c| c.outputs()).unwrap_or_default())
+        let o = self.model.as_ref().map(|c| c.outputs()).unwrap_or_default();
+        Ok(match &self.scale {
+            Some(s) => s.outputs(&o),
+            None => o,
+        })
     }
 
     /// Panics on a worker thread of the instance's pool (for the panic test).
@@ -273,7 +301,8 @@ impl fmi2_export::Model for Touchdown {
     /// 2: the model's bytes carry its fidelity level. 4: a coupling books each of its
     /// buffers. 5: the framework's envelope (state and clock in the header). 6: the
     /// parameters hold `beds`. 7: and `two_rate` (and the world snapshot its two-rate state).
-    const STATE_VERSION: u32 = 7;
+    /// 8: the length scale of a scaled model driven at full scale.
+    const STATE_VERSION: u32 = 8;
     const USES_RESOURCES: bool = true;
 
     fn accepts_guid(guid: &str) -> bool {
@@ -289,6 +318,7 @@ impl fmi2_export::Model for Touchdown {
             inputs: start_inputs(),
             rates: [0.0; 13],
             model: None,
+            scale: None,
             built_for: None,
             pool: None,
         })
@@ -304,6 +334,7 @@ impl fmi2_export::Model for Touchdown {
     fn reset(&mut self, ctx: &Context) -> Res {
         let p = Self::start_params(ctx.resources()).map_err(Fail::error)?;
         self.model = None;
+        self.scale = None;
         self.built_for = None;
         self.scene_c = CString::new(p.scene.clone()).unwrap();
         self.beds_c = CString::new(p.beds.clone()).unwrap();
@@ -468,10 +499,11 @@ impl fmi2_export::Model for Touchdown {
             .as_mut()
             .ok_or_else(|| Fail::error("the scene is not built (internal error)"))?;
         let t0 = Instant::now();
-        let res = if unset {
-            c.hold_at_start(t, h)
-        } else {
-            c.do_step(t, h, &pose, &twist, Some(&rate))
+        let res = match (&self.scale, unset) {
+            (None, true) => c.hold_at_start(t, h),
+            (None, false) => c.do_step(t, h, &pose, &twist, Some(&rate)),
+            (Some(s), true) => s.hold_at_start(c, t, h),
+            (Some(s), false) => s.do_step(c, t, h, &pose, &twist, Some(&rate)),
         };
         let o = res.map_err(|e| match e {
             // Refused before anything changed, and a shorter step is taken: the master can
@@ -514,6 +546,7 @@ impl fmi2_export::Model for Touchdown {
             inputs: self.inputs,
             rates: self.rates,
             model: self.model.as_ref().map(|c| c.save()),
+            length_scale: self.scale.map(|s| s.0.length_scale),
         })
         .expect("FMU state serializes")
     }
@@ -531,6 +564,12 @@ impl fmi2_export::Model for Touchdown {
             }
             None => None,
         };
+        let scale = match s.length_scale {
+            Some(l) => Some(FullScale(
+                Similitude::new(l).map_err(|e| Fail::error(format!("FMU state: {e}")))?,
+            )),
+            None => None,
+        };
         if let Some(c) = model.as_mut() {
             if self.pool.is_none() {
                 self.pool = Some(
@@ -544,6 +583,7 @@ impl fmi2_export::Model for Touchdown {
         self.beds_c =
             CString::new(s.params.beds.clone()).map_err(|_| Fail::error("beds contains NUL"))?;
         self.model = model;
+        self.scale = scale;
         self.p = s.params;
         self.built_for = s.built_for;
         self.inputs = s.inputs;

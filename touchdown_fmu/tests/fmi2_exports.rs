@@ -742,7 +742,7 @@ fn a_foreign_state_is_refused_and_the_instance_goes_on() {
     let owner = fmi2_export::envelope::Owner {
         name: "Touchdown",
         magic: b"TDFMUST\0",
-        version: 7,
+        version: 8,
         guid: DESCRIPTION.guid(),
     };
     let clock = fmi2_export::envelope::decode(&owner, &good).unwrap().0;
@@ -1007,4 +1007,105 @@ fn beds_names_the_bed_cache_and_no_bed_outlives_its_instance() {
     assert!(settled, "a bed was kept in memory: {log:?}");
     assert_eq!(third, first);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A scaled scene (the study lander, a quarter-scale Froude model) is driven at full scale:
+/// the master flies the 1,200 kg lander at 3.6 m/s in full-scale metres and seconds, and
+/// reads full-scale newtons and joules. The library's model, stepped by hand in the model's
+/// units (lengths a quarter, times and speeds half), is the reference: the FMU's force must
+/// be 64 times its force, torque and energies 256 times, stroke and sinkage 4 times. The
+/// analytic level keeps it cheap; the factors are the boundary's, the same at every level.
+/// A saved state carries the scale: a fresh instance (of another scene) set to it goes on
+/// at full scale.
+#[test]
+fn a_scaled_scene_is_driven_at_full_scale() {
+    use touchdown::coupling::{Pose, Twist};
+    use touchdown::fidelity::{Level, Model};
+    use touchdown::scene::catalog::SceneParams;
+    let f = Fmu::instantiate();
+    assert_eq!(f.set_int("fidelity", 1), fmi2OK);
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2True, 0, std::ptr::null()) },
+        fmi2OK
+    );
+    f.init_on("study-lander", 1);
+    assert!(f.logged("driven at full scale"), "{:?}", f.messages());
+    let mut m = Model::build_in(
+        Level::Analytic,
+        "study-lander",
+        &SceneParams::default(),
+        Default::default(),
+        None,
+    )
+    .unwrap();
+    let z0 = m.spec().start_pos[2];
+    let rot = m.spec().start_rot;
+    let (h, speed) = (2e-4, 3.6);
+    let names = [
+        "contact.force.z",
+        "contact.torque.y",
+        "buffer.stroke",
+        "buffer.energy",
+        "soil.energy",
+        "soil.sinkage",
+    ];
+    // Full scale: tilted 2 deg about y so that the torque is not zero.
+    let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.035, 0.0) * rot;
+    let step = |f: &Fmu, k: usize| {
+        let t = k as f64 * h;
+        let z = z0 / 0.25 - speed * t;
+        for (n, x) in [
+            ("lander.pos.z", z),
+            ("lander.rot.w", q.w),
+            ("lander.rot.x", q.i),
+            ("lander.rot.y", q.j),
+            ("lander.rot.z", q.k),
+            ("lander.vel.z", -speed),
+        ] {
+            assert_eq!(f.set_real(n, x), fmi2OK, "{n}");
+        }
+        let s = unsafe { fmi2DoStep(f.c, t, h, 1) };
+        assert_eq!(s, fmi2OK, "{:?}", f.messages());
+        f.get_reals(&names)
+    };
+    let mut last = vec![];
+    let mut fmu = vec![];
+    for k in 0..300 {
+        let t = k as f64 * h;
+        let pose = Pose {
+            pos: [0.0, 0.0, 0.25 * (z0 / 0.25 - speed * t)],
+            rot: q,
+        };
+        let twist = Twist {
+            vel: [0.0, 0.0, -0.5 * speed],
+            omega: [0.0; 3],
+        };
+        let o = m.do_step(0.5 * t, 0.5 * h, &pose, &twist, None).unwrap();
+        last = vec![
+            o.force[2],
+            o.torque[1],
+            o.stroke,
+            o.buffer_energy,
+            o.soil_energy,
+            o.sinkage,
+        ];
+        fmu = step(&f, k);
+    }
+    let factors = [64.0, 256.0, 4.0, 256.0, 256.0, 4.0];
+    assert!(
+        last[0] > 0.0 && last[1] != 0.0 && last[2] > 0.0 && last[5] > 0.0,
+        "{last:?}"
+    );
+    for ((x, y), (n, k)) in fmu.iter().zip(&last).zip(names.iter().zip(factors)) {
+        assert!(
+            (x - k * y).abs() <= 1e-9 * (k * y).abs(),
+            "{n}: FMU {x}, model {y} x {k}"
+        );
+    }
+    // The state carries the scale.
+    let buf = serialized(&f);
+    let a = step(&f, 300);
+    let g = Fmu::instantiate();
+    assert_eq!(set_serialized(&g, &buf), fmi2OK, "{:?}", g.messages());
+    assert_eq!(step(&g, 300), a);
 }
