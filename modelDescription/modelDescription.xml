@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{00c371c7-49ac-1eeb-118c-382d3f566b86}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Touchdown" guid="{db137999-1bf4-773d-e965-d76888677d3c}" description="DEM contact model of a lunar lander&apos;s crushable honeycomb buffer and footpads on regolith: give it the lander&apos;s pose and twist, it gives back the contact wrench" author="Touchdown contributors" version="0.1.0" license="MIT OR Apache-2.0" generationTool="Touchdown fmu_build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="touchdown" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -54,7 +54,7 @@
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="lander.pos.z" valueReference="3" description="Position of the lander frame&apos;s origin, world frame (z up)" causality="input" variability="continuous">
-      <Real unit="m" start="0.0105"/>
+      <Real unit="m" start="1.1304"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="lander.rot.w" valueReference="4" description="Orientation: unit quaternion, lander to world, scalar part" causality="input" variability="continuous">
@@ -153,8 +153,8 @@
       <Integer/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="scene" valueReference="301" description="Scene: a scene file&apos;s path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (a cobweb-buffered lander over a regolith bed; default), study-lander (the study&apos;s 1,200 kg lander, a quarter-scale Froude model driven at full scale: the inputs, the time and the outputs are the full-size lander&apos;s), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny&apos;s buffer)" causality="parameter" variability="fixed" initial="exact">
-      <String start="cobweb-lander"/>
+    <ScalarVariable name="scene" valueReference="301" description="Scene: a scene file&apos;s path (.toml, see scenes/ in the source) or a built-in scene: study-lander (the study&apos;s 1,200 kg lander on a cobweb buffer over a regolith bed, a quarter-scale Froude model driven at full scale: the inputs, the time and the outputs are the full-size lander&apos;s; default), cobweb-lander (a small cobweb-buffered lander over the same bed, unscaled), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny&apos;s buffer)" causality="parameter" variability="fixed" initial="exact">
+      <String start="study-lander"/>
     </ScalarVariable>
     <!-- index 29 -->
     <ScalarVariable name="fidelity" valueReference="302" description="Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study&apos;s graded bed)" causality="parameter" variability="fixed" initial="exact">

@@ -2,7 +2,7 @@
 //! modelDescription.xml (from the crate's variable table, through the crate's own
 //! `lander_body_xml`, since linking the crate here beside touchdown_fmu would give this binary
 //! two sets of fmi2* symbols), zips `target/fmu/LanderBody.fmu`, then
-//! `examples/landing/` with both FMUs into `target/fmu/landing.ssp` (the study's landing)
+//! `examples/landing/` with both FMUs into `target/fmu/landing.ssp` (the cobweb lander's landing)
 //! and `target/fmu/landing-tiny.ssp` (the same on the tiny scene, for tests); the first is
 //! copied to `examples/landing.ssp` (ignored by git).
 
@@ -25,7 +25,14 @@ fn tiny_touchdown(out_dir: &Path) -> PathBuf {
         .join("FootpadRegolithTiny/FootpadRegolithTiny.fmu")
 }
 
-/// Packs LanderBody.fmu and the two SSPs into `out_dir`; `touchdown` is Touchdown.fmu.
+/// The scene the study's SSP (landing.ssp) lands: the small cobweb lander, unscaled, whose
+/// body figures `examples/landing/landing.ssv` holds.
+pub const COBWEB_SCENE: &str = "cobweb-lander";
+/// Touchdown.fmu with [`COBWEB_SCENE`] as its start value, the one landing.ssp packs.
+pub const COBWEB_FMU: &str = "Touchdown-cobweb-lander.fmu";
+
+/// Packs LanderBody.fmu and the two SSPs into `out_dir`; `touchdown` is the Touchdown FMU
+/// landing.ssp packs ([`COBWEB_FMU`]).
 pub fn write(
     root: &Path,
     target: &Path,

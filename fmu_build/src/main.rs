@@ -74,8 +74,27 @@ fn run(update_xml: bool) -> Res<PathBuf> {
         vars::MODEL_IDENTIFIER,
     )?;
     crosscheck::write(&out_dir, &fmu, &so_bytes, &beds, &extras)?;
+    // The SSP example lands the small cobweb lander, whose master figures are unscaled:
+    // Touchdown.fmu with that scene as its start value.
+    let cobweb = out_dir.join(lander_body::COBWEB_FMU);
+    let cobweb_xml = vars::scene_variant_xml(lander_body::COBWEB_SCENE)?;
+    pack(
+        &cobweb,
+        &cobweb_xml,
+        &so_bytes,
+        &beds,
+        Some(lander_body::COBWEB_SCENE),
+        &extras,
+    )?;
     let body_extras = extras_for_body(&root, &target, &extras)?;
-    lander_body::write(&root, &target, &fmu, update_xml, &platforms, &body_extras)?;
+    lander_body::write(
+        &root,
+        &target,
+        &cobweb,
+        update_xml,
+        &platforms,
+        &body_extras,
+    )?;
     Ok(fmu)
 }
 
@@ -278,8 +297,8 @@ fn resources_readme(beds: &[(String, Vec<u8>)]) -> String {
          materials/  the honeycomb foils of the built-in scenes as TOML (al5052: 5052-H39;\n\
          al5052-lander: the cobweb buffer's calibrated, time-scaled foil), the files\n\
          `touchdown compress --material` reads.\n\n\
-         The scenes are built in (the `scene` parameter): cobweb-lander (default),\n\
-         cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny, hex-block,\n\
+         The scenes are built in (the `scene` parameter): study-lander (default),\n\
+         cobweb-lander, cobweb-lander-tiny, footpad-regolith, footpad-regolith-tiny, hex-block,\n\
          four-leg-lander, four-leg-cobweb-lander; documentation/index.html describes them.\n\n\
          scenes/  the built-in scenes as TOML files. Copy one, change it (a web of other\n\
          spokes, another core or foil, a bed laid out by graded zones) and give its path\n\
@@ -380,10 +399,12 @@ keep it in the bed cache, which every later instance and process reads: the fold
 else <code>$XDG_CACHE_HOME/touchdown/beds</code>, else <code>~/.cache/touchdown/beds</code>
 (Windows: the local application data folder). Files there are written whole (a temporary
 file renamed) and named by all the bed is made of; a damaged or foreign one is ignored with
-a warning and replaced. In every scene the lander
-frame's origin lies on its axis 10 mm above its lowest point, and the input start values
-place the lander at rest with that point 0.5 mm above the highest grain under the footprint,
-for every slope. <code>buffer.stroke</code> is the deepest crush so far: how far the median of
+a warning and replaced. In <code>study-lander</code> the lander frame's origin is the
+lander's centre of mass (1.13 m above its lowest point at full scale); in every other scene
+it lies on the lander's axis 10 mm above its lowest point. The input start values place the
+default scene's lander at rest with its lowest point 0.5 mm (at full scale 2 mm) above the
+highest grain under the footprint; a master that picks another scene starts it where that
+scene says (10.5 mm up for the other built-in scenes), for every slope. <code>buffer.stroke</code> is the deepest crush so far: how far the median of
 the buffer's bottom layer has risen towards the plate at its highest (on a specimen, how far
 the platen's face centre went below its top); <code>buffer.energy</code> the crush work (the face's push along
 the lander axis times the crush, as a compression test measures it); <code>soil.energy</code>

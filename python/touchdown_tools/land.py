@@ -8,15 +8,18 @@ same step). The pose then moves with the twist it handed over (where the FMU lef
 lander), the momenta take the step's contact and gravity impulse. This is the same scheme
 as `touchdown land` in Rust, so the two give the same landing.
 
-    python -m touchdown_tools.land              # slopes 0 5 10 15, the cobweb-buffered lander
+    python -m touchdown_tools.land              # slopes 0 5 10 15, the study lander
     python -m touchdown_tools.land --slopes 0 10 --scene footpad-regolith-tiny --duration 0.02
 
 Writes results/land-py-<scene>-<slope>.csv per run, PNG plots of overload (g) and angular
 acceleration against time when matplotlib is installed, and prints a summary table. The
-centre of mass is the lander frame's origin (10 mm above the lowest point: the pad's centre,
-or inside the cobweb buffer near its bottom); the default mass bears
-4 kPa on the pad under lunar gravity (as `touchdown land` chooses it), the inertia is a
-solid cylinder of the pad's radius and twice its radius high.
+centre of mass is the lander frame's origin. The study lander (the default) is the lander its
+scene file names (the FMU's resources/scenes/study-lander.toml, `[lander]`), at full scale
+(`[similitude]`: the FMU drives it at full scale): 1,200 kg, its origin at its centre of mass.
+In the other scenes the origin lies 10 mm above the lowest point (the pad's centre, or inside
+the cobweb buffer near its bottom); the default mass bears 4 kPa on the pad under lunar
+gravity (as `touchdown land` chooses it), the inertia is a solid cylinder of the pad's radius
+and twice its radius high.
 
 As a module (touchdown_tools.sweep imports it): `fly(slave, md, ...)` runs one landing on an
 instantiated FMU2Slave, with a horizontal velocity and an initial pitch and roll, and leaves
@@ -31,6 +34,7 @@ import os
 import pathlib
 import sys
 import time
+import tomllib
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -44,7 +48,7 @@ BEARING_PRESSURE = 4000.0  # Pa
 # Footprint radius of each scene, m (the cobweb's outer radius, the footpad's radius; the
 # four-leg lander: the farthest rim of its feet), as `touchdown land` reads it from the
 # scene's probes: the inertia's radius and the tilt's lever.
-PAD_RADIUS = {"cobweb-lander": 0.1, "cobweb-lander-tiny": 0.03,
+PAD_RADIUS = {"study-lander": 0.4, "cobweb-lander": 0.1, "cobweb-lander-tiny": 0.03,
               "footpad-regolith": 0.1, "footpad-regolith-tiny": 0.03,
               "four-leg-lander": 0.12 * math.sqrt(2) + 0.03, "hex-block": 0.05 * math.sqrt(2)}
 # Area the default mass bears on at BEARING_PRESSURE, m2 (the scene's bearing_area).
@@ -54,6 +58,35 @@ BEARING_AREA["hex-block"] = 0.06 ** 2
 # Height of the lander frame's origin above its lowest point, m, in every scene
 # (src/scene/footpad.rs, src/scene/cobweb_lander.rs).
 PAD_HALF_HEIGHT = 0.01
+# The lowest point's clearance above the highest grain at the start, m (in the model).
+START_CLEARANCE = 0.0005
+
+
+def scene_file(unzipped, scene):
+    """The built-in scene's file as the FMU ships it (resources/scenes/<scene>.toml), parsed."""
+    return tomllib.loads((pathlib.Path(unzipped) / "resources" / "scenes" / f"{scene}.toml").read_text())
+
+
+def scene_lander(unzipped, scene):
+    """(mass kg, principal inertia kg m2, origin's start height m) of the lander `scene`
+    names in its `[lander]`, in the units the FMU drives it in (a `[similitude]` model's at
+    full scale); None for a scene that names none."""
+    doc = scene_file(unzipped, scene)
+    lander = doc.get("lander")
+    if lander is None:
+        return None
+    lam = doc.get("similitude", {}).get("length_scale", 1.0)
+    # As the scene raises its origin to the centre of mass (src/scene/lander.rs).
+    z = (PAD_HALF_HEIGHT + START_CLEARANCE + (lander["com_height_m"] - PAD_HALF_HEIGHT)) / lam
+    return lander["mass_kg"] / lam ** 3, [i / lam ** 5 for i in lander["inertia_kg_m2"]], z
+
+
+def start_z(unzipped, scene):
+    """Where `scene` starts the lander frame's origin, m: the start value of `lander.pos.z`
+    in the scene's own FMU variant (touchdown_fmu::variables::start_z)."""
+    lander = scene_lander(unzipped, scene)
+    return lander[2] if lander else PAD_HALF_HEIGHT + START_CLEARANCE
+
 INPUTS = [
     "lander.pos.x", "lander.pos.y", "lander.pos.z",
     "lander.rot.w", "lander.rot.x", "lander.rot.y", "lander.rot.z",
@@ -169,10 +202,18 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     Returns (mass, rows, ending, wall_s)."""
     vr = {v.name: v.valueReference for v in md.modelVariables}
     start = {v.name: float(v.start) for v in md.modelVariables if v.name in INPUTS}
+    start["lander.pos.z"] = start_z(s.unzipDirectory, scene)
     radius = PAD_RADIUS[scene]
-    mass = mass or BEARING_PRESSURE * BEARING_AREA[scene] / gravity
-    hgt = 2 * radius
-    ixx = mass * (3 * radius ** 2 + hgt ** 2) / 12
+    named = scene_lander(s.unzipDirectory, scene)
+    if named:
+        # The scene's lander; another mass scales its inertia with it.
+        mass = mass or named[0]
+        inertia = [i * mass / named[0] for i in named[1]]
+    else:
+        mass = mass or BEARING_PRESSURE * BEARING_AREA[scene] / gravity
+        hgt = 2 * radius
+        ixx = mass * (3 * radius ** 2 + hgt ** 2) / 12
+        inertia = [ixx, ixx, 0.5 * mass * radius ** 2]
     s.setupExperiment(startTime=0.0)
     s.setString([vr["scene"]], [scene])
     s.setReal([vr["slope"], vr["gravity"]], [slope, gravity])
@@ -185,7 +226,7 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     vel = [0.0, 0.0, -speed] if tuple(vel_h) == (0.0, 0.0) else [vel_h[0], vel_h[1], -speed]
     cg = np.array([0.0, 0.0, cg_height])
     pos = np.asarray(pos, dtype=float) + qrot(np.asarray(rot, dtype=float)) @ cg
-    body = Body(mass, [ixx, ixx, 0.5 * mass * radius ** 2], pos, rot, vel)
+    body = Body(mass, inertia, pos, rot, vel)
     z0, g = body.pos[2], np.array([0.0, 0.0, -gravity])
     up = np.array([math.sin(math.radians(slope)), 0.0, math.cos(math.radians(slope))])
     in_refs = [vr[n] for n in INPUTS]
@@ -289,7 +330,7 @@ def main(argv=None):
     p.add_argument("--fmu", default=os.environ.get("TOUCHDOWN_FMU", ROOT / "target/fmu/Touchdown.fmu"))
     p.add_argument("--slopes", type=float, nargs="+", default=[0.0, 5.0, 10.0, 15.0])
     p.add_argument("--speed", type=float, default=3.6, help="vertical touchdown speed, m/s")
-    p.add_argument("--scene", default="cobweb-lander", choices=sorted(PAD_RADIUS))
+    p.add_argument("--scene", default="study-lander", choices=sorted(PAD_RADIUS))
     p.add_argument("--mass", type=float, default=None, help="lander mass, kg")
     p.add_argument("--h", type=float, default=1e-4, help="communication step, s")
     p.add_argument("--duration", type=float, default=0.3, help="longest simulated time, s")

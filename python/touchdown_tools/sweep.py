@@ -83,7 +83,9 @@ RESULT_KEYS = [
 RUN_KEYS = ["wall_s", "worker", "worker_loads", "worker_case"]
 COLUMNS = INPUT_KEYS + RESULT_KEYS + RUN_KEYS
 # Buffer height per scene, m (none: a footpad scene has no buffer and never bottoms out).
-BUFFER_HEIGHT = {"cobweb-lander": 0.0275, "cobweb-lander-tiny": 0.0275}  # modelled height, m
+# The study lander's at full scale (the FMU drives it at full scale: `touchdown study`'s
+# buffer_height_m, the model's 60.5 mm lattice times 4).
+BUFFER_HEIGHT = {"study-lander": 0.242, "cobweb-lander": 0.0275, "cobweb-lander-tiny": 0.0275}  # modelled height, m
 # Limits: flag, row key, sense.
 LIMITS = [
     ("max_overload_g", "peak_overload_g", "max"),

@@ -26,7 +26,7 @@ use touchdown::landing::{self, LandingConfig};
 #[derive(Args, Debug)]
 pub struct TradeoffArgs {
     /// Scene (as `touchdown land --scene`).
-    #[arg(long, default_value = touchdown::scene::catalog::FMU_DEFAULT_SCENE)]
+    #[arg(long, default_value = touchdown::scene::catalog::LADDER_SCENE)]
     scene: String,
     /// Vertical touchdown speeds, m/s.
     #[arg(long, num_args = 1.., default_values_t = [2.0, 3.6])]

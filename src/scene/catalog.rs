@@ -14,11 +14,13 @@ use crate::world::World;
 /// The scene a plain `touchdown land` and `touchdown study` land on: the study lander.
 pub const DEFAULT_SCENE: &str = "study-lander";
 
-/// The scene the FMU couples to unless its `scene` parameter says otherwise, and the one the
-/// fidelity ladder (`touchdown tradeoff`) was measured on: the small cobweb lander, in the
-/// master's own units (the study lander is a scaled model, and the FMU's boundary does not
-/// yet scale a full-scale master's inputs to it).
-pub const FMU_DEFAULT_SCENE: &str = "cobweb-lander";
+/// The scene the FMU couples to unless its `scene` parameter says otherwise: the study
+/// lander, driven at full scale ([`crate::fidelity::FullScale`]).
+pub const FMU_DEFAULT_SCENE: &str = "study-lander";
+
+/// The scene the fidelity ladder (`touchdown tradeoff`) was measured on: the small cobweb
+/// lander, whose coarse landing takes minutes where the study lander's takes longer.
+pub const LADDER_SCENE: &str = "cobweb-lander";
 
 /// Every built-in scene, the default first.
 pub const SCENES: &[&str] = &[

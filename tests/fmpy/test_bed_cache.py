@@ -27,7 +27,9 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 fmu, scene, slope, beds = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
 md = read_model_description(fmu)
-z0 = next(float(v.start) for v in md.modelVariables if v.name == "lander.pos.z")
+from fmpy import extract
+from touchdown_tools.land import start_z
+z0 = start_z(extract(fmu), scene)  # the scene's start height, not Touchdown.fmu's default's
 stop, h, v = 0.01, 1e-3, 0.4
 inp = np.array([(0.0, z0, -v), (stop, z0 - v * stop, -v)],
                dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)])

@@ -18,6 +18,7 @@ FMU = pathlib.Path(os.environ.get("TOUCHDOWN_FMU", ROOT / "target" / "fmu" / "To
 BIN = pathlib.Path(sys.executable).parent
 SPEED = 0.4  # m/s, constant descent
 TINY = {"scene": "footpad-regolith-tiny"}
+DEFAULT_SCENE = "study-lander"
 
 # Every FMI 2.0 common and co-simulation function, and nothing else, is exported.
 EXPORTS = sorted(
@@ -42,15 +43,18 @@ def md():
     return read_model_description(str(FMU))
 
 
-def start_z(md):
-    return next(float(v.start) for v in md.modelVariables if v.name == "lander.pos.z")
+def start_z(scene="footpad-regolith-tiny"):
+    """Where `scene` starts the lander (the start value of its own FMU variant's lander.pos.z;
+    Touchdown.fmu's is its default scene's)."""
+    from touchdown_tools.land import start_z as scene_start_z
+    return scene_start_z(UNZIPPED, scene)
 
 
-def descent_input(md, stop):
-    """fmpy input for a descent at SPEED from the start height until `stop`."""
-    z0 = start_z(md)
+def descent_input(stop, scene="footpad-regolith-tiny", speed=SPEED):
+    """fmpy input for a descent at `speed` from `scene`'s start height until `stop`."""
+    z0 = start_z(scene)
     return np.array(
-        [(0.0, z0, -SPEED), (stop, z0 - SPEED * stop, -SPEED)],
+        [(0.0, z0, -speed), (stop, z0 - speed * stop, -speed)],
         dtype=[("time", float), ("lander.pos.z", float), ("lander.vel.z", float)],
     )
 
@@ -142,7 +146,7 @@ def check_descent(res, h):
 def test_simulate_constant_speed_descent_cli(md, tmp_path):
     stop, h = 0.03, 1e-3
     inp = tmp_path / "descent_in.csv"
-    descent_csv(inp, start_z(md), stop)
+    descent_csv(inp, start_z(), stop)
     out = tmp_path / "descent_out.csv"
     r = run(
         BIN / "fmpy", "simulate", FMU,
@@ -156,24 +160,50 @@ def test_simulate_constant_speed_descent_cli(md, tmp_path):
     check_descent(res, h)
 
 
+def test_each_fmu_starts_its_lander_where_its_scene_does(md):
+    """The start value of lander.pos.z is the scene's start height: Touchdown.fmu's the
+    default scene's (the study lander's centre of mass, 1.13 m up at full scale), each
+    variant's (the cross-check layout's, the SSP's cobweb lander) its own scene's, and the
+    fmpy master's start_z reads the same from the shipped scene files."""
+    def z(m):
+        return next(float(v.start) for v in m.modelVariables if v.name == "lander.pos.z")
+
+    scene = next(v.start for v in md.modelVariables if v.name == "scene")
+    assert scene == DEFAULT_SCENE
+    assert z(md) == pytest.approx(start_z(DEFAULT_SCENE), abs=1e-12)
+    assert 1.0 < z(md) < 1.3, "the study lander's centre of mass, at full scale"
+    variants = list(FMU.parent.glob("crosscheck/**/*.fmu")) + [FMU.parent / "Touchdown-cobweb-lander.fmu"]
+    assert len(variants) >= 4, variants
+    for f in variants:
+        m = read_model_description(str(f))
+        s = next(v.start for v in m.modelVariables if v.name == "scene")
+        assert s != DEFAULT_SCENE, f
+        assert z(m) == pytest.approx(start_z(s), abs=1e-12), (f, s)
+        assert z(m) == pytest.approx(0.0105, abs=1e-12), (f, s)
+
+
 def test_default_scene_loads_its_shipped_bed(md, tmp_path):
     logs = []
 
     def logger(env, name, status, category, message):
         logs.append(message.decode())
 
+    # At the study's 3.6 m/s: 36 mm down, the footplate 2 mm above the bed at the start. (At
+    # 0.4 m/s the web would still hang from the lander, its weight the only force, when the
+    # run ends: the footplate meets the bed 5 ms in and the time-scaled foil is slow to load.)
     stop, h = 0.01, 1e-3
-    inp = descent_input(md, stop)
+    inp = descent_input(stop, DEFAULT_SCENE, speed=3.6)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         debug_logging=True, logger=logger,
     )
-    ready = [m for m in logs if m.startswith("scene 'cobweb-lander'") and " ready in " in m]
+    ready = [m for m in logs if m.startswith(f"scene '{DEFAULT_SCENE}'") and " ready in " in m]
     assert ready, logs
     seconds = float(ready[0].split("ready in ")[1].split(" s")[0])
     assert seconds < 5.0, f"the shipped bed should load, not settle: {ready[0]}"
     assert res["particles.active"][-1] > 1000
-    assert res["contact.force.z"][-1] > 0.0
+    # The bed and the web push the 1,200 kg lander up: more than its lunar weight.
+    assert res["contact.force.z"][-1] > 1200.0 * 1.62, res["contact.force.z"]
 
 
 def slave(md, name="a"):
@@ -194,7 +224,7 @@ def vr(md, name):
 
 
 def steps(md, s, t0, n, h=1e-3):
-    z0, out = start_z(md), []
+    z0, out = start_z(), []
     refs = [vr(md, n_) for n_ in ("contact.force.x", "contact.force.y", "contact.force.z", "energy.residual")]
     for k in range(n):
         t = t0 + k * h
@@ -251,7 +281,7 @@ def test_slope_settles_a_new_bed_and_pushes_up(md, slope):
     # initialization. The tiny bed has some six grains across the pad, too coarse for the
     # sign of the lateral force to follow the slope; that check belongs to a full bed.
     stop, h = 0.03, 1e-3
-    inp = descent_input(md, stop)
+    inp = descent_input(stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         start_values={"scene": "footpad-regolith-tiny", "slope": slope},
@@ -305,7 +335,7 @@ def test_shipped_scene_files_are_the_built_in_scenes(md, tmp_path):
                   "four-leg-cobweb-lander")
     ), names
     stop, h = 0.01, 1e-3
-    inp = descent_input(md, stop)
+    inp = descent_input(stop)
     out = {}
     for label, scene in (("file", str(tmp_path / "pad.toml")), ("builtin", "footpad-regolith-tiny")):
         res = simulate_fmu(
@@ -349,7 +379,7 @@ def test_engine_warnings_reach_fmpys_logger(md, tmp_path):
         logs.append((status, category.decode(), message.decode()))
 
     stop, h = 0.005, 1e-3
-    inp = descent_input(md, stop)
+    inp = descent_input(stop)
     res = simulate_fmu(
         str(FMU), stop_time=stop, step_size=h, output_interval=h, input=inp,
         # A fresh bed cache: the warning comes with the settle (a read only notes it).
@@ -455,7 +485,7 @@ def test_two_rate_parameter(md, tmp_path):
     read (a logger given to simulate_fmu here would leave fmpy's default one dangling for
     the tests after it)."""
     stop, h = 0.02, 1e-3
-    inp = descent_input(md, stop)
+    inp = descent_input(stop, "cobweb-lander-tiny")
 
     def land(two_rate):
         return simulate_fmu(

@@ -75,3 +75,27 @@ def test_agrees_with_the_rust_master(landed, tmp_path):
     py = landed[1][0]
     for k in ("peak_overload_g", "sinkage_m", "soil_energy_j", "rebound_speed_mps"):
         assert math.isclose(py[k], rust[k], rel_tol=1e-6, abs_tol=1e-9), (k, py[k], rust[k])
+
+
+def test_the_study_lander_through_the_fmu_is_the_model_read_at_full_scale(tmp_path):
+    """The FMU drives its default scene, the quarter-scale study lander, at full scale: the
+    fmpy master flies the 1,200 kg lander at 3.6 m/s with steps of 1e-4 s, and must land as
+    `touchdown land` lands the model (18.75 kg at 1.8 m/s, steps of 5e-5 s) read at full
+    scale. Every factor of the quarter scale is a power of two, so the two are the same
+    landing to rounding; 1e-6 is test_agrees_with_the_rust_master's bound. 20 ms at full scale
+    (10 ms in the model) takes the lander 2 mm down to the bed and 30 mm into the landing."""
+    exe = ROOT / "target" / "release" / "touchdown"
+    if not exe.exists():
+        pytest.skip("target/release/touchdown not built")
+    table = load_example().main(["--fmu", str(FMU), "--slopes", "0", "--scene", "study-lander",
+                                 "--duration", "0.02", "--h", "1e-4", "--out", str(tmp_path)])
+    py = table[0]
+    r = subprocess.run([str(exe), "land", "--scene", "study-lander", "--duration", "0.01",
+                        "--h", "5e-5", "--json", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    full = json.loads(r.stdout.strip().splitlines()[-1])["full_scale"]
+    assert py["mass"] == full["mass_kg"] == 1200.0
+    assert py["peak_overload_g"] > 1.0, "it met the bed"
+    for k in ("peak_overload_g", "sinkage_m", "soil_energy_j", "buffer_energy_j"):
+        assert math.isclose(py[k], full[k], rel_tol=1e-6, abs_tol=1e-9), (k, py[k], full[k])

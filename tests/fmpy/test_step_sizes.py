@@ -43,7 +43,10 @@ def impulses(request):
     scene = request.param
     assert FMU.exists(), f"{FMU} missing: run `cargo run --release -p fmu_build`"
     md = read_model_description(str(FMU))
-    z0 = next(float(v.start) for v in md.modelVariables if v.name == "lander.pos.z")
+    # The scene's start height (Touchdown.fmu's start value is its default scene's).
+    from fmpy import extract
+    from touchdown_tools.land import start_z
+    z0 = start_z(extract(str(FMU)), scene)
     # Two rows: fmpy interpolates continuous inputs linearly, so pos.z = z0 - v t exactly at
     # every communication point of every step size.
     def row(t):

@@ -75,14 +75,17 @@ impl Default for Params {
     }
 }
 
-fn start_inputs() -> [f64; 13] {
+/// The inputs' start values for an instance of `scene`: the table's, with the lander where
+/// that scene starts it (a variant's XML says the same, [`vars::start_z`]).
+fn start_inputs(scene: &str) -> Result<[f64; 13], String> {
     let mut x = [0.0; 13];
     for v in vars::VARIABLES {
         if let (Slot::Input(i), Start::Real(s)) = (v.slot, v.start) {
             x[i] = s;
         }
     }
-    x
+    x[2] = vars::start_z(scene)?;
+    Ok(x)
 }
 
 /// What a saved FMU state holds of the model (the framework's envelope adds the instance's
@@ -311,11 +314,12 @@ impl fmi2_export::Model for Touchdown {
 
     fn instantiate(ctx: &Context) -> Result<Self, String> {
         let p = Self::start_params(ctx.resources())?;
+        let inputs = start_inputs(&p.scene)?;
         Ok(Self {
             scene_c: CString::new(p.scene.clone()).unwrap(),
             beds_c: CString::new(p.beds.clone()).unwrap(),
             p,
-            inputs: start_inputs(),
+            inputs,
             rates: [0.0; 13],
             model: None,
             scale: None,
@@ -333,13 +337,14 @@ impl fmi2_export::Model for Touchdown {
     /// initialization).
     fn reset(&mut self, ctx: &Context) -> Res {
         let p = Self::start_params(ctx.resources()).map_err(Fail::error)?;
+        let inputs = start_inputs(&p.scene).map_err(Fail::error)?;
         self.model = None;
         self.scale = None;
         self.built_for = None;
         self.scene_c = CString::new(p.scene.clone()).unwrap();
         self.beds_c = CString::new(p.beds.clone()).unwrap();
         self.p = p;
-        self.inputs = start_inputs();
+        self.inputs = inputs;
         self.rates = [0.0; 13];
         ctx.event("fmi2Reset: back to the instantiated state");
         Ok(())

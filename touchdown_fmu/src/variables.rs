@@ -15,6 +15,11 @@ pub const MODEL_NAME: &str = "Touchdown";
 pub const DEFAULT_SCENE: &str = touchdown::scene::catalog::FMU_DEFAULT_SCENE;
 /// Scenes this build has built in.
 pub const SCENES: &[&str] = touchdown::scene::catalog::SCENES;
+/// Where the default scene's lander frame starts (`lander.pos.z`'s start value), m: the study
+/// lander's centre of mass, 0.2826 m up in the quarter-scale model (0.5 mm of clearance under
+/// its footplate), at full scale. [`start_z`] computes it from the scene; a test holds them
+/// equal. A variant's XML and a fresh instance take their own scene's ([`start_z`]).
+pub const DEFAULT_START_Z: f64 = 1.1304;
 /// Logging categories, in the order of `LogCategories`.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     (
@@ -102,7 +107,7 @@ pub type Variable = fmi2_export::table::Variable<Slot>;
 pub const VARIABLES: &[Variable] = &[
     Variable::input(IN[0], 1, Some("m"), START_POS[0], "Position of the lander frame's origin, world frame", Slot::Input(0)),
     Variable::input(IN[1], 2, Some("m"), START_POS[1], "Position of the lander frame's origin, world frame", Slot::Input(1)),
-    Variable::input(IN[2], 3, Some("m"), START_POS[2], "Position of the lander frame's origin, world frame (z up)", Slot::Input(2)),
+    Variable::input(IN[2], 3, Some("m"), DEFAULT_START_Z, "Position of the lander frame's origin, world frame (z up)", Slot::Input(2)),
     Variable::input(IN[3], 4, None, 1.0, "Orientation: unit quaternion, lander to world, scalar part", Slot::Input(3)),
     Variable::input(IN[4], 5, None, 0.0, "Orientation: unit quaternion, lander to world, vector part", Slot::Input(4)),
     Variable::input(IN[5], 6, None, 0.0, "Orientation: unit quaternion, lander to world, vector part", Slot::Input(5)),
@@ -127,7 +132,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::discrete_output("bonds.broken", 201, Kind::Integer, "Bonds broken so far", Slot::IntegerOutput(0)),
     Variable::discrete_output("particles.active", 202, Kind::Integer, "Particles the engine integrates (neither fixed nor asleep)", Slot::IntegerOutput(1)),
     Variable::discrete_output("dem.substeps", 203, Kind::Integer, "DEM steps taken in the last communication step", Slot::IntegerOutput(2)),
-    Variable::parameter("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), "Scene: a scene file's path (.toml, see scenes/ in the source) or a built-in scene: cobweb-lander (a cobweb-buffered lander over a regolith bed; default), study-lander (the study's 1,200 kg lander, a quarter-scale Froude model driven at full scale: the inputs, the time and the outputs are the full-size lander's), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny's buffer)", Slot::Scene),
+    Variable::parameter("scene", 301, Kind::String, None, Start::String(DEFAULT_SCENE), "Scene: a scene file's path (.toml, see scenes/ in the source) or a built-in scene: study-lander (the study's 1,200 kg lander on a cobweb buffer over a regolith bed, a quarter-scale Froude model driven at full scale: the inputs, the time and the outputs are the full-size lander's; default), cobweb-lander (a small cobweb-buffered lander over the same bed, unscaled), cobweb-lander-tiny (the same, small), footpad-regolith (a rigid footpad, no buffer), footpad-regolith-tiny, hex-block (a honeycomb specimen on a rigid floor, the lander as platen), four-leg-lander (four rigid feet on regolith), four-leg-cobweb-lander (the same feet, each with cobweb-lander-tiny's buffer)", Slot::Scene),
     Variable::parameter("fidelity", 302, Kind::Enumeration("Fidelity"), None, Start::Integer(2), "Model level of every scene: analytic (calibrated laws), coarse (DEM) or fine (DEM on the study's graded bed)", Slot::Fidelity),
     Variable::parameter("slope", 303, Kind::Real, Some("deg"), Start::Real(0.0), "Terrain slope, tilting the terrain about the world y axis", Slot::Slope).range(Some(-30.0), Some(30.0)),
     Variable::parameter("gravity", 304, Kind::Real, Some("m/s2"), Start::Real(1.62), "Gravity, pointing down the world z axis (0 only for a scene without a bed: hex-block)", Slot::Gravity).range(Some(0.0), Some(30.0)),
@@ -136,6 +141,20 @@ pub const VARIABLES: &[Variable] = &[
     Variable::parameter("beds", 307, Kind::String, None, Start::String(""), "Folder of the bed cache: settled regolith beds the FMU does not ship (another slope, seed, gravity or scene file) are settled once and kept there for every later instance and process. Empty: the environment variable TOUCHDOWN_BEDS, else $XDG_CACHE_HOME/touchdown/beds, else ~/.cache/touchdown/beds (Windows: the local application data folder's touchdown/beds)", Slot::Beds),
     Variable::parameter("two_rate", 308, Kind::Integer, None, Start::Integer(1), "Two-rate stepping at the DEM levels: the regolith's grain-grain and grain-body contacts step this many DEM steps at a time, the buffer at every step (1: off, one step for everything; 0: as long as the grains' own stability limit allows, at most 16; docs: Two-rate stepping). Refused for a scene without loose grains", Slot::TwoRate).range(Some(0.0), Some(16.0)),
 ];
+
+/// The height (m) at which `scene`'s lander frame starts, in the units the FMU drives it in
+/// (a scaled model's at full scale): where a master starts the lander.
+pub fn start_z(scene: &str) -> Result<f64, String> {
+    use touchdown::scene::catalog::{self, SceneParams};
+    let e = |e: touchdown::engine::EngineError| format!("scene '{scene}': {e}");
+    let (_, spec) =
+        touchdown::fidelity::analytic_scene(scene, &SceneParams::default()).map_err(e)?;
+    let z = spec.start_pos[2];
+    Ok(match catalog::scene(scene).map_err(e)?.similitude {
+        Some(s) => s.length(z),
+        None => z,
+    })
+}
 
 /// Names of the Real outputs, in [`Slot::RealOutput`] order.
 pub fn real_outputs(o: &touchdown::coupling::Outputs) -> [f64; 11] {
@@ -228,6 +247,16 @@ fn variant_body(scene: &str) -> Result<String, String> {
         at + rel..at + rel + old.len(),
         &format!("<String start=\"{scene}\"/>"),
     );
+    // The lander starts where the scene starts it.
+    let at = out
+        .find(&format!("<ScalarVariable name=\"{}\"", IN[2]))
+        .ok_or("no lander.pos.z in modelDescription.xml")?;
+    let old = format!(" start=\"{DEFAULT_START_Z:?}\"");
+    let rel = out[at..]
+        .find(&old)
+        .ok_or("lander.pos.z has no Real start")?;
+    let z = start_z(scene)?;
+    out.replace_range(at + rel..at + rel + old.len(), &format!(" start=\"{z:?}\""));
     Ok(out)
 }
 
@@ -258,6 +287,27 @@ mod tests {
         assert_eq!(variant_guid(DEFAULT_SCENE).unwrap(), DESCRIPTION.guid());
         assert!(!known_guid("{00000000-0000-0000-0000-000000000000}"));
         assert!(scene_variant_xml("no-such-scene").is_err());
+    }
+
+    /// Each variant starts its lander where its scene does: the study lander (the default)
+    /// a metre up at full scale, the small scenes 10.5 mm up (their origin 10 mm above the
+    /// lowest point, 0.5 mm clear of the highest grain).
+    #[test]
+    fn each_variant_starts_where_its_scene_does() {
+        let z = start_z(DEFAULT_SCENE).unwrap();
+        assert!(
+            (z - DEFAULT_START_Z).abs() < 1e-12,
+            "{z} vs {DEFAULT_START_Z}"
+        );
+        assert_eq!(start_z("footpad-regolith-tiny").unwrap(), START_POS[2]);
+        for s in SCENES {
+            let xml = scene_variant_xml(s).unwrap();
+            let at = xml.find("<ScalarVariable name=\"lander.pos.z\"").unwrap();
+            let start = format!(" start=\"{:?}\"", start_z(s).unwrap());
+            let end = at + xml[at..].find("</ScalarVariable>").unwrap();
+            assert!(xml[at..end].contains(&start), "{s}: {}", &xml[at..end]);
+        }
+        assert!(start_z("no-such-scene").is_err());
     }
 
     #[test]

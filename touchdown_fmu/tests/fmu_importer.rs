@@ -113,8 +113,8 @@ fn vrs(md: &ModelDescription) -> Vrs {
     }
 }
 
-/// The start value of `lander.pos.z` from the crate's variable table (the packed XML is
-/// generated from it).
+/// Where the tiny scene starts the lander (its variant's start value of `lander.pos.z`;
+/// Touchdown.fmu's is the default scene's).
 fn z0() -> f64 {
     touchdown::scene::footpad::START_POS[2]
 }

@@ -280,9 +280,11 @@ fn every_design_variable_is_there_with_its_unit() {
     }
 }
 
+/// The tiny footpad's variant starts the lander where the DEM scene does (the default
+/// scene's start, the study lander's at full scale, is checked in the crate's unit tests).
 #[test]
 fn start_pose_is_the_scenes_touchdown_pose() {
-    let md = parse(&xml());
+    let md = parse(&touchdown_fmu::variables::scene_variant_xml("footpad-regolith-tiny").unwrap());
     let start = |n: &str| -> f64 {
         let i = md.vars.iter().position(|v| v["name"] == n).unwrap();
         md.types[i].1["start"].parse().unwrap()
