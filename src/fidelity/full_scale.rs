@@ -125,6 +125,22 @@ mod tests {
 
     const G0: f64 = 9.80665;
 
+    /// The study lander's analytic level on a slope (deg): cheap, and scaled as the DEM is.
+    fn analytic_study(slope_deg: f64) -> Model {
+        let p = SceneParams {
+            slope_deg,
+            ..Default::default()
+        };
+        Model::build_in(
+            Level::Analytic,
+            "study-lander",
+            &p,
+            BedFolders::default(),
+            None,
+        )
+        .unwrap()
+    }
+
     /// A master's vertical landing: a rigid lander of `mass` dropped at `speed` from the
     /// scene's start pose, stepped by `h` (semi-implicit Euler on the model's force), for
     /// `steps` steps. Returns (time, overload in g, stroke) after each step.
@@ -166,17 +182,7 @@ mod tests {
     /// length, a speed or a time breaks the overload by a factor of at least two.
     #[test]
     fn a_full_scale_master_lands_the_model_as_the_model_scale_master_does() {
-        let p = SceneParams::default();
-        let build = || {
-            Model::build_in(
-                Level::Analytic,
-                "study-lander",
-                &p,
-                BedFolders::default(),
-                None,
-            )
-            .unwrap()
-        };
+        let build = || analytic_study(0.0);
         let sim = study_lander::similitude();
         let fs = FullScale(sim);
         let (full, model) = (
@@ -233,20 +239,7 @@ mod tests {
     #[test]
     fn outputs_come_back_by_their_own_factors() {
         use nalgebra::UnitQuaternion;
-        let p = SceneParams {
-            slope_deg: 10.0,
-            ..Default::default()
-        };
-        let build = || {
-            Model::build_in(
-                Level::Analytic,
-                "study-lander",
-                &p,
-                BedFolders::default(),
-                None,
-            )
-            .unwrap()
-        };
+        let build = || analytic_study(10.0);
         let fs = FullScale(study_lander::similitude());
         let (mut a, mut b) = (build(), build());
         let pose = Pose {
@@ -310,14 +303,7 @@ mod tests {
     /// A step too long for the model says what it was in the model's time.
     #[test]
     fn a_refused_step_names_both_times() {
-        let mut m = Model::build_in(
-            Level::Analytic,
-            "study-lander",
-            &SceneParams::default(),
-            BedFolders::default(),
-            None,
-        )
-        .unwrap();
+        let mut m = analytic_study(0.0);
         let fs = FullScale(study_lander::similitude());
         let start = fs.full_pose(&Pose {
             pos: m.spec().start_pos,

@@ -145,14 +145,14 @@ pub fn build_noting(p: &FootpadParams) -> Result<(World, LanderSpec, Option<Stri
             "bed {}: the pour had not settled after {:.1} s simulated ({} of {} grains still \
              faster than {BED_MOVING_SPEED} m/s, the fastest at {:.3} m/s); the landing meets a \
              bed still moving. A scene file's bed can settle longer: [bed] settle_s = {:.0} \
-             (twice the {fall:.1} s in which the settling's terminal speed covers the pour's \
-             {poured:.2} m)",
+             (twice the time tried, and at least twice the {fall:.1} s in which the \
+             settling's terminal speed covers the pour's {poured:.2} m)",
             p.size.name(),
             pour.t,
             w.particles().vel.iter().filter(|v| is_moving(**v)).count(),
             w.particles().len(),
             pour.fastest,
-            (2.0 * fall).ceil().min(super::custom_bed::MAX_SETTLE_S),
+            longer_settle_s(pour.t, fall),
         ));
     }
 
@@ -370,9 +370,31 @@ pub(crate) fn place_terrain(ps: &ParticleSet, frame_rot: &UnitQuaternion<f64>, p
     [-axis[0], -axis[1], -h]
 }
 
+/// The settling time to suggest after a pour that ran out of `tried` s: twice that, and at
+/// least twice the `fall` s the top of the pour takes to come down, within the most a scene
+/// file may ask for. (Suggesting the fall alone told a sloped bed that ran out of the default
+/// 10 s to settle for 7.)
+fn longer_settle_s(tried: f64, fall: f64) -> f64 {
+    (2.0 * tried)
+        .max(2.0 * fall)
+        .ceil()
+        .min(super::custom_bed::MAX_SETTLE_S)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pour that ran out of time is told to settle longer than it did.
+    #[test]
+    fn the_settle_suggested_is_longer_than_the_one_tried() {
+        assert_eq!(longer_settle_s(10.0, 3.4), 20.0);
+        assert_eq!(longer_settle_s(0.06, 3.4), 7.0);
+        assert_eq!(
+            longer_settle_s(40.0, 3.4),
+            crate::scene::custom_bed::MAX_SETTLE_S
+        );
+    }
 
     #[test]
     fn tiny_bed_settles_under_the_pad_with_clearance() {
