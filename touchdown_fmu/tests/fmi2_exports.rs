@@ -1109,3 +1109,36 @@ fn a_scaled_scene_is_driven_at_full_scale() {
     assert_eq!(set_serialized(&g, &buf), fmi2OK, "{:?}", g.messages());
     assert_eq!(step(&g, 300), a);
 }
+
+/// A fresh instance starts the lander where its scene does: the plain FMU at the default
+/// scene's start (the study lander's centre of mass, at full scale), a variant whose
+/// resources/default_scene.txt names cobweb-lander at that scene's 10.5 mm, as its own XML
+/// says; fmi2Reset goes back to the same.
+#[test]
+fn a_fresh_instance_starts_the_lander_where_its_scene_does() {
+    // Inputs can be read from initialization mode on (an input read builds nothing).
+    let read_z = |f: &Fmu| {
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+        }
+        f.get_reals(&["lander.pos.z"])[0]
+    };
+    let plain = Fmu::instantiate();
+    assert_eq!(read_z(&plain), touchdown_fmu::variables::DEFAULT_START_Z);
+    let dir = std::env::temp_dir().join(format!("touchdown-fmi2-variant-{}", std::process::id()));
+    let res = dir.join("resources");
+    std::fs::create_dir_all(&res).unwrap();
+    std::fs::write(res.join("default_scene.txt"), "cobweb-lander\n").unwrap();
+    let guid = touchdown_fmu::variables::variant_guid("cobweb-lander").unwrap();
+    let uri = format!("file://{}", res.display());
+    let (f, msgs) = Fmu::try_instantiate(&guid, &uri, fmi2CoSimulation);
+    let f = f.unwrap_or_else(|| panic!("{msgs:?}"));
+    assert_eq!(read_z(&f), START_POS[2]);
+    assert_eq!(f.set_real("lander.pos.z", 0.5), fmi2OK);
+    assert_eq!(f.get_reals(&["lander.pos.z"])[0], 0.5);
+    assert_eq!(unsafe { fmi2Reset(f.c) }, fmi2OK);
+    assert_eq!(read_z(&f), START_POS[2]);
+    drop(f);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
