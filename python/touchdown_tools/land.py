@@ -68,9 +68,9 @@ def scene_file(unzipped, scene):
 
 
 def scene_lander(unzipped, scene):
-    """(mass kg, principal inertia kg m2, origin's start height m) of the lander `scene`
-    names in its `[lander]`, in the units the FMU drives it in (a `[similitude]` model's at
-    full scale); None for a scene that names none."""
+    """(mass kg, principal inertia kg m2, origin's start height m, start clearance m) of the
+    lander `scene` names in its `[lander]`, in the units the FMU drives it in (a
+    `[similitude]` model's at full scale); None for a scene that names none."""
     doc = scene_file(unzipped, scene)
     lander = doc.get("lander")
     if lander is None:
@@ -78,7 +78,8 @@ def scene_lander(unzipped, scene):
     lam = doc.get("similitude", {}).get("length_scale", 1.0)
     # As the scene raises its origin to the centre of mass (src/scene/lander.rs).
     z = (PAD_HALF_HEIGHT + START_CLEARANCE + (lander["com_height_m"] - PAD_HALF_HEIGHT)) / lam
-    return lander["mass_kg"] / lam ** 3, [i / lam ** 5 for i in lander["inertia_kg_m2"]], z
+    return (lander["mass_kg"] / lam ** 3, [i / lam ** 5 for i in lander["inertia_kg_m2"]], z,
+            START_CLEARANCE / lam)
 
 
 def start_z(unzipped, scene):
@@ -169,9 +170,10 @@ def land(fmu, unzipped, md, scene, slope, speed, mass, h, duration, gravity, cg_
         s.freeInstance()
 
 
-def tilt_pose(pos, rot, pitch, roll, radius):
+def tilt_pose(pos, rot, pitch, roll, radius, origin_height=PAD_HALF_HEIGHT):
     """The start pose pitched (about y) and rolled (about x), in deg, and raised so the pad's
-    lowest point is no lower than the upright pad's face: the same clearance to the bed."""
+    lowest point is no lower than the upright pad's face: the same clearance to the bed.
+    `origin_height` is the lander frame's origin above the pad's face, m."""
     if pitch == 0.0 and roll == 0.0:
         return np.array(pos, float), np.array(rot, float)
     qp = np.array([math.cos(math.radians(pitch) / 2), 0.0, math.sin(math.radians(pitch) / 2), 0.0])
@@ -180,7 +182,7 @@ def tilt_pose(pos, rot, pitch, roll, radius):
     q = q / np.linalg.norm(q)
     cos_t = min(1.0, max(-1.0, qrot(q)[2, 2]))
     sin_t = math.sqrt(max(0.0, 1.0 - cos_t * cos_t))
-    lift = PAD_HALF_HEIGHT * (cos_t - 1.0) + radius * sin_t
+    lift = origin_height * (cos_t - 1.0) + radius * sin_t
     return np.array(pos, float) + np.array([0.0, 0.0, max(0.0, lift)]), q
 
 
@@ -202,9 +204,12 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     Returns (mass, rows, ending, wall_s)."""
     vr = {v.name: v.valueReference for v in md.modelVariables}
     start = {v.name: float(v.start) for v in md.modelVariables if v.name in INPUTS}
-    start["lander.pos.z"] = start_z(s.unzipDirectory, scene)
-    radius = PAD_RADIUS[scene]
     named = scene_lander(s.unzipDirectory, scene)
+    start["lander.pos.z"] = named[2] if named else PAD_HALF_HEIGHT + START_CLEARANCE
+    # The origin above the pad's face: the start height less the clearance (at the scale
+    # the FMU is driven in).
+    origin_height = named[2] - named[3] if named else PAD_HALF_HEIGHT
+    radius = PAD_RADIUS[scene]
     if named:
         # The scene's lander; another mass scales its inertia with it.
         mass = mass or named[0]
@@ -222,7 +227,8 @@ def fly(s, md, scene, slope, speed, mass, h, duration, gravity, vel_h=(0.0, 0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
     pos, rot = tilt_pose([start[f"lander.pos.{c}"] for c in "xyz"],
-                         [start[f"lander.rot.{c}"] for c in "wxyz"], pitch, roll, radius)
+                         [start[f"lander.rot.{c}"] for c in "wxyz"], pitch, roll, radius,
+                         origin_height)
     vel = [0.0, 0.0, -speed] if tuple(vel_h) == (0.0, 0.0) else [vel_h[0], vel_h[1], -speed]
     cg = np.array([0.0, 0.0, cg_height])
     pos = np.asarray(pos, dtype=float) + qrot(np.asarray(rot, dtype=float)) @ cg
